@@ -1,0 +1,43 @@
+# Quick start: `make run` (set-up + the main job) and `make test` (set-up + every test).
+# Set-up creates .venv if it is missing and installs the pinned requirements and this package.
+
+VENV ?= .venv
+PYTHON ?= python3
+PY := $(VENV)/bin/python
+PIP := $(PY) -m pip --disable-pip-version-check -q
+STAMP := $(VENV)/.slide_sim-installed
+SOURCES := setup.py setup.cfg package.xml resource/slide_sim requirements.txt requirements-dev.txt \
+	$(wildcard slide_sim/*.py config/*.yaml launch/*.py)
+
+# The ROS wheels find their packages through the ament index at the venv prefix.
+export AMENT_PREFIX_PATH := $(abspath $(VENV))
+# Keep DDS discovery on this machine unless the caller widens it (see README, "Network").
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+
+.PHONY: setup run test lint bench clean
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+
+$(STAMP): $(PY) $(SOURCES)
+	$(PIP) install -r requirements-dev.txt
+	$(PIP) install --no-deps --no-build-isolation --force-reinstall .
+	$(PY) -m slide_sim.venv_setup --link-executables --warm-up
+	touch $@
+
+setup: $(STAMP)
+
+run: setup
+	$(VENV)/bin/slide_sim simulate config/zipline.yaml
+
+lint: setup
+	$(VENV)/bin/ruff check slide_sim test bench launch setup.py
+
+test: setup lint
+	$(VENV)/bin/pytest -q
+
+bench: setup
+	$(PY) bench/physics.py
+
+clean:
+	rm -rf $(VENV) build install log *.egg-info

@@ -1,0 +1,37 @@
+# Default ride: the paper's 600 m line (L = 603.2 m), 80 kg rider on a 1 m pendulum, 5 kg trolley.
+# Rolling friction and air drag on; the brake is free until a controller commands it.
+# This file feeds both the node (ros2 run slide_sim zipline_sim --ros-args --params-file ...)
+# and the headless CLI (slide_sim simulate config/zipline.yaml).
+zipline_sim:
+  ros__parameters:
+    # Cable and supports
+    cable.span: 600.0
+    cable.height_difference: 60.0
+    cable.length: 603.2
+    cable.axial_stiffness: 6.0e+6
+    # Rider and trolley: a rider's radius of gyration about the own centre of mass is ~0.3 m
+    body.mass: 80.0
+    body.pendulum_length: 1.0
+    body.radius_of_gyration: 0.3
+    trolley.mass: 5.0
+    initial.position: 1.0
+    initial.angle: 0.0
+    gravity: 9.81
+    # Brake actuator and resistance
+    brake.max_force: 3000.0
+    brake.time_constant: 0.1
+    resistance.rolling: 0.005
+    resistance.viscous: 0.0
+    resistance.drag_area: 0.5
+    resistance.air_density: 1.2
+    resistance.wind_speed: 0.0
+    integrator.rtol: 1.0e-8
+    # Run control
+    sim.rate: 100.0
+    sim.time_mode: accelerated
+    sim.time_scale: 20.0
+    sim.duration: 60.0
+    sim.stop_on_arrival: false
+    brake.command_timeout: 0.5
+    brake.on_timeout: release
+    frame_id: world

@@ -1,0 +1,200 @@
+"""Equations of motion of a trolley on an elastic cable carrying a rigid-body pendulum.
+
+Implements ``M(theta) q'' = Q`` of ``docs/model.md`` (the general form of the paper's (1), (10),
+(16)-(18)) with ``q = (a, f, theta)``.  All kernels are numba-compiled scalar code over two
+packed arrays, so that one right-hand-side evaluation costs well under a microsecond.
+
+State vector ``y`` (float64[7])
+
+=====  ==========  =======  ================================================================
+index  symbol      unit     meaning
+=====  ==========  =======  ================================================================
+0      a           m        horizontal position of the trolley, from the upper support
+1      f           m        vertical position of the trolley, DOWNWARD from the upper support
+2      theta       rad      pendulum angle from the downward vertical (+ swings toward +a)
+3      u = a'      m/s      horizontal velocity
+4      v = f'      m/s      vertical velocity (positive downward)
+5      omega       rad/s    pendulum angular velocity
+6      W           J        work done against all non-conservative forces since the start
+=====  ==========  =======  ================================================================
+
+``E(y) + W`` is conserved exactly by the equations; its drift measures the integration error.
+
+Packed parameters ``P`` (float64[N_P], from :func:`pack`) and the input ``U`` (float64[4]):
+``U = (F0, F_cmd, tau, t0)``, the brake force at ``t0``, the commanded force held over the
+step, and the actuator time constant; the actuator lag is solved exactly (see ``brake_force``).
+"""
+
+import math
+
+import numpy as np
+
+from slide_sim._jit import njit
+
+# Indices into the packed parameter array P.
+P_SPAN, P_H, P_LEN, P_EA, P_M, P_LP, P_K, P_MT, P_G = range(9)
+P_ROLL, P_VISC, P_HALF_RHO_CDA, P_WIND, P_EPS = range(9, 14)
+N_P = 14
+
+# Indices into the state vector y.
+Y_A, Y_F, Y_TH, Y_U, Y_V, Y_W, Y_WORK = range(7)
+N_Y = 7
+
+# Indices into the brake input U.
+U_F0, U_CMD, U_TAU, U_T0 = range(4)
+
+
+def pack(params) -> np.ndarray:
+    """Pack a :class:`slide_sim.params.Params` into the array the kernels read."""
+    p = np.zeros(N_P)
+    p[P_SPAN] = params['cable.span']
+    p[P_H] = params['cable.height_difference']
+    p[P_LEN] = params['cable.length']
+    p[P_EA] = params['cable.axial_stiffness']
+    p[P_M] = params['body.mass']
+    p[P_LP] = params['body.pendulum_length']
+    p[P_K] = params['body.radius_of_gyration']
+    p[P_MT] = params['trolley.mass']
+    p[P_G] = params['gravity']
+    p[P_ROLL] = params['resistance.rolling']
+    p[P_VISC] = params['resistance.viscous']
+    p[P_HALF_RHO_CDA] = 0.5 * params['resistance.air_density'] * params['resistance.drag_area']
+    p[P_WIND] = params['resistance.wind_speed']
+    p[P_EPS] = params['resistance.smoothing_speed']
+    return p
+
+
+@njit
+def cable_force(a, f, P):
+    """Cable tension and force on the trolley at (a, f), in vector form (model.md).
+
+    Returns ``(T, F_a, F_f, L1, L2, e)`` with ``e = L1 + L2 - L`` the elongation and
+    ``T = EA/L * max(e, 0)``: a slack cable carries nothing.  The force is
+    ``T * ((A - r)/L1 + (B - r)/L2)``, which generalises unchanged to a lateral dimension.
+    """
+    d1a = -a
+    d1f = -f
+    d2a = P[P_SPAN] - a
+    d2f = P[P_H] - f
+    l1 = math.sqrt(d1a * d1a + d1f * d1f)
+    l2 = math.sqrt(d2a * d2a + d2f * d2f)
+    e = l1 + l2 - P[P_LEN]
+    if e <= 0.0:
+        return 0.0, 0.0, 0.0, l1, l2, e
+    tension = P[P_EA] / P[P_LEN] * e
+    # At a support itself the direction to it is undefined; its unit vector drops out.
+    inv1 = 1.0 / l1 if l1 > 0.0 else 0.0
+    inv2 = 1.0 / l2 if l2 > 0.0 else 0.0
+    fa = tension * (d1a * inv1 + d2a * inv2)
+    ff = tension * (d1f * inv1 + d2f * inv2)
+    return tension, fa, ff, l1, l2, e
+
+
+@njit
+def brake_force(t, U):
+    """Brake force at time t: first-order lag toward the command held since U[U_T0]."""
+    tau = U[U_TAU]
+    if tau <= 0.0:
+        return U[U_CMD]
+    return U[U_CMD] + (U[U_F0] - U[U_CMD]) * math.exp(-(t - U[U_T0]) / tau)
+
+
+@njit
+def rhs(t, y, P, U, dy):
+    """Write ``dy/dt`` into ``dy`` and return the cable tension.
+
+    Resistance at the trolley: the brake force and rolling friction (coefficient times the
+    cable's normal force |F_cable|) act along ``-v / sqrt(|v|^2 + eps^2)``, a smooth stand-in
+    for ``-v/|v|`` that stays bounded at rest; viscous damping acts along ``-v``.  Air drag
+    ``-1/2 rho CdA |w| w`` acts at the body's centre of mass, with ``w`` its velocity relative
+    to the wind.
+    """
+    a, f, th = y[Y_A], y[Y_F], y[Y_TH]
+    u, v, om = y[Y_U], y[Y_V], y[Y_W]
+    m, lp, k, mt, g = P[P_M], P[P_LP], P[P_K], P[P_MT], P[P_G]
+    mtot = m + mt
+
+    tension, fa, ff, _, _, _ = cable_force(a, f, P)
+
+    # Resistance at the trolley.
+    eps = P[P_EPS]
+    coulomb = brake_force(t, U) + P[P_ROLL] * math.sqrt(fa * fa + ff * ff)
+    c_lin = coulomb / math.sqrt(u * u + v * v + eps * eps) + P[P_VISC]
+    ra = -c_lin * u
+    rf = -c_lin * v
+
+    # Body centre of mass velocity and the drag acting there.
+    s = math.sin(th)
+    c = math.cos(th)
+    ub = u + lp * c * om
+    vb = v - lp * s * om
+    wa = ub - P[P_WIND]
+    speed_rel = math.sqrt(wa * wa + vb * vb)
+    ga = -P[P_HALF_RHO_CDA] * speed_rel * wa
+    gf = -P[P_HALF_RHO_CDA] * speed_rel * vb
+
+    q1 = fa + ra + ga + m * lp * om * om * s
+    q2 = mtot * g + ff + rf + gf + m * lp * om * om * c
+    if lp > 0.0:
+        q3 = -m * g * lp * s + lp * (ga * c - gf * s)
+        mc = m * lp * c
+        ms = m * lp * s
+        # Schur complement of the 2x2 translational block; > 0 when m_t > 0 or k > 0.
+        det = m * k * k + m * lp * lp * mt / mtot
+        thdd = (q3 - (mc * q1 - ms * q2) / mtot) / det
+        add = (q1 - mc * thdd) / mtot
+        fdd = (q2 + ms * thdd) / mtot
+    else:
+        thdd = 0.0
+        add = q1 / mtot
+        fdd = q2 / mtot
+
+    dy[Y_A] = u
+    dy[Y_F] = v
+    dy[Y_TH] = om
+    dy[Y_U] = add
+    dy[Y_V] = fdd
+    dy[Y_W] = thdd
+    dy[Y_WORK] = -(ra * u + rf * v + ga * ub + gf * vb)
+    return tension
+
+
+@njit
+def kinetic_energy(y, P):
+    """Kinetic energy of trolley and body, in J."""
+    u, v, om, th = y[Y_U], y[Y_V], y[Y_W], y[Y_TH]
+    m, lp, k, mt = P[P_M], P[P_LP], P[P_K], P[P_MT]
+    ub = u + lp * math.cos(th) * om
+    vb = v - lp * math.sin(th) * om
+    return 0.5 * mt * (u * u + v * v) + 0.5 * m * (ub * ub + vb * vb) + 0.5 * m * k * k * om * om
+
+
+@njit
+def energy(y, P):
+    """Total mechanical energy: kinetic + gravitational + elastic (model.md), in J."""
+    m, lp, mt, g = P[P_M], P[P_LP], P[P_MT], P[P_G]
+    f = y[Y_F]
+    potential = -mt * g * f - m * g * (f + lp * math.cos(y[Y_TH]))
+    _, _, _, _, _, e = cable_force(y[Y_A], f, P)
+    elastic = 0.5 * P[P_EA] / P[P_LEN] * e * e if e > 0.0 else 0.0
+    return kinetic_energy(y, P) + potential + elastic
+
+
+def dissipated_power(t: float, y: np.ndarray, P: np.ndarray, U: np.ndarray) -> float:
+    """Power drawn from the mechanical energy by brake, friction, damping and drag, in W."""
+    dy = np.empty(N_Y)
+    rhs(t, y, P, U, dy)
+    return float(dy[Y_WORK])
+
+
+def body_position(y: np.ndarray, P: np.ndarray) -> tuple[float, float]:
+    """Centre of mass of the body, (a_p, f_p) = r + Lp (sin theta, cos theta) (paper (14))."""
+    lp = P[P_LP]
+    return (float(y[Y_A] + lp * math.sin(y[Y_TH])), float(y[Y_F] + lp * math.cos(y[Y_TH])))
+
+
+def body_velocity(y: np.ndarray, P: np.ndarray) -> tuple[float, float]:
+    """Velocity of the body's centre of mass in (a, f)."""
+    lp = P[P_LP]
+    return (float(y[Y_U] + lp * math.cos(y[Y_TH]) * y[Y_W]),
+            float(y[Y_V] - lp * math.sin(y[Y_TH]) * y[Y_W]))

@@ -1,0 +1,220 @@
+"""Adaptive DOP853 (Dormand-Prince 8(5,3)) over ``dynamics.rhs``, compiled with numba.
+
+One call of :func:`advance` integrates from ``t`` to ``t_end`` under a brake input held over
+the interval (zero-order hold), with error control as in Hairer, Norsett & Wanner, *Solving
+ODEs I*, section II.10: the 5th- and 3rd-order error estimates are blended, and the step is
+scaled by ``0.9 * err**(-1/8)`` within [0.2, 10].  The Butcher tableau is the published one,
+read from scipy.  While it integrates, it keeps the run's extremes (``X_*`` below) at every
+accepted step and locates the arrival at the lower support (``a = span``) to the integrator's
+accuracy, by regula falsi on the step length.
+"""
+
+import math
+
+import numpy as np
+from scipy.integrate._ivp import dop853_coefficients as _dop
+
+from slide_sim._jit import njit
+from slide_sim.dynamics import (N_Y, P_G, P_H, P_LP, P_SPAN, rhs, kinetic_energy, Y_A, Y_F,
+                                Y_TH, Y_U, Y_V, Y_W)
+
+N_STAGES = _dop.N_STAGES
+_A = np.ascontiguousarray(_dop.A[:N_STAGES, :N_STAGES])
+_B = np.ascontiguousarray(_dop.B)
+_C = np.ascontiguousarray(_dop.C[:N_STAGES])
+_E3 = np.ascontiguousarray(_dop.E3)
+_E5 = np.ascontiguousarray(_dop.E5)
+
+# Status codes returned by advance().
+OK, ARRIVED, STEP_TOO_SMALL, TOO_MANY_STEPS, NOT_FINITE = range(5)
+STATUS_TEXT = {
+    OK: 'ok',
+    ARRIVED: 'stopped at arrival',
+    STEP_TOO_SMALL: 'the step size fell below the smallest representable increment of t',
+    TOO_MANY_STEPS: 'the step limit for one call was reached',
+    NOT_FINITE: 'the state became non-finite (NaN or infinity)',
+}
+
+# Indices into the extremes array kept by advance().
+(X_SPEED, X_BODY_SPEED, X_TENSION, X_F, X_TH_MIN, X_TH_MAX, X_DECEL, X_T_ARR, X_V_ARR,
+ X_SAG, X_KE, X_ACC_STEPS, X_REJ_STEPS) = range(13)
+N_X = 13
+
+
+def new_extremes() -> np.ndarray:
+    """An extremes array before any state has been seen."""
+    ext = np.full(N_X, -np.inf)
+    ext[X_TH_MIN] = np.inf
+    ext[X_T_ARR] = np.nan
+    ext[X_V_ARR] = np.nan
+    ext[X_ACC_STEPS] = 0.0
+    ext[X_REJ_STEPS] = 0.0
+    return ext
+
+
+def work_array() -> np.ndarray:
+    """Scratch space for the stages, reused across calls so that a step allocates nothing."""
+    return np.zeros((N_STAGES + 1, N_Y))
+
+
+@njit
+def update_extremes(ext, y, dy, tension, P):
+    """Fold the state ``y`` (with derivative ``dy`` and tension) into the extremes."""
+    u, v = y[Y_U], y[Y_V]
+    speed = math.sqrt(u * u + v * v)
+    lp, th, om = P[P_LP], y[Y_TH], y[Y_W]
+    ub = u + lp * math.cos(th) * om
+    vb = v - lp * math.sin(th) * om
+    ext[X_SPEED] = max(ext[X_SPEED], speed)
+    ext[X_BODY_SPEED] = max(ext[X_BODY_SPEED], math.sqrt(ub * ub + vb * vb))
+    ext[X_TENSION] = max(ext[X_TENSION], tension)
+    ext[X_F] = max(ext[X_F], y[Y_F])
+    ext[X_TH_MIN] = min(ext[X_TH_MIN], th)
+    ext[X_TH_MAX] = max(ext[X_TH_MAX], th)
+    if speed > 1e-9:
+        ext[X_DECEL] = max(ext[X_DECEL], -(u * dy[Y_U] + v * dy[Y_V]) / speed / P[P_G])
+    ext[X_SAG] = max(ext[X_SAG], y[Y_F] - y[Y_A] * P[P_H] / P[P_SPAN])
+    ext[X_KE] = max(ext[X_KE], kinetic_energy(y, P))
+
+
+@njit
+def _stages(t, y, h, P, U, K, y_new, dy):
+    """One DOP853 step from (t, y) with K[0] = f(t, y); fills K, y_new; returns the tension."""
+    n = y.shape[0]
+    for s in range(1, N_STAGES):
+        for i in range(n):
+            acc = 0.0
+            for j in range(s):
+                acc += _A[s, j] * K[j, i]
+            dy[i] = y[i] + h * acc
+        rhs(t + _C[s] * h, dy, P, U, K[s])
+    for i in range(n):
+        acc = 0.0
+        for j in range(N_STAGES):
+            acc += _B[j] * K[j, i]
+        y_new[i] = y[i] + h * acc
+    return rhs(t + h, y_new, P, U, K[N_STAGES])
+
+
+@njit
+def _error_norm(K, h, y, y_new, rtol, atol):
+    """Hairer's blended 5th/3rd-order error estimate, RMS-scaled by atol + rtol*|y|."""
+    n = y.shape[0]
+    e5 = 0.0
+    e3 = 0.0
+    for i in range(n):
+        sc = atol + rtol * max(abs(y[i]), abs(y_new[i]))
+        a5 = 0.0
+        a3 = 0.0
+        for j in range(N_STAGES + 1):
+            a5 += _E5[j] * K[j, i]
+            a3 += _E3[j] * K[j, i]
+        e5 += (a5 / sc) ** 2
+        e3 += (a3 / sc) ** 2
+    if e5 == 0.0 and e3 == 0.0:
+        return 0.0
+    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * n)
+
+
+@njit
+def _locate_arrival(t, y, h, P, U, K0, span, y_arr):
+    """Step length in (0, h] at which a(t + s) = span, from (t, y); state there in y_arr."""
+    n = y.shape[0]
+    K = np.empty((N_STAGES + 1, n))
+    dy = np.empty(n)
+    lo, g_lo = 0.0, y[Y_A] - span
+    hi = h
+    K[0, :] = K0
+    _stages(t, y, hi, P, U, K, y_arr, dy)
+    g_hi = y_arr[Y_A] - span
+    side = 0
+    s = hi
+    for _ in range(60):
+        if g_hi == g_lo:
+            break
+        s = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+        K[0, :] = K0
+        _stages(t, y, s, P, U, K, y_arr, dy)
+        g = y_arr[Y_A] - span
+        if abs(g) < 1e-12 * max(1.0, span) or hi - lo < 1e-15 * max(1.0, abs(t)):
+            break
+        if g < 0.0:
+            lo, g_lo = s, g
+            if side == -1:
+                g_hi *= 0.5  # Illinois modification: keeps regula falsi from stalling
+            side = -1
+        else:
+            hi, g_hi = s, g
+            if side == 1:
+                g_lo *= 0.5
+            side = 1
+    return s
+
+
+@njit
+def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival):
+    """Integrate ``y`` in place from ``t`` to ``t_end``; return ``(status, t, h_next)``.
+
+    ``h`` is the step size to try first (the previous call's ``h_next``).  On ``ARRIVED``
+    (only with ``stop_at_arrival``) ``t`` and ``y`` are at the arrival.  On an error status
+    ``y`` holds the last accepted state and ``t`` its time.
+    """
+    n = y.shape[0]
+    y_new = np.empty(n)
+    dy = np.empty(n)
+    y_arr = np.empty(n)
+    span = P[P_SPAN]
+    tension = rhs(t, y, P, U, K[0])
+    for i in range(n):
+        if not math.isfinite(y[i]) or not math.isfinite(K[0, i]):
+            return NOT_FINITE, t, h
+    if not h > 0.0:
+        h = min(1e-3, t_end - t)
+    rejected = False
+    steps = 0
+    while t < t_end:
+        if steps >= max_steps:
+            return TOO_MANY_STEPS, t, h
+        steps += 1
+        h_try = min(h, t_end - t)
+        last = h_try == t_end - t
+        if h_try < 1e-14 * max(1.0, abs(t)):
+            status = STEP_TOO_SMALL
+            for i in range(n):
+                if not math.isfinite(y_new[i]):
+                    status = NOT_FINITE
+            return status, t, h
+        tension = _stages(t, y, h_try, P, U, K, y_new, dy)
+        err = _error_norm(K, h_try, y, y_new, rtol, atol)
+        if not math.isfinite(err):
+            err = 1e10
+        if err > 1.0:
+            h = h_try * max(0.2, 0.9 * err ** (-1.0 / 8.0))
+            rejected = True
+            ext[X_REJ_STEPS] += 1.0
+            continue
+        factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / 8.0))
+        if rejected:
+            factor = min(1.0, factor)
+        rejected = False
+        ext[X_ACC_STEPS] += 1.0
+        if y[Y_A] < span <= y_new[Y_A] and not math.isfinite(ext[X_T_ARR]):
+            s = _locate_arrival(t, y, h_try, P, U, K[0], span, y_arr)
+            ext[X_T_ARR] = t + s
+            ext[X_V_ARR] = math.sqrt(y_arr[Y_U] ** 2 + y_arr[Y_V] ** 2)
+            if stop_at_arrival:
+                tension = rhs(t + s, y_arr, P, U, dy)
+                update_extremes(ext, y_arr, dy, tension, P)
+                y[:] = y_arr
+                return ARRIVED, t + s, h
+        if last:
+            t = t_end
+            # Keep the unclipped proposal so that the next call starts from a good step.
+            h = max(h, h_try * factor)
+        else:
+            t += h_try
+            h = h_try * factor
+        y[:] = y_new
+        K[0, :] = K[N_STAGES]
+        update_extremes(ext, y, K[0], tension, P)
+    return OK, t, h

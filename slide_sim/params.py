@@ -1,0 +1,304 @@
+"""The one declaration table of slide_sim parameters, and the validated physics parameter set.
+
+Every parameter is declared once, in ``SPECS``: its dotted name, default, unit, description,
+allowed range and whether it applies live.  The physics dataclass-like :class:`Params`, the ROS
+parameter declarations of the node and the YAML files all use these names.
+
+Frame and symbols follow ``docs/model.md``: ``a`` runs horizontally from the upper support A
+toward the lower support B, ``f`` is measured downward from A, B is at ``(a, f) = (l, h)``.
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Any, Iterable, Mapping
+
+import yaml
+
+NODE_NAME = 'zipline_sim'
+
+
+class ParameterError(ValueError):
+    """A parameter value that is not allowed; the message names parameter, value and range."""
+
+    def __init__(self, name: str, value: Any, allowed: str):
+        self.name = name
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f'parameter {name!r} = {value!r} is not allowed: {allowed}')
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One parameter: name, default, unit, description and allowed range.
+
+    ``low``/``high`` bound a number; ``low_open``/``high_open`` make the bound exclusive.
+    ``choices`` lists the allowed strings.  ``live`` says whether the running node applies a
+    new value at once (True) or on the next ``~/reset`` (False).  ``group`` is ``physics`` for
+    the core's parameters and ``node`` for those only the ROS node and the CLI use.
+    """
+
+    name: str
+    default: Any
+    unit: str
+    description: str
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    choices: tuple[str, ...] | None = None
+    live: bool = False
+    group: str = 'physics'
+
+    @property
+    def kind(self) -> type:
+        return type(self.default)
+
+    def allowed(self) -> str:
+        """Say in words what values are allowed."""
+        if self.choices is not None:
+            return 'one of ' + ', '.join(repr(c) for c in self.choices)
+        if self.kind is bool:
+            return 'true or false'
+        if self.kind is str:
+            return 'a string'
+        lo = '(' if self.low_open else '['
+        hi = ')' if self.high_open else ']'
+        low = '-inf' if self.low is None else repr(self.low)
+        high = 'inf' if self.high is None else repr(self.high)
+        what = 'an integer' if self.kind is int else 'a finite number'
+        return f'{what} in {lo}{low}, {high}{hi}' + (f' {self.unit}' if self.unit else '')
+
+    def coerce(self, value: Any) -> Any:
+        """Return ``value`` converted to this parameter's type, or raise ParameterError."""
+        kind = self.kind
+        if kind is bool:
+            if isinstance(value, bool):
+                return value
+            raise ParameterError(self.name, value, self.allowed())
+        if kind is str:
+            if not isinstance(value, str):
+                raise ParameterError(self.name, value, self.allowed())
+            if self.choices is not None and value not in self.choices:
+                raise ParameterError(self.name, value, self.allowed())
+            return value
+        # Numbers: bool is an int subclass in Python, but true is not a mass.
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(self.name, value, self.allowed())
+        if kind is int:
+            if isinstance(value, float) and not value.is_integer():
+                raise ParameterError(self.name, value, self.allowed())
+            value = int(value)
+        else:
+            value = float(value)
+            if not math.isfinite(value):
+                raise ParameterError(self.name, value, self.allowed())
+        if self.low is not None and (value < self.low or (self.low_open and value == self.low)):
+            raise ParameterError(self.name, value, self.allowed())
+        if self.high is not None and (value > self.high or (self.high_open and value == self.high)):
+            raise ParameterError(self.name, value, self.allowed())
+        return value
+
+
+_G = 'physics'
+SPECS: tuple[Spec, ...] = (
+    # Cable and supports (paper section 2, model.md).
+    Spec('cable.span', 600.0, 'm', 'horizontal distance l from the upper to the lower support',
+         0.0, 1e5, low_open=True),
+    Spec('cable.height_difference', 60.0, 'm',
+         'vertical drop h from the upper to the lower support (negative: uphill)', -1e5, 1e5),
+    Spec('cable.length', 603.2, 'm', 'unstretched cable length L', 0.0, 2e5, low_open=True),
+    Spec('cable.axial_stiffness', 6.0e6, 'N', 'axial stiffness EA (Young modulus x area)',
+         0.0, 1e12, low_open=True),
+    # Body and trolley (paper section 4, model.md "general rigid-body pendulum").
+    Spec('body.mass', 150.0, 'kg', 'mass m of the hanging body (rider)', 0.0, 1e6, low_open=True),
+    Spec('body.pendulum_length', 0.0, 'm',
+         'distance Lp from the attachment point to the body centre of mass (0 = sliding mass)',
+         0.0, 100.0),
+    Spec('body.radius_of_gyration', 0.0, 'm',
+         'radius of gyration k of the body about its own centre of mass (paper: k = Lp)',
+         0.0, 100.0),
+    Spec('trolley.mass', 0.0, 'kg', 'mass m_t of the trolley at the attachment point',
+         0.0, 1e6),
+    # Initial state (paper sections 3 and 5).
+    Spec('initial.position', 0.5, 'm',
+         'initial horizontal position a0 of the trolley, strictly between the supports',
+         0.0, 1e5, low_open=True),
+    Spec('initial.angle', 0.0, 'rad', 'initial pendulum angle theta0 (0 = hanging straight down)',
+         -math.pi, math.pi),
+    Spec('gravity', 9.81, 'm/s^2', 'gravitational acceleration g', 0.0, 1000.0, low_open=True),
+    # Brake actuator and resistance: all act at the trolley against its velocity, except drag.
+    Spec('brake.max_force', 3000.0, 'N', 'largest brake force; larger commands are clamped',
+         0.0, 1e7, live=True),
+    Spec('brake.time_constant', 0.0, 's',
+         'first-order lag of the brake actuator (0 = the force follows the command at once)',
+         0.0, 100.0, live=True),
+    Spec('resistance.rolling', 0.0, '1',
+         'rolling resistance coefficient; the force is this times the cable normal force',
+         0.0, 1.0, live=True),
+    Spec('resistance.viscous', 0.0, 'N*s/m',
+         'viscous (eddy-current) damping coefficient, force linear in speed', 0.0, 1e7,
+         live=True),
+    Spec('resistance.drag_area', 0.0, 'm^2',
+         'aerodynamic drag area Cd*A of the body, acting at its centre of mass', 0.0, 100.0,
+         live=True),
+    Spec('resistance.air_density', 1.2, 'kg/m^3', 'air density rho', 0.0, 100.0, live=True),
+    Spec('resistance.wind_speed', 0.0, 'm/s',
+         'horizontal wind toward the lower support (positive: tailwind, negative: headwind)',
+         -100.0, 100.0, live=True),
+    Spec('resistance.smoothing_speed', 0.05, 'm/s',
+         'speed scale eps of the smooth v/sqrt(v^2 + eps^2) that regularises brake and rolling '
+         'friction at v = 0',
+         0.0, 10.0, low_open=True, live=True),
+    # Integrator error control.
+    Spec('integrator.rtol', 1e-8, '1', 'relative tolerance of the adaptive DOP853 integrator',
+         1e-14, 1e-2),
+    Spec('integrator.atol', 1e-9, '1', 'absolute tolerance of the adaptive DOP853 integrator',
+         1e-16, 1.0),
+    # Node and run control (used by the ROS node and the headless CLI, not by the physics).
+    Spec('sim.rate', 100.0, 'Hz', 'step and publish rate; one step is 1/rate simulated seconds',
+         0.0, 10000.0, low_open=True, group='node'),
+    Spec('sim.time_mode', 'accelerated', '', 'how simulated time relates to wall time',
+         choices=('realtime', 'accelerated', 'max', 'lockstep'), group='node'),
+    Spec('sim.time_scale', 10.0, '1', 'speed-up over real time in accelerated mode',
+         0.0, 10000.0, low_open=True, live=True, group='node'),
+    Spec('sim.duration', 60.0, 's', 'simulated seconds to run (0 = until shutdown)',
+         0.0, 1e7, group='node'),
+    Spec('sim.stop_on_arrival', False, '', 'end the run when the trolley reaches the lower support',
+         live=True, group='node'),
+    Spec('sim.lockstep_timeout', 1.0, 's',
+         'wall seconds to wait for a brake command in lockstep mode before stepping anyway',
+         0.0, 3600.0, low_open=True, live=True, group='node'),
+    Spec('brake.command_timeout', 0.0, 's',
+         'simulated seconds without a brake command before brake.on_timeout applies (0 = never)',
+         0.0, 3600.0, live=True, group='node'),
+    Spec('brake.on_timeout', 'hold', '',
+         'what a stale brake command becomes: hold the last, release (0 N) or full force',
+         choices=('hold', 'release', 'full'), live=True, group='node'),
+    Spec('frame_id', 'world', '', 'frame of every published pose (REP 103, z up)', group='node'),
+)
+
+SPEC_BY_NAME: dict[str, Spec] = {s.name: s for s in SPECS}
+PHYSICS_NAMES: tuple[str, ...] = tuple(s.name for s in SPECS if s.group == 'physics')
+
+
+def defaults() -> dict[str, Any]:
+    """Every parameter's default value, by dotted name."""
+    return {s.name: s.default for s in SPECS}
+
+
+class Params(Mapping):
+    """A validated, immutable set of every parameter in ``SPECS``, read by dotted name.
+
+    >>> p = Params({'body.mass': 80.0})
+    >>> p['body.mass'], p['cable.span']
+    (80.0, 600.0)
+
+    Each value is checked against its range, and the set against the rules that join
+    parameters (a0 between the supports, a non-singular pendulum).  A bad value raises
+    :class:`ParameterError` naming the parameter, the value and what is allowed.
+    """
+
+    def __init__(self, values: Mapping[str, Any] | None = None):
+        merged = defaults()
+        for name, value in (values or {}).items():
+            spec = SPEC_BY_NAME.get(name)
+            if spec is None:
+                raise ParameterError(name, value, 'unknown parameter; known: '
+                                     + ', '.join(sorted(SPEC_BY_NAME)))
+            merged[name] = spec.coerce(value)
+        check_joint(merged)
+        self._values = merged
+
+    def __getitem__(self, name: str) -> Any:
+        return self._values[name]
+
+    def __iter__(self):
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def replace(self, updates: Mapping[str, Any]) -> 'Params':
+        """Return a new validated set with ``updates`` applied."""
+        return Params({**self._values, **updates})
+
+    def physics(self) -> dict[str, Any]:
+        """The physics parameters only."""
+        return {n: self._values[n] for n in PHYSICS_NAMES}
+
+    def __repr__(self) -> str:
+        return f'Params({self._values!r})'
+
+
+def check_joint(v: Mapping[str, Any]) -> None:
+    """Check the rules that join several parameters; raise ParameterError on the first broken."""
+    span = v['cable.span']
+    a0 = v['initial.position']
+    if not 0.0 < a0 < span:
+        raise ParameterError('initial.position', a0,
+                             f'strictly between the supports, 0 < a0 < cable.span = {span!r} m')
+    lp, k, mt = v['body.pendulum_length'], v['body.radius_of_gyration'], v['trolley.mass']
+    if lp > 0.0 and k == 0.0 and mt == 0.0:
+        raise ParameterError(
+            'body.radius_of_gyration', k,
+            'a point mass (k = 0) on a pendulum needs a trolley with mass > 0: with '
+            'trolley.mass = 0 and k = 0 the mass matrix is singular. The paper\'s pendulum '
+            'case is k = body.pendulum_length with trolley.mass = 0')
+
+
+def flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
+    """Flatten nested YAML mappings into dotted names, the way ROS params files do."""
+    out: dict[str, Any] = {}
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, Mapping):
+            out.update(flatten(value, name + '.'))
+        else:
+            out[name] = value
+    return out
+
+
+def load_params_file(path: str, node_name: str = NODE_NAME) -> dict[str, Any]:
+    """Read the ``ros__parameters`` for ``node_name`` from a ROS 2 params file.
+
+    Accepts ``zipline_sim:``, ``/zipline_sim:`` and the wildcard ``/**:`` sections (merged in
+    that order of precedence, like ROS), with dotted or nested parameter names.
+    """
+    with open(path, encoding='utf-8') as stream:
+        try:
+            doc = yaml.safe_load(stream)
+        except yaml.YAMLError as exc:
+            raise ParameterError('params file', path, f'valid YAML ({exc})') from None
+    if not isinstance(doc, Mapping):
+        raise ParameterError('params file', path,
+                             f'a mapping with a {node_name}: ros__parameters: section')
+    found: dict[str, Any] = {}
+    sections = [key for key in ('/**', node_name, '/' + node_name) if key in doc]
+    if not sections:
+        raise ParameterError('params file', path,
+                             f'a {node_name}: (or /**:) section with ros__parameters')
+    for key in sections:
+        section = doc[key]
+        if not isinstance(section, Mapping) or 'ros__parameters' not in section:
+            raise ParameterError('params file', path, f'{key}: must hold ros__parameters:')
+        found.update(flatten(section['ros__parameters'] or {}))
+    return found
+
+
+def parse_assignment(text: str) -> tuple[str, Any]:
+    """Parse ``name=value`` from the command line; the value is read as YAML (1.5, true, max)."""
+    name, sep, raw = text.partition('=')
+    if not sep or not name:
+        raise ParameterError('--set', text, 'name=value, for example body.mass=80')
+    return name.strip(), yaml.safe_load(raw)
+
+
+def params_from_sources(files: Iterable[str] = (), assignments: Iterable[str] = ()) -> Params:
+    """Build a Params from params files and ``name=value`` overrides, later ones winning."""
+    values: dict[str, Any] = {}
+    for path in files:
+        values.update(load_params_file(path))
+    for text in assignments:
+        name, value = parse_assignment(text)
+        values[name] = value
+    return Params(values)

@@ -1,0 +1,63 @@
+"""Finish a pip install into a virtualenv: the ``ros2 run`` layout, and a warm JIT cache.
+
+``ros2 run slide_sim EXE`` looks for ``<prefix>/lib/slide_sim/EXE`` where ``<prefix>`` is the
+package's ament prefix.  colcon puts console scripts there (setup.cfg ``install_scripts``); a
+pip install puts them in ``<venv>/bin`` only.  ``--link-executables`` links each of this
+distribution's console scripts into ``<venv>/lib/slide_sim/``.  ``--warm-up`` compiles the
+numba kernels once, so that the first run (and parallel test processes) load them from cache.
+"""
+
+import argparse
+from importlib import metadata
+import os
+import sys
+
+PACKAGE = 'slide_sim'
+
+
+def console_scripts() -> list[str]:
+    """Names of the console scripts this distribution installs."""
+    dist = metadata.distribution(PACKAGE)
+    return sorted(ep.name for ep in dist.entry_points if ep.group == 'console_scripts')
+
+
+def link_executables(prefix: str = sys.prefix) -> list[str]:
+    """Link ``<prefix>/lib/slide_sim/<exe>`` to ``<prefix>/bin/<exe>``; return the links."""
+    target_dir = os.path.join(prefix, 'lib', PACKAGE)
+    os.makedirs(target_dir, exist_ok=True)
+    made = []
+    for name in console_scripts():
+        source = os.path.join(prefix, 'bin', name)
+        link = os.path.join(target_dir, name)
+        if not os.path.exists(source):
+            raise FileNotFoundError(f'console script {source} is missing; reinstall slide_sim')
+        if os.path.lexists(link):
+            os.remove(link)
+        os.symlink(source, link)
+        made.append(link)
+    return made
+
+
+def warm_up() -> None:
+    """Compile (or load from cache) every numba kernel by running a short simulation."""
+    from slide_sim.params import Params
+    from slide_sim.simulator import run
+    run(Params({'body.pendulum_length': 1.0, 'body.radius_of_gyration': 1.0}), 0.05, 100.0,
+        stop_on_arrival=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--link-executables', action='store_true')
+    parser.add_argument('--warm-up', action='store_true')
+    args = parser.parse_args(argv)
+    if args.link_executables:
+        for link in link_executables():
+            print(f'linked {link}')
+    if args.warm_up:
+        warm_up()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
