@@ -1,4 +1,4 @@
-"""The headless ``slide_sim`` command: ``simulate`` a scenario as fast as possible, list ``scenarios``.
+"""The headless ``slide_sim`` command: ``simulate`` a scenario at full speed, list ``scenarios``.
 
 No ROS is needed: this drives the physics core directly.
 """
@@ -36,7 +36,7 @@ SUMMARY_ROWS = (
 
 
 def format_summary(summary: dict) -> str:
-    """A human-readable table of a run summary."""
+    """Format a run summary as a human-readable table."""
     lines = []
     for key, label, unit, fmt in SUMMARY_ROWS:
         value = summary.get(key)

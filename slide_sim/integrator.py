@@ -15,8 +15,21 @@ import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _dop
 
 from slide_sim._jit import njit
-from slide_sim.dynamics import (N_Y, P_G, P_H, P_LP, P_SPAN, rhs, kinetic_energy, Y_A, Y_F,
-                                Y_TH, Y_U, Y_V, Y_W)
+from slide_sim.dynamics import (
+    N_Y,
+    P_G,
+    P_H,
+    P_LP,
+    P_SPAN,
+    Y_A,
+    Y_F,
+    Y_TH,
+    Y_U,
+    Y_V,
+    Y_W,
+    kinetic_energy,
+    rhs,
+)
 
 N_STAGES = _dop.N_STAGES
 _A = np.ascontiguousarray(_dop.A[:N_STAGES, :N_STAGES])
@@ -42,7 +55,7 @@ N_X = 13
 
 
 def new_extremes() -> np.ndarray:
-    """An extremes array before any state has been seen."""
+    """Return an extremes array that has seen no state yet."""
     ext = np.full(N_X, -np.inf)
     ext[X_TH_MIN] = np.inf
     ext[X_T_ARR] = np.nan

@@ -94,7 +94,8 @@ class Spec:
                 raise ParameterError(self.name, value, self.allowed())
         if self.low is not None and (value < self.low or (self.low_open and value == self.low)):
             raise ParameterError(self.name, value, self.allowed())
-        if self.high is not None and (value > self.high or (self.high_open and value == self.high)):
+        high = self.high
+        if high is not None and (value > high or (self.high_open and value == high)):
             raise ParameterError(self.name, value, self.allowed())
         return value
 
@@ -163,7 +164,8 @@ SPECS: tuple[Spec, ...] = (
          0.0, 10000.0, low_open=True, live=True, group='node'),
     Spec('sim.duration', 60.0, 's', 'simulated seconds to run (0 = until shutdown)',
          0.0, 1e7, group='node'),
-    Spec('sim.stop_on_arrival', False, '', 'end the run when the trolley reaches the lower support',
+    Spec('sim.stop_on_arrival', False, '',
+         'end the run when the trolley reaches the lower support',
          live=True, group='node'),
     Spec('sim.lockstep_timeout', 1.0, 's',
          'wall seconds to wait for a brake command in lockstep mode before stepping anyway',
@@ -223,7 +225,7 @@ class Params(Mapping):
         return Params({**self._values, **updates})
 
     def physics(self) -> dict[str, Any]:
-        """The physics parameters only."""
+        """Return the physics parameters only."""
         return {n: self._values[n] for n in PHYSICS_NAMES}
 
     def __repr__(self) -> str:
@@ -242,7 +244,7 @@ def check_joint(v: Mapping[str, Any]) -> None:
         raise ParameterError(
             'body.radius_of_gyration', k,
             'a point mass (k = 0) on a pendulum needs a trolley with mass > 0: with '
-            'trolley.mass = 0 and k = 0 the mass matrix is singular. The paper\'s pendulum '
+            "trolley.mass = 0 and k = 0 the mass matrix is singular. The paper's pendulum "
             'case is k = body.pendulum_length with trolley.mass = 0')
 
 

@@ -7,7 +7,7 @@ PACKAGE = 'slide_sim'
 
 
 def config_dir() -> str:
-    """The installed ``share/slide_sim/config`` folder (colcon or pip), else the source tree's.
+    """Return the installed ``share/slide_sim/config`` folder (colcon or pip), else the checkout's.
 
     The ament index is asked first (colcon installs and sourced workspaces), then the
     interpreter prefix that ``pip install`` writes data_files to, then the checkout.
@@ -35,7 +35,7 @@ def list_scenarios() -> list[tuple[str, str]]:
 
 
 def resolve(config: str) -> str:
-    """A config path as given, or the shipped scenario of that name (``paper_long_mass``)."""
+    """Return a config path as given, or the shipped scenario of that name (``zipline``)."""
     if os.path.exists(config):
         return config
     for name, path in list_scenarios():
@@ -47,7 +47,7 @@ def resolve(config: str) -> str:
 
 
 def first_line(path: str) -> str:
-    """The first comment line of a config: its one-line description."""
+    """Return the first comment line of a config: its one-line description."""
     with open(path, encoding='utf-8') as stream:
         for line in stream:
             if line.startswith('#'):

@@ -4,14 +4,14 @@ import os
 
 import pytest
 
-from slide_sim.params import load_params_file, Params
+from slide_sim.params import Params, load_params_file
 from slide_sim.scenarios import resolve
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def scenario(name: str, **overrides) -> Params:
-    """The shipped scenario ``name`` with dotted-name overrides given as ``body__mass=80``."""
+    """Return the shipped scenario ``name`` with overrides given as ``body__mass=80``."""
     values = load_params_file(resolve(name))
     values.update({k.replace('__', '.'): v for k, v in overrides.items()})
     return Params(values)

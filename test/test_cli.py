@@ -51,7 +51,7 @@ def test_human_summary_is_a_table():
 @pytest.mark.parametrize('args, fragment', [
     (['--set', 'body.mass=-5'], "'body.mass' = -5"),
     (['--set', 'initial.position=700'], 'strictly between the supports'),
-    (['--set', 'body.pendulum_length=1', '--set', 'body.radius_of_gyration=0'], 'singular'),
+    (['--set', 'trolley.mass=0', '--set', 'body.radius_of_gyration=0'], 'singular'),
     (['--set', 'cable.length=nan'], 'finite number'),
     (['--set', 'nonsense'], 'name=value'),
     (['--duration', '0'], '--duration'),

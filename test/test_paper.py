@@ -5,10 +5,10 @@ arrives sooner; the shorter (stiffer) cable sags less; with the 1 m pendulum the
 approximately between -0.7 and 0.4 rad before the reflection (its Fig. 9).
 """
 
+from conftest import scenario
 import numpy as np
 import pytest
 
-from conftest import scenario
 from slide_sim.simulator import run
 
 

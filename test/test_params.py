@@ -4,8 +4,14 @@ import math
 
 import pytest
 
-from slide_sim.params import (flatten, load_params_file, Params, ParameterError,
-                              params_from_sources, SPECS)
+from slide_sim.params import (
+    SPECS,
+    ParameterError,
+    Params,
+    flatten,
+    load_params_file,
+    params_from_sources,
+)
 from slide_sim.scenarios import list_scenarios
 
 

@@ -2,15 +2,15 @@
 
 import math
 
+from conftest import scenario
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from conftest import scenario
 from slide_sim import dynamics as dyn
 from slide_sim.initial_conditions import solve_initial
 from slide_sim.params import Params
-from slide_sim.simulator import run, Simulator
+from slide_sim.simulator import Simulator, run
 
 
 def _energy_run(params, duration=60.0, rate=100.0):
@@ -44,7 +44,7 @@ def test_energy_lost_equals_the_dissipated_work():
     sim = Simulator(params)
     e0 = sim.energy()
     times, power = [0.0], [dyn.dissipated_power(0.0, sim.y, sim.packed, sim._U)]
-    for k in range(6000):
+    for _ in range(6000):
         sim.step(0.01, brake)
         times.append(sim.t)
         power.append(dyn.dissipated_power(sim.t, sim.y, sim.packed, sim._U))
@@ -63,15 +63,15 @@ def test_tailwind_can_add_energy():
     assert sim.dissipated_work() < 0.0  # a 30 m/s tailwind pushes the slow rider
 
 
-def paper_five_state(t, z, l, h, length, ea, m, g):
-    """The paper's eq. (10), corrected as in docs/model.md: T is a state, dT = EA/L dL."""
+def paper_five_state(t, z, span, h, length, ea, m, g):
+    """Evaluate the paper's eq. (10), corrected as in docs/model.md: T is a state."""
     a, f, u, v, tension = z
     l1 = math.hypot(a, f)
-    l2 = math.hypot(l - a, f - h)
-    du = tension / m * ((l - a) / l2 - a / l1)
+    l2 = math.hypot(span - a, f - h)
+    du = tension / m * ((span - a) / l2 - a / l1)
     dv = g - tension / m * (f / l1 + (f - h) / l2)
     dl1 = (a * u + f * v) / l1
-    dl2 = ((a - l) * u + (f - h) * v) / l2
+    dl2 = ((a - span) * u + (f - h) * v) / l2
     return [u, v, du, dv, ea / length * (dl1 + dl2)]
 
 
@@ -128,10 +128,10 @@ def test_initial_conditions_solve_the_papers_equations():
     for name in ('paper_long_mass', 'paper_short_mass', 'zipline'):
         p = scenario(name)
         f0, t0 = solve_initial(p)
-        a0, l, h, length, ea = (p['initial.position'], p['cable.span'],
-                                p['cable.height_difference'], p['cable.length'],
-                                p['cable.axial_stiffness'])
-        l1, l2 = math.hypot(a0, f0), math.hypot(l - a0, f0 - h)
+        a0, span, h, length, ea = (p['initial.position'], p['cable.span'],
+                                   p['cable.height_difference'], p['cable.length'],
+                                   p['cable.axial_stiffness'])
+        l1, l2 = math.hypot(a0, f0), math.hypot(span - a0, f0 - h)
         weight = (p['body.mass'] + p['trolley.mass']) * p['gravity']
         assert t0 > 0.0
         assert l1 + l2 - length - t0 * length / ea == pytest.approx(0.0, abs=1e-9)  # (12)
@@ -147,13 +147,13 @@ def test_the_solver_returns_the_one_tension_root(name, mass, has_compression_roo
     from scipy.optimize import fsolve
 
     p = scenario(name, body__mass=mass, initial__position=300.0)
-    a0, l, h, length, ea = (p['initial.position'], 600.0, 60.0, p['cable.length'],
-                            p['cable.axial_stiffness'])
+    a0, span, h, length, ea = (p['initial.position'], 600.0, 60.0, p['cable.length'],
+                               p['cable.axial_stiffness'])
     w = p['body.mass'] * p['gravity']
 
     def eqs(x):
         f, t = x
-        l1, l2 = math.hypot(a0, f), math.hypot(l - a0, f - h)
+        l1, l2 = math.hypot(a0, f), math.hypot(span - a0, f - h)
         return [l1 + l2 - length - t * length / ea, w - t * f / l1 - t * (f - h) / l2]
 
     found = set()
