@@ -19,9 +19,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from slide_sim.initial_conditions import solve_initial
-from slide_sim.params import load_params_file, Params
+from slide_sim.params import Params, load_params_file
 from slide_sim.scenarios import resolve
-from slide_sim.simulator import run, Simulator
+from slide_sim.simulator import Simulator, run
 
 DURATION = 60.0
 RTOL = 1e-8
@@ -66,13 +66,13 @@ def baseline(params, rtol, atol):
 
 
 def core_ticks(params):
-    """The core as the node drives it: 6000 ticks of 10 ms, extremes kept inside."""
+    """Step the core as the node does: 6000 ticks of 10 ms, extremes kept inside."""
     sim = run(params, DURATION, 100.0)
     return sim.y[:6].copy(), sim.summary()['max_speed_kmh']
 
 
 def core_one_call(params):
-    """The core asked for the whole interval in one call (pure integrator speed)."""
+    """Ask the core for the whole interval in one call (pure integrator speed)."""
     sim = Simulator(params)
     sim.step(DURATION)
     return sim.y[:6].copy(), sim.summary()['max_speed_kmh']
