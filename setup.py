@@ -38,6 +38,7 @@ setup(
     entry_points={
         'console_scripts': [
             'slide_sim = slide_sim.cli:main',
+            'zipline_sim = slide_sim.zipline_sim:main',
         ],
     },
 )

@@ -21,12 +21,16 @@ from slide_sim.dynamics import (
     P_H,
     P_LP,
     P_SPAN,
+    U_CMD,
+    U_F0,
+    U_T0,
     Y_A,
     Y_F,
     Y_TH,
     Y_U,
     Y_V,
     Y_W,
+    brake_force,
     kinetic_energy,
     rhs,
 )
@@ -231,3 +235,36 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
         K[0, :] = K[N_STAGES]
         update_extremes(ext, y, K[0], tension, P)
     return OK, t, h
+
+
+# Layout of the control array of tick(): inputs and outputs of one tick, packed so that the
+# call from Python converts few arguments (numba's dispatch costs per argument).
+C_T, C_T_END, C_H, C_RTOL, C_ATOL, C_MAX_STEPS, C_STOP, C_CMD, C_TENSION = range(9)
+N_C = 9
+
+
+@njit
+def tick(y, P, U, ctl, K, ext, dy):
+    """Advance from ctl[C_T] to ctl[C_T_END] under the brake command ctl[C_CMD]; return status.
+
+    The brake actuator starts from its force U[U_F0] and lags toward the command (held over
+    the tick).  On success ``ctl[C_T]``, ``ctl[C_H]``, ``ctl[C_TENSION]``, ``dy`` (the
+    derivative at the new state) and ``U[U_F0]`` (the force now) are updated.  On failure
+    ``y`` and ``ctl`` are left as they were at the start of the tick.
+    """
+    t = ctl[C_T]
+    U[U_CMD] = ctl[C_CMD]
+    U[U_T0] = t
+    y0 = y.copy()
+    status, t_new, h = advance(y, t, ctl[C_T_END], ctl[C_H], P, U, ctl[C_RTOL], ctl[C_ATOL],
+                               int(ctl[C_MAX_STEPS]), K, ext, ctl[C_STOP] != 0.0)
+    if status != OK and status != ARRIVED:
+        y[:] = y0
+        ctl[C_T_END] = t_new  # where it failed, for the message
+        return status
+    ctl[C_T] = t_new
+    ctl[C_H] = h
+    ctl[C_TENSION] = rhs(t_new, y, P, U, dy)
+    U[U_F0] = brake_force(t_new, U)
+    U[U_T0] = t_new
+    return status

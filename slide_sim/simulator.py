@@ -65,11 +65,14 @@ class Simulator:
         self._y[dyn.Y_TH] = params['initial.angle']
         self._U = np.array([0.0, 0.0, params['brake.time_constant'], 0.0])
         self._t = 0.0
-        self._h = 0.0
-        self._tension = t0
         self.initial_tension = t0
+        self._ctl = np.zeros(itg.N_C)
+        self._ctl[itg.C_RTOL] = params['integrator.rtol']
+        self._ctl[itg.C_ATOL] = params['integrator.atol']
+        self._ctl[itg.C_MAX_STEPS] = 1_000_000
         self._ext = itg.new_extremes()
         tension = dyn.rhs(0.0, self._y, self._P, self._U, self._dy)
+        self._ctl[itg.C_TENSION] = tension
         itg.update_extremes(self._ext, self._y, self._dy, tension, self._P)
         self._e0 = float(dyn.energy(self._y, self._P))
 
@@ -79,6 +82,7 @@ class Simulator:
         self._params = self._params.replace({n: params[n] for n in LIVE_PHYSICS})
         self._P[:] = dyn.pack(self._params)
         self._U[dyn.U_TAU] = self._params['brake.time_constant']
+        self._ctl[itg.C_TENSION] = dyn.rhs(self._t, self._y, self._P, self._U, self._dy)
 
     # --- stepping ---------------------------------------------------------------------
     def step(self, dt: float, brake_command: float = 0.0, stop_at_arrival: bool = False) -> bool:
@@ -94,26 +98,17 @@ class Simulator:
         if not (math.isfinite(brake_command) and brake_command >= 0.0):
             raise ValueError(f'brake command {brake_command!r} N: allowed is a finite force '
                              '>= 0 N (larger than brake.max_force is clamped)')
-        U = self._U
-        U[dyn.U_F0] = self.brake_force
-        U[dyn.U_CMD] = min(float(brake_command), self._params['brake.max_force'])
-        U[dyn.U_T0] = self._t
-        y_before = self._y.copy()
-        status, t, h = itg.advance(
-            self._y, self._t, self._t + dt, self._h, self._P, U,
-            self._params['integrator.rtol'], self._params['integrator.atol'], 1_000_000,
-            self._K, self._ext, stop_at_arrival)
-        if status not in (itg.OK, itg.ARRIVED) or not np.all(np.isfinite(self._y)):
-            bad_t = t
-            self._y[:] = y_before
+        ctl = self._ctl
+        ctl[itg.C_T_END] = self._t + dt
+        ctl[itg.C_CMD] = min(float(brake_command), self._params['brake.max_force'])
+        ctl[itg.C_STOP] = 1.0 if stop_at_arrival else 0.0
+        status = itg.tick(self._y, self._P, self._U, ctl, self._K, self._ext, self._dy)
+        if status != itg.OK and status != itg.ARRIVED:
             raise IntegrationError(
-                f'integration failed at t = {bad_t:.6g} s ({itg.STATUS_TEXT[status]}); the '
-                f'state is kept at t = {self._t:.6g} s. Parameters: {self._params.physics()}')
-        self._t = t
-        self._h = h
-        self._tension = dyn.rhs(t, self._y, self._P, U, self._dy)
-        U[dyn.U_F0] = dyn.brake_force(t, U)
-        U[dyn.U_T0] = t
+                f'integration failed at t = {ctl[itg.C_T_END]:.6g} s '
+                f'({itg.STATUS_TEXT[status]}); the state is kept at t = {self._t:.6g} s. '
+                f'Parameters: {self._params.physics()}')
+        self._t = float(ctl[itg.C_T])
         return status == itg.ARRIVED
 
     # --- read-out ---------------------------------------------------------------------
@@ -139,7 +134,7 @@ class Simulator:
     @property
     def tension(self) -> float:
         """Cable tension now, N."""
-        return float(self._tension)
+        return float(self._ctl[itg.C_TENSION])
 
     @property
     def brake_force(self) -> float:
