@@ -20,3 +20,8 @@ def scenario(name: str, **overrides) -> Params:
 @pytest.fixture
 def repo() -> str:
     return REPO
+
+
+# Keep this test session's DDS traffic to itself: its own domain, discovery on loopback.
+os.environ.setdefault('ROS_DOMAIN_ID', str(10 + os.getpid() % 80))
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')

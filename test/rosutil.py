@@ -1,0 +1,55 @@
+"""Helpers for tests that talk to real rclpy and DDS: contexts, nodes that listen, processes."""
+
+from contextlib import contextmanager
+import os
+import subprocess
+import sys
+import time
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+
+BIN = os.path.dirname(sys.executable)
+
+
+@contextmanager
+def ros_context(*ros_args):
+    """Yield a fresh rclpy Context, initialised with ``--ros-args ros_args``."""
+    ctx = Context()
+    rclpy.init(context=ctx, args=['test', '--ros-args', *ros_args] if ros_args else None)
+    try:
+        yield ctx
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+def overrides(values: dict) -> list[Parameter]:
+    return [Parameter(name, value=value) for name, value in values.items()]
+
+
+def executor_for(ctx, *nodes) -> SingleThreadedExecutor:
+    ex = SingleThreadedExecutor(context=ctx)
+    for node in nodes:
+        ex.add_node(node)
+    return ex
+
+
+def spin_until(executor, condition, timeout=10.0):
+    """Spin ``executor`` until ``condition()`` holds; fail the test after ``timeout`` s."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            raise AssertionError(f'condition not reached within {timeout} s')
+        executor.spin_once(timeout_sec=0.01)
+
+
+def wait_matched(executor, publisher, timeout=10.0):
+    spin_until(executor, lambda: publisher.get_subscription_count() > 0, timeout)
+
+
+def start(name, *args, **kwargs) -> subprocess.Popen:
+    """Start a console script of this venv."""
+    return subprocess.Popen([os.path.join(BIN, name), *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, **kwargs)

@@ -1,0 +1,317 @@
+"""The zipline_sim node over real rclpy and DDS: parameters, time modes, brake, services."""
+
+import math
+import os
+import threading
+import time
+
+from conftest import REPO, scenario
+from geometry_msgs.msg import PoseStamped, TwistStamped
+import numpy as np
+import pytest
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from rosutil import executor_for, overrides, ros_context, spin_until, start, wait_matched
+from std_msgs.msg import Float64
+from std_srvs.srv import SetBool, Trigger
+
+from slide_sim import dynamics as dyn
+from slide_sim.messages import SIM_EPOCH_NS
+from slide_sim.simulator import run
+from slide_sim.zipline_sim import ZiplineSim
+
+CONFIG = os.path.join(REPO, 'config', 'zipline.yaml')
+DEEP = QoSProfile(depth=100_000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def collect(node, msg_type, topic):
+    """Subscribe ``node`` to ``topic`` and return the list the messages land in."""
+    box = []
+    node.create_subscription(msg_type, topic, box.append, DEEP)
+    return box
+
+
+def seconds(stamp) -> float:
+    return (stamp.sec * 1_000_000_000 + stamp.nanosec - SIM_EPOCH_NS) * 1e-9
+
+
+def test_params_file_loads_and_a_bad_set_is_refused_with_its_reason():
+    with ros_context('--params-file', CONFIG) as ctx:
+        sim = ZiplineSim(context=ctx)
+        helper = client_node(ctx)
+        ex = executor_for(ctx, sim, helper)
+        assert sim.get_parameter('body.mass').value == 80.0
+        assert sim.get_parameter('resistance.drag_area').value == 0.5
+        client = AsyncParameterClient(helper, 'zipline_sim')
+        assert client.wait_for_services(timeout_sec=10.0)
+
+        def set_params(**values):
+            future = client.set_parameters(
+                [Parameter(k.replace('__', '.'), value=v) for k, v in values.items()])
+            spin_until(ex, future.done)
+            return future.result().results[0]
+
+        bad = set_params(body__mass=-1.0)
+        assert not bad.successful and 'body.mass' in bad.reason
+        bad = set_params(initial__position=700.0)
+        assert not bad.successful and 'strictly between the supports' in bad.reason
+        bad = set_params(sim__time_mode='warp')
+        assert not bad.successful and 'lockstep' in bad.reason
+        bad = set_params(body__mass='heavy')  # wrong type: rclpy refuses it
+        assert not bad.successful
+        assert sim.get_parameter('body.mass').value == 80.0
+        assert sim.get_parameter('sim.time_mode').value == 'accelerated'
+
+        good = set_params(resistance__viscous=7.5)  # live
+        assert good.successful
+        assert sim._sim.packed[dyn.P_VISC] == 7.5
+        good = set_params(body__mass=95.0)          # applies on reset
+        assert good.successful and sim._sim.packed[dyn.P_M] == 80.0
+        future = helper.reset.call_async(Trigger.Request())
+        spin_until(ex, future.done)
+        assert future.result().success
+        assert sim._sim.packed[dyn.P_M] == 95.0
+        sim.destroy_node()
+        helper.destroy_node()
+
+
+def client_node(ctx):
+    """Make a plain node with clients for the sim's services."""
+    node = Node('test_client', context=ctx)
+    node.reset = node.create_client(Trigger, '/zipline_sim/reset')
+    node.pause = node.create_client(SetBool, '/zipline_sim/pause')
+    node.step = node.create_client(Trigger, '/zipline_sim/step')
+    return node
+
+
+def test_max_mode_exits_by_itself_with_status_0():
+    proc = start('zipline_sim', '--ros-args', '--params-file', CONFIG,
+                 '-p', 'sim.time_mode:=max', '-p', 'sim.duration:=5.0')
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    assert 'summary: t = 5.000 s' in out + err
+
+
+def test_max_mode_publishes_the_headless_trajectory():
+    with ros_context('--params-file', CONFIG) as ctx:
+        sim = ZiplineSim(context=ctx, parameter_overrides=overrides(
+            {'sim.time_mode': 'max', 'sim.duration': 5.0}))
+        listener = client_node(ctx)
+        poses = collect(listener, PoseStamped, '/trolley/pose')
+        ex = executor_for(ctx, sim, listener)
+        wait_matched(ex, sim._publishers[1])
+        poses.clear()  # keep only what the run publishes from here on
+        sim._publish_state()
+        assert sim.run(ex) == 0
+        spin_until(ex, lambda: len(poses) == 501)
+        rows = []
+        run(scenario('zipline'), 5.0, 100.0, on_sample=lambda s: rows.append(
+            (s.t, s.y[dyn.Y_A], s.y[dyn.Y_F])))
+        got = np.array([(seconds(m.header.stamp), m.pose.position.x, -m.pose.position.z)
+                        for m in poses])
+        ref = np.array(rows)
+        assert np.array_equal(got[:, 1:], ref[:, 1:])  # bit for bit: the same stepping
+        assert np.max(np.abs(got[:, 0] - ref[:, 0])) < 1e-9
+        sim.destroy_node()
+        listener.destroy_node()
+
+
+class LockstepBrake:
+    """In-process lockstep controller: answers each twist with a scripted command."""
+
+    def __init__(self, node, script):
+        self.step = 0
+        self.script = script
+        self.pub = node.create_publisher(Float64, '/brake/command', DEEP)
+        node.create_subscription(TwistStamped, '/trolley/twist', self.twist_callback, DEEP)
+
+    def twist_callback(self, msg):
+        for value in self.script(self.step):
+            self.pub.publish(Float64(data=value))
+        self.step += 1
+
+
+def test_brake_command_is_clamped_lagged_and_invalid_values_are_refused():
+    tau, max_force, dt = 0.1, 2000.0, 0.01
+
+    def script(k):
+        if k < 20:
+            return [600.0]
+        if k < 30:
+            return [math.nan, -5.0, math.inf, 600.0]  # refused, refused, refused, taken
+        if k < 40:
+            return [1e12]                              # clamped to brake.max_force
+        return [0.0]
+
+    with ros_context('--params-file', CONFIG) as ctx:
+        sim = ZiplineSim(context=ctx, parameter_overrides=overrides({
+            'sim.time_mode': 'lockstep', 'sim.duration': 0.6, 'sim.lockstep_timeout': 5.0,
+            'brake.time_constant': tau, 'brake.max_force': max_force,
+            'body.pendulum_length': 0.0}))
+        ctl = client_node(ctx)
+        brake = LockstepBrake(ctl, script)
+        forces = collect(ctl, Float64, '/brake/force')
+        ex = executor_for(ctx, sim, ctl)
+        assert sim.run(ex) == 0
+        spin_until(ex, lambda: len(forces) >= 61)
+        applied = [m.data for m in forces[-61:]]
+        expected = [0.0]
+        for k in range(60):
+            command = min(script(k)[-1], max_force)
+            expected.append(command + (expected[-1] - command) * math.exp(-dt / tau))
+        assert np.allclose(applied, expected, rtol=1e-12, atol=1e-9)
+        assert sim._rejected_commands == 30
+        assert brake.step >= 60
+        # And it slows the trolley (a sliding mass here): compare with 0.6 s unbraked.
+        free = run(scenario('zipline', body__pendulum_length=0.0), 0.6, 100.0)
+        assert sim._sim.y[dyn.Y_U] < free.y[dyn.Y_U] - 0.05
+        sim.destroy_node()
+        ctl.destroy_node()
+
+
+def _lockstep_run(steps):
+    controller = start('python', os.path.join(REPO, 'test', 'scripted_controller.py'),
+                       str(steps + 1))
+    sim = start('zipline_sim', '--ros-args', '--params-file', CONFIG,
+                '-p', 'sim.time_mode:=lockstep', '-p', f'sim.duration:={steps / 100.0}',
+                '-p', 'sim.lockstep_timeout:=10.0', '-p', 'body.pendulum_length:=0.0')
+    try:
+        sim_out, sim_err = sim.communicate(timeout=120)
+        ctl_out, ctl_err = controller.communicate(timeout=60)
+    finally:
+        for p in (sim, controller):
+            if p.poll() is None:
+                p.kill()
+    assert sim.returncode == 0, sim_err
+    assert 'lockstep: no brake/command' not in sim_out + sim_err
+    rows = [tuple(float.fromhex(v) for v in line.split()) for line in ctl_out.splitlines()]
+    return rows
+
+
+def test_lockstep_with_a_controller_process_is_deterministic_to_the_bit():
+    first = _lockstep_run(200)
+    second = _lockstep_run(200)
+    assert len(first) == 201
+    assert first == second
+    # The controller braked, so the trajectory depends on its answers.
+    free = run(scenario('zipline', body__pendulum_length=0.0), 2.0, 100.0)
+    assert first[-1][1] < free.y[dyn.Y_U] - 0.1
+
+
+def test_lockstep_without_a_controller_steps_on_timeout():
+    with ros_context('--params-file', CONFIG) as ctx:
+        sim = ZiplineSim(context=ctx, parameter_overrides=overrides({
+            'sim.time_mode': 'lockstep', 'sim.duration': 0.1, 'sim.lockstep_timeout': 0.02}))
+        ex = executor_for(ctx, sim)
+        assert sim.run(ex) == 0
+        assert sim._lockstep_timeouts == 10
+        assert sim._sim.t == pytest.approx(0.1)
+        sim.destroy_node()
+
+
+def test_realtime_tracks_wall_time_and_clock_drives_use_sim_time_nodes():
+    with ros_context('--params-file', CONFIG) as ctx:
+        sim = ZiplineSim(context=ctx, parameter_overrides=overrides({
+            'sim.time_mode': 'realtime', 'sim.duration': 10.0}))
+        follower = Node('follower', context=ctx,
+                        parameter_overrides=[Parameter('use_sim_time', value=True)])
+        clocks = collect(follower, Clock, '/clock')
+        seen = []
+        follower.create_timer(0.5, lambda: seen.append(follower.get_clock().now().nanoseconds))
+        ex = executor_for(ctx, sim, follower)
+        wait_matched(ex, sim._publishers[0])
+        start_wall = time.perf_counter()
+        assert sim.run(ex) == 0
+        wall = time.perf_counter() - start_wall
+        assert wall == pytest.approx(10.0, rel=0.01)
+        final = SIM_EPOCH_NS + 10_000_000_000
+        spin_until(ex, lambda: clocks[-1].clock.sec * 1_000_000_000 + clocks[-1].clock.nanosec
+                   == final)
+        stamps = [c.clock.sec * 1_000_000_000 + c.clock.nanosec for c in clocks]
+        assert len(stamps) > 900
+        assert all(b > a for a, b in zip(stamps, stamps[1:], strict=False))
+        # The use_sim_time node's timer fired on simulated time, and its clock read it.
+        assert len(seen) >= 15
+        assert all(SIM_EPOCH_NS <= ns <= stamps[-1] for ns in seen)
+        p50, p99 = sim.lateness_percentiles()
+        print(f'realtime step lateness: p50 {p50 * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms')
+        sim.destroy_node()
+        follower.destroy_node()
+
+
+def test_reset_pause_and_step_services():
+    with ros_context('--params-file', CONFIG) as sim_ctx, ros_context() as client_ctx:
+        sim = ZiplineSim(context=sim_ctx, parameter_overrides=overrides({
+            'sim.time_mode': 'accelerated', 'sim.time_scale': 5.0, 'sim.duration': 0.0}))
+        client = client_node(client_ctx)
+        clocks = collect(client, Clock, '/clock')
+        cex = executor_for(client_ctx, client)
+        results = {}
+
+        def call(service, request):
+            assert service.wait_for_service(timeout_sec=10.0)
+            future = service.call_async(request)
+            spin_until(cex, future.done)
+            return future.result()
+
+        def drained_clock():
+            for _ in range(30):
+                cex.spin_once(timeout_sec=0.01)
+            c = clocks[-1].clock
+            return c.sec * 1_000_000_000 + c.nanosec
+
+        def script():
+            try:
+                spin_until(cex, lambda: len(clocks) > 20)
+                results['step_refused'] = call(client.step, Trigger.Request()).success
+                results['paused'] = call(client.pause, SetBool.Request(data=True)).success
+                time.sleep(0.1)
+                t1 = drained_clock()
+                time.sleep(0.3)
+                t2 = drained_clock()
+                results['still'] = t2 - t1
+                results['stepped'] = call(client.step, Trigger.Request()).success
+                results['step_size'] = drained_clock() - t2
+                results['resumed'] = call(client.pause, SetBool.Request(data=False)).success
+                time.sleep(0.3)
+                results['advanced'] = drained_clock() - t2
+                n = len(clocks)
+                results['reset'] = call(client.reset, Trigger.Request()).success
+
+                def restarted():
+                    return [c.clock.sec * 1_000_000_000 + c.clock.nanosec for c in clocks[n:]
+                            if c.clock.sec * 1_000_000_000 + c.clock.nanosec < t2]
+                spin_until(cex, restarted, timeout=5.0)
+                results['after_reset'] = min(restarted())
+            finally:
+                sim.done = True
+
+        worker = threading.Thread(target=script)
+        worker.start()
+        ex = executor_for(sim_ctx, sim)
+        sim.run(ex)
+        worker.join(timeout=30)
+        assert results['step_refused'] is False   # step only while paused
+        assert results['paused']
+        assert results['still'] == 0              # no time passes while paused
+        assert results['stepped'] and results['step_size'] == 10_000_000  # one 1/rate step
+        assert results['resumed'] and results['advanced'] > 100_000_000
+        # Time restarts at 0 (stamped SIM_EPOCH_NS) and runs on from there.
+        assert results['reset'] and results['after_reset'] < SIM_EPOCH_NS + 300_000_000
+        sim.destroy_node()
+        client.destroy_node()
+
+
+def test_bad_startup_parameter_exits_2_with_the_reason():
+    proc = start('zipline_sim', '--ros-args', '--params-file', CONFIG,
+                 '-p', 'initial.position:=900.0')
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 2
+    assert 'initial.position' in out + err and 'Traceback' not in out + err
+    proc = start('zipline_sim', '--ros-args', '-p', 'body.mass:=80')  # int for a double
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 2 and 'body.mass' in out + err
+    assert 'Traceback' not in out + err
