@@ -88,7 +88,6 @@ class ZiplineSim(Node):
         self.add_on_set_parameters_callback(self.validate_parameters_callback)
         self.add_post_set_parameters_callback(self.apply_parameters_callback)
         self.create_timer(DIAGNOSTICS_PERIOD, self.diagnostics_callback)
-        self._publish_state()
         self.get_logger().info(
             f'zipline_sim: {self._mode} at {self._rate:g} Hz'
             + (f' x{self._scale:g}' if self._mode == 'accelerated' else '')
@@ -161,6 +160,7 @@ class ZiplineSim(Node):
         self._k = 0
         self._command, self._command_t, self._failed = 0.0, 0.0, False
         self.done = False
+        self._command_fresh = False
         self._publish_state()
         response.success = True
         response.message = f'reset: t = 0, initial tension {self._sim.initial_tension:.1f} N'
@@ -189,6 +189,8 @@ class ZiplineSim(Node):
         next_serve = time.perf_counter()
         if self._mode == 'lockstep':
             self._wait_for_controller(executor)
+        self._command_fresh = False
+        self._publish_state()  # state 0: in lockstep, the first one the controller answers
         while not self.done and context.ok():
             if self._paused or self._failed:
                 executor.spin_once(timeout_sec=0.05)
@@ -241,8 +243,6 @@ class ZiplineSim(Node):
                     and any(p.get_subscription_count() > 0 for p in self._publishers[1:])):
                 break
             executor.spin_once(timeout_sec=0.01)
-        self._command_fresh = False
-        self._publish_state()  # the controller may have missed the one from __init__
 
     def _await_command(self, executor) -> bool:
         """Serve the executor until a command arrives or the lockstep timeout passes."""

@@ -103,8 +103,6 @@ def test_max_mode_publishes_the_headless_trajectory():
         poses = collect(listener, PoseStamped, '/trolley/pose')
         ex = executor_for(ctx, sim, listener)
         wait_matched(ex, sim._publishers[1])
-        poses.clear()  # keep only what the run publishes from here on
-        sim._publish_state()
         assert sim.run(ex) == 0
         spin_until(ex, lambda: len(poses) == 501)
         rows = []
