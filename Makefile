@@ -27,8 +27,9 @@ $(STAMP): $(PY) $(SOURCES)
 
 setup: $(STAMP)
 
+# The main job: the default ride, 60 s of simulated time at 20x real time, then a summary.
 run: setup
-	$(VENV)/bin/slide_sim simulate config/zipline.yaml
+	$(VENV)/bin/zipline_sim --ros-args --params-file config/zipline.yaml
 
 lint: setup
 	$(VENV)/bin/ruff check slide_sim test bench launch setup.py
@@ -38,6 +39,7 @@ test: setup lint
 
 bench: setup
 	$(PY) bench/physics.py
+	$(PY) bench/node.py all
 
 clean:
 	rm -rf $(VENV) build install log *.egg-info

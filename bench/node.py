@@ -1,0 +1,119 @@
+"""Benchmark the zipline_sim node: max-mode real-time factor, realtime lateness, lockstep RTF.
+
+* ``max``: the node in this process, 60 s at 100 Hz, every topic published; median of N runs,
+  without a subscriber and with a listener process subscribed to every state topic; then one
+  profiled run (cProfile) to show what bounds the figure.
+* ``realtime``: 60 s at 100 Hz; step lateness p50/p99 and the drift of simulated against wall
+  time at the end.
+* ``lockstep``: 60 s at 100 Hz against ``test/scripted_controller.py`` in another process.
+
+Run: ``.venv/bin/python bench/node.py max|realtime|lockstep|all`` with AMENT_PREFIX_PATH set
+(``make bench`` does).
+"""
+
+import argparse
+import cProfile
+import os
+import platform
+import pstats
+import statistics
+import subprocess
+import sys
+import time
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+
+from slide_sim.zipline_sim import ZiplineSim
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(HERE)
+CONFIG = os.path.join(REPO, 'config', 'zipline.yaml')
+LISTENER = os.path.join(HERE, 'listener.py')
+CONTROLLER = os.path.join(REPO, 'test', 'scripted_controller.py')
+
+
+def run_node(mode, duration=60.0, extra=None, profile=False):
+    """Run the node in this process; return (wall seconds of the loop, node summary)."""
+    ctx = Context()
+    rclpy.init(context=ctx, args=['bench', '--ros-args', '--params-file', CONFIG])
+    try:
+        values = {'sim.time_mode': mode, 'sim.duration': duration, **(extra or {})}
+        node = ZiplineSim(context=ctx, parameter_overrides=[
+            Parameter(k, value=v) for k, v in values.items()])
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        profiler = cProfile.Profile() if profile else None
+        start = time.perf_counter()
+        if profiler:
+            profiler.enable()
+        node.run(ex)
+        if profiler:
+            profiler.disable()
+        wall = time.perf_counter() - start
+        summary = node.summary()
+        node.destroy_node()
+        return wall, summary, profiler
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+def bench_max(repeat):
+    walls = [run_node('max')[0] for _ in range(repeat)]
+    listener = subprocess.Popen([sys.executable, LISTENER], stdout=subprocess.PIPE, text=True)
+    time.sleep(2.0)  # let it start and discover
+    try:
+        walls_sub = [run_node('max')[0] for _ in range(repeat)]
+    finally:
+        listener.terminate()
+        received = listener.communicate(timeout=30)[0].strip()
+    rtf = 60.0 / statistics.median(walls)
+    rtf_sub = 60.0 / statistics.median(walls_sub)
+    print(f'max, 100 Hz, 60 s, no subscriber:        median wall {statistics.median(walls):.3f}'
+          f' s -> real-time factor {rtf:.0f}  (runs: {", ".join(f"{w:.3f}" for w in walls)})')
+    print(f'max, 100 Hz, 60 s, listener on all state: median wall '
+          f'{statistics.median(walls_sub):.3f} s -> real-time factor {rtf_sub:.0f}  '
+          f'(listener: {received})')
+    _, _, profiler = run_node('max', profile=True)
+    stats = pstats.Stats(profiler)
+    print('profile of one max run (tottime, top 12):')
+    stats.sort_stats('tottime').print_stats(12)
+
+
+def bench_realtime():
+    wall, s, _ = run_node('realtime')
+    print(f'realtime, 100 Hz, 60 s: wall {wall:.4f} s, drift {(wall - 60.0) / 60.0 * 100:+.4f} %'
+          f', step lateness p50 {s["step_lateness_p50_s"] * 1e3:.3f} ms, p99 '
+          f'{s["step_lateness_p99_s"] * 1e3:.3f} ms')
+
+
+def bench_lockstep():
+    controller = subprocess.Popen([sys.executable, CONTROLLER, '6001'],
+                                  stdout=subprocess.DEVNULL)
+    try:
+        wall, s, _ = run_node('lockstep', extra={'sim.lockstep_timeout': 10.0})
+    finally:
+        controller.wait(timeout=60)
+    print(f'lockstep, 100 Hz, 60 s, controller in another process: wall {wall:.3f} s -> '
+          f'real-time factor {60.0 / wall:.1f}, lockstep timeouts {s["lockstep_timeouts"]}')
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('what', choices=('max', 'realtime', 'lockstep', 'all'))
+    parser.add_argument('--repeat', type=int, default=5)
+    args = parser.parse_args()
+    print(f'machine: {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}, '
+          f'Python {platform.python_version()}')
+    if args.what in ('max', 'all'):
+        bench_max(args.repeat)
+    if args.what in ('lockstep', 'all'):
+        bench_lockstep()
+    if args.what in ('realtime', 'all'):
+        bench_realtime()
+
+
+if __name__ == '__main__':
+    main()
