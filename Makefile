@@ -32,7 +32,7 @@ run: setup
 	$(VENV)/bin/zipline_sim --ros-args --params-file config/zipline.yaml
 
 lint: setup
-	$(VENV)/bin/ruff check slide_sim test bench launch setup.py
+	$(VENV)/bin/ruff check .
 
 test: setup lint
 	$(VENV)/bin/pytest -q
