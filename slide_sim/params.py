@@ -177,6 +177,22 @@ SPECS: tuple[Spec, ...] = (
          'what a stale brake command becomes: hold the last, release (0 N) or full force',
          choices=('hold', 'release', 'full'), live=True, group='node'),
     Spec('frame_id', 'world', '', 'frame of every published pose (REP 103, z up)', group='node'),
+    # Recording (each run, from start or ~/reset, to its own MCAP file).
+    Spec('record.enabled', True, '', 'record the run to MCAP', group='node'),
+    Spec('record.path', '', '',
+         'MCAP file to write; empty = $ROS_HOME/slide_sim/runs/zipline_sim_<UTC time>.mcap',
+         group='node'),
+    Spec('record.compression', 'zstd', '', 'chunk compression',
+         choices=('zstd', 'lz4', 'none'), group='node'),
+    Spec('record.topics', '', '',
+         'topics to record, separated by spaces or commas, as published (empty = all)',
+         group='node'),
+    Spec('record.clock', True, '', 'also record /clock', group='node'),
+    Spec('record.flush_interval', 1.0, 's',
+         'simulated seconds between chunk flushes (a chunk is also flushed every wall second)',
+         0.0, 3600.0, low_open=True, group='node'),
+    Spec('record.overwrite', False, '', 'allow record.path to replace an existing file',
+         group='node'),
 )
 
 SPEC_BY_NAME: dict[str, Spec] = {s.name: s for s in SPECS}

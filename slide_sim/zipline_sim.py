@@ -17,12 +17,13 @@ and while it waits for the command in ``lockstep``.  So callbacks never race the
 """
 
 from collections import deque
-import math
+import os
 import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
+from rcl_interfaces.msg import ParameterEvent
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -31,9 +32,12 @@ from std_srvs.srv import SetBool, Trigger
 
 from slide_sim import messages as topics
 from slide_sim import qos, ros_params
+from slide_sim.brake_input import BrakeInput
 from slide_sim.initial_conditions import InitialConditionError
 from slide_sim.messages import CableMarkers, StateMessages
 from slide_sim.params import NODE_NAME, SPEC_BY_NAME, SPECS, ParameterError, Params
+from slide_sim.recorder import RecordingError
+from slide_sim.run_recording import RunRecording
 from slide_sim.simulator import IntegrationError, Simulator
 
 SERVE_PERIOD = 0.005     # s of wall time between executor services in max mode
@@ -57,11 +61,11 @@ class ZiplineSim(Node):
         self._paused = False
         self._failed = False
         self._k = 0
-        self._command = 0.0                    # last valid command, N (before clamping)
-        self._command_t = 0.0                  # simulated time it arrived
+        self._brake = BrakeInput()
         self._command_fresh = False            # lockstep: a command arrived since the publish
         self._lockstep_timeouts = 0
-        self._rejected_commands = 0
+        self._recording = None
+        self._run_index = 0
         self._lateness = deque(maxlen=100_000)  # realtime/accelerated step lateness, s
         self._reanchor = True
         self._wall_start = time.perf_counter()
@@ -71,12 +75,10 @@ class ZiplineSim(Node):
 
         state, command = qos.state_qos(), qos.command_qos()
         self._state = StateMessages(self._params['frame_id'])
-        self._publishers = [self.create_publisher(kind, name, qos.clock_qos() if
+        self._state_pubs = [self.create_publisher(kind, name, qos.clock_qos() if
                                                   name == topics.CLOCK else state)
                             for name, kind in topics.STATE_TOPICS]
-        # (publisher, preallocated message) pairs, refilled in place every step.
-        self._outputs = [(pub, msg) for pub, (_, msg) in
-                         zip(self._publishers, self._state.items, strict=True)]
+        self._state_msgs = [msg for _, msg in self._state.items]
         self._markers = CableMarkers(self._params['frame_id'], self._sim.packed)
         self._marker_pub = self.create_publisher(type(self._markers.array), topics.MARKERS,
                                                  qos.latched_qos())
@@ -88,6 +90,7 @@ class ZiplineSim(Node):
         self.add_on_set_parameters_callback(self.validate_parameters_callback)
         self.add_post_set_parameters_callback(self.apply_parameters_callback)
         self.create_timer(DIAGNOSTICS_PERIOD, self.diagnostics_callback)
+        self._start_recording()
         self.get_logger().info(
             f'zipline_sim: {self._mode} at {self._rate:g} Hz'
             + (f' x{self._scale:g}' if self._mode == 'accelerated' else '')
@@ -117,6 +120,12 @@ class ZiplineSim(Node):
         self._params = self._params.replace({n: candidate[n] for n in LIVE_NAMES})
         self._sim.update(candidate)
         self._apply_run_settings()
+        if self._recording is not None:
+            event = ParameterEvent(node=self.get_fully_qualified_name(),
+                                   changed_parameters=[c.to_parameter_msg() for c in changes])
+            ns = topics.stamp_ns(self._sim.t)
+            event.stamp.sec, event.stamp.nanosec = divmod(ns, 1_000_000_000)
+            self._recording.write(self._recording.parameters_channel, ns, event)
         deferred = [c.name for c in changes if c.name in SPEC_BY_NAME and c.name not in LIVE_NAMES]
         if deferred:
             self.get_logger().info(f'{", ".join(deferred)}: will apply on ~/reset')
@@ -125,26 +134,20 @@ class ZiplineSim(Node):
     def brake_callback(self, msg: Float64) -> None:
         """Take a brake force (N); refuse NaN, infinities and negatives."""
         value = msg.data
-        if not math.isfinite(value) or value < 0.0:
-            self._rejected_commands += 1
+        if self._recording is not None:
+            # Stamped with the start of the step it applies to: the current state's time.
+            self._recording.write(self._recording.command_channel,
+                                  topics.stamp_ns(self._sim.t), msg)
+        if not self._brake.offer(value, self._sim.t):
             self.get_logger().warning(
                 f'brake/command {value!r} N refused: allowed is a finite force >= 0 N '
                 f'(above brake.max_force = {self._params["brake.max_force"]:g} N it is clamped)',
                 throttle_duration_sec=1.0)
             return
-        self._command = value
-        self._command_t = self._sim.t
         self._command_fresh = True
 
     def _effective_command(self) -> float:
-        timeout = self._params['brake.command_timeout']
-        if timeout > 0.0 and self._sim.t - self._command_t > timeout:
-            policy = self._params['brake.on_timeout']
-            if policy == 'release':
-                return 0.0
-            if policy == 'full':
-                return self._params['brake.max_force']
-        return self._command
+        return self._brake.effective(self._sim.t, self._params)
 
     def reset_callback(self, request, response):
         """Re-solve the initial state with the current parameters and restart time."""
@@ -158,9 +161,12 @@ class ZiplineSim(Node):
         self._apply_run_settings()
         self._markers = CableMarkers(self._params['frame_id'], self._sim.packed)
         self._k = 0
-        self._command, self._command_t, self._failed = 0.0, 0.0, False
+        self._brake = BrakeInput()
+        self._failed = False
         self.done = False
         self._command_fresh = False
+        self._close_recording()
+        self._start_recording()
         self._publish_state()
         response.success = True
         response.message = f'reset: t = 0, initial tension {self._sim.initial_tension:.1f} N'
@@ -240,7 +246,7 @@ class ZiplineSim(Node):
         deadline = time.perf_counter() + self._params['sim.lockstep_timeout']
         while time.perf_counter() < deadline and self.context.ok():
             if (self.count_publishers(topics.BRAKE_COMMAND) > 0
-                    and any(p.get_subscription_count() > 0 for p in self._publishers[1:])):
+                    and any(p.get_subscription_count() > 0 for p in self._state_pubs[1:])):
                 break
             executor.spin_once(timeout_sec=0.01)
 
@@ -288,11 +294,49 @@ class ZiplineSim(Node):
             self.get_logger().error('paused after the failure; call ~/reset to recover')
 
     def _publish_state(self) -> None:
-        self._state.fill(self._sim)
-        for pub, msg in self._outputs:
-            pub.publish(msg)
+        ns = self._state.fill(self._sim)
+        rec = self._recording
+        if rec is None:
+            for pub, msg in zip(self._state_pubs, self._state_msgs, strict=True):
+                pub.publish(msg)
+        else:
+            # Serialise once: the same bytes go to DDS and to the file.
+            for pub, data in zip(self._state_pubs,
+                                 rec.state(ns, self._sim.t, self._state_msgs), strict=True):
+                pub.publish(data)
         if self._k % self._marker_every == 0:
-            self._marker_pub.publish(self._markers.fill(self._state))
+            markers = self._markers.fill(self._state)
+            self._marker_pub.publish(markers if rec is None else
+                                     rec.write(rec.markers_channel, ns, markers))
+
+    # --- recording ----------------------------------------------------------------------
+    def _start_recording(self) -> None:
+        if not self._params['record.enabled']:
+            return
+        self._run_index += 1
+        path = self._params['record.path']
+        if path and self._run_index > 1:
+            stem, ext = os.path.splitext(path)
+            path = f'{stem}-run{self._run_index}{ext or ".mcap"}'
+        try:
+            self._recording = RunRecording(self._params, self._mode, 'zipline_sim', path or None,
+                                           on_error=self._recording_failed)
+        except RecordingError as exc:
+            raise ParameterError('record.path', path, str(exc)) from None
+        self.get_logger().info(f'recording to {self._recording.path}')
+
+    def _recording_failed(self, reason: str) -> None:
+        self.get_logger().error(reason)
+        self._publish_diagnostics(DiagnosticStatus.ERROR, 'recording failed: ' + reason)
+
+    def _close_recording(self) -> None:
+        rec, self._recording = self._recording, None
+        if rec is None:
+            return
+        if rec.close():
+            self.get_logger().info(f'recorded {rec.recorder.messages} messages to {rec.path}')
+        else:
+            self.get_logger().error(f'recording incomplete: {rec.error}')
 
     # --- reporting ----------------------------------------------------------------------
     def diagnostics_callback(self) -> None:
@@ -323,7 +367,9 @@ class ZiplineSim(Node):
             'tension_n': f'{self._sim.tension:.1f}',
             'brake_force_n': f'{self._sim.brake_force:.1f}',
             'lockstep_timeouts': str(self._lockstep_timeouts),
-            'rejected_commands': str(self._rejected_commands),
+            'rejected_commands': str(self._brake.rejected),
+            'recording': (self._recording.error or self._recording.path)
+            if self._recording is not None else 'off',
             'step_lateness_p50_ms': f'{late[0] * 1e3:.3f}',
             'step_lateness_p99_ms': f'{late[1] * 1e3:.3f}',
         }
@@ -332,7 +378,12 @@ class ZiplineSim(Node):
                                   values=[KeyValue(key=k, value=v) for k, v in values.items()])
         array = DiagnosticArray(status=[status])
         array.header.stamp = self._state.trolley_pose.header.stamp
-        self._diag_pub.publish(array)
+        rec = self._recording
+        if rec is not None and rec.error is None:
+            ns = topics.stamp_ns(self._sim.t)
+            self._diag_pub.publish(rec.write(rec.diagnostics_channel, ns, array))
+        else:
+            self._diag_pub.publish(array)
 
     def lateness_percentiles(self) -> tuple[float, float]:
         """Median and 99th percentile of step lateness in realtime/accelerated mode, s."""
@@ -348,6 +399,10 @@ class ZiplineSim(Node):
         s['lockstep_timeouts'] = self._lockstep_timeouts
         s['step_lateness_p50_s'], s['step_lateness_p99_s'] = self.lateness_percentiles()
         return s
+
+    def close(self) -> None:
+        """Finish the recording (summary and indexes); safe to call twice."""
+        self._close_recording()
 
     def log_summary(self) -> None:
         s = self.summary()
@@ -378,6 +433,7 @@ def main(args=None) -> int:
     finally:
         if node is not None:
             node.log_summary()
+            node.close()
             node.destroy_node()
         rclpy.try_shutdown()
     return code

@@ -1,6 +1,7 @@
 """Shared helpers for the slide_sim tests."""
 
 import os
+import tempfile
 
 import pytest
 
@@ -25,3 +26,5 @@ def repo() -> str:
 # Keep this test session's DDS traffic to itself: its own domain, discovery on loopback.
 os.environ.setdefault('ROS_DOMAIN_ID', str(10 + os.getpid() % 80))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+# Recordings with an automatic name land under $ROS_HOME: keep them out of the user's ~/.ros.
+os.environ['ROS_HOME'] = tempfile.mkdtemp(prefix='slide_sim_test_ros_home_')

@@ -102,7 +102,7 @@ def test_max_mode_publishes_the_headless_trajectory():
         listener = client_node(ctx)
         poses = collect(listener, PoseStamped, '/trolley/pose')
         ex = executor_for(ctx, sim, listener)
-        wait_matched(ex, sim._publishers[1])
+        wait_matched(ex, sim._state_pubs[1])
         assert sim.run(ex) == 0
         spin_until(ex, lambda: len(poses) == 501)
         rows = []
@@ -161,7 +161,7 @@ def test_brake_command_is_clamped_lagged_and_invalid_values_are_refused():
             command = min(script(k)[-1], max_force)
             expected.append(command + (expected[-1] - command) * math.exp(-dt / tau))
         assert np.allclose(applied, expected, rtol=1e-12, atol=1e-9)
-        assert sim._rejected_commands == 30
+        assert sim._brake.rejected == 30
         assert brake.step >= 60
         # And it slows the trolley (a sliding mass here): compare with 0.6 s unbraked.
         free = run(scenario('zipline', body__pendulum_length=0.0), 0.6, 100.0)
@@ -220,7 +220,7 @@ def test_realtime_tracks_wall_time_and_clock_drives_use_sim_time_nodes():
         seen = []
         follower.create_timer(0.5, lambda: seen.append(follower.get_clock().now().nanoseconds))
         ex = executor_for(ctx, sim, follower)
-        wait_matched(ex, sim._publishers[0])
+        wait_matched(ex, sim._state_pubs[0])
         start_wall = time.perf_counter()
         assert sim.run(ex) == 0
         wall = time.perf_counter() - start_wall

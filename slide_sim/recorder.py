@@ -1,0 +1,225 @@
+"""Record a run to an MCAP file laid out as rosbag2's MCAP storage writes it.
+
+* Header profile ``ros2``; schemas ``pkg/msg/Type`` with encoding ``ros2msg`` and the full
+  definition text (:mod:`slide_sim.message_definitions`); messages ``cdr``, the bytes of
+  ``rclpy.serialization.serialize_message``; log and publish time = simulated time in ns.
+* Channel metadata ``offered_qos_profiles`` in rosbag2's YAML (every field).  The enums are
+  written as integers, the format rosbag2 reads when the file's ``rosbag2`` metadata record
+  carries no ``serialized_metadata`` (it then assumes bag version 8); that record holds
+  ``ROS_DISTRO: jazzy``.
+* Chunked (zstd, lz4 or none); a chunk is closed and flushed to the file at least every
+  ``flush_wall`` seconds of wall time and every ``flush_interval`` of simulated time, so a
+  killed process leaves a file readable up to its last flushed chunk.  ``close`` writes the
+  summary and the indexes.
+* A failed write (disk full, file size limit) ends the recording: the file is cut back to
+  the end of the last complete flush, so what was written stays readable, and the error is
+  kept in ``error`` for the caller to report.  The simulation is not disturbed.
+* An existing file is never overwritten unless ``overwrite`` is set.
+"""
+
+import datetime
+import os
+import signal
+import time
+from typing import Callable
+
+from mcap.writer import CompressionType, Writer
+
+from slide_sim.message_definitions import full_definition, type_name
+
+COMPRESSION = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
+               'none': CompressionType.NONE}
+# What Fast DDS reports for "unspecified" durations and liveliness in Jazzy, as rosbag2 records.
+_INFINITE = (9223372036, 854775807)
+
+
+def _duration_yaml(duration) -> tuple[int, int]:
+    ns = duration.nanoseconds
+    return _INFINITE if ns == 0 else divmod(ns, 1_000_000_000)
+
+
+def qos_yaml(profile) -> str:
+    """One-entry ``offered_qos_profiles`` YAML for an rclpy QoSProfile, every field present."""
+    deadline = _duration_yaml(profile.deadline)
+    lifespan = _duration_yaml(profile.lifespan)
+    lease = _duration_yaml(profile.liveliness_lease_duration)
+    liveliness = profile.liveliness.value or 1  # SYSTEM_DEFAULT is AUTOMATIC in Fast DDS
+    return (f'- history: {profile.history.value}\n'
+            f'  depth: {profile.depth}\n'
+            f'  reliability: {profile.reliability.value}\n'
+            f'  durability: {profile.durability.value}\n'
+            f'  deadline:\n    sec: {deadline[0]}\n    nsec: {deadline[1]}\n'
+            f'  lifespan:\n    sec: {lifespan[0]}\n    nsec: {lifespan[1]}\n'
+            f'  liveliness: {liveliness}\n'
+            f'  liveliness_lease_duration:\n    sec: {lease[0]}\n    nsec: {lease[1]}\n'
+            f'  avoid_ros_namespace_conventions: '
+            f'{"true" if profile.avoid_ros_namespace_conventions else "false"}\n')
+
+
+def default_path(stem: str = 'zipline_sim') -> str:
+    """``$ROS_HOME/slide_sim/runs/<stem>_<UTC time>.mcap``; ROS_HOME defaults to ~/.ros."""
+    home = os.environ.get('ROS_HOME') or os.path.join(os.path.expanduser('~'), '.ros')
+    stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%d-%H%M%S-%f')
+    return os.path.join(home, 'slide_sim', 'runs', f'{stem}_{stamp}.mcap')
+
+
+class _UnbufferedFile:
+    """A write-only file without a user-space buffer, so a failed write leaves nothing pending.
+
+    The MCAP writer builds each record in memory and hands it over whole; on a failure the
+    file can then be cut back to a record boundary without stale bytes following later.
+    """
+
+    def __init__(self, path: str, overwrite: bool):
+        flags = os.O_WRONLY | os.O_CREAT | (os.O_TRUNC if overwrite else os.O_EXCL)
+        self.fd = os.open(path, flags, 0o644)
+        self.position = 0
+
+    def write(self, data) -> int:
+        view = memoryview(data)
+        while view:
+            written = os.write(self.fd, view)
+            self.position += written
+            view = view[written:]
+        return len(data)
+
+    def tell(self) -> int:
+        return self.position
+
+    def flush(self) -> None:
+        pass
+
+    def truncate(self, size: int) -> None:
+        os.ftruncate(self.fd, size)
+        os.lseek(self.fd, size, os.SEEK_SET)
+        self.position = size
+
+    def close(self) -> None:
+        if self.fd >= 0:
+            fd, self.fd = self.fd, -1
+            os.close(fd)
+
+
+class RecordingError(RuntimeError):
+    """The recording could not be started (bad path, existing file, unknown compression)."""
+
+
+class Recorder:
+    """An MCAP file being written; see the module docstring for the layout and guarantees."""
+
+    def __init__(self, path: str, compression: str = 'zstd', overwrite: bool = False,
+                 flush_interval: float = 1.0, flush_wall: float = 1.0,
+                 library: str = 'slide_sim',
+                 on_error: Callable[[str], None] | None = None):
+        if compression not in COMPRESSION:
+            raise RecordingError(f'record.compression = {compression!r} is not allowed: one of '
+                                 + ', '.join(repr(c) for c in COMPRESSION))
+        self.path = os.path.abspath(os.path.expanduser(path))
+        self.error: str | None = None
+        self.messages = 0
+        self._on_error = on_error
+        self._flush_interval = flush_interval
+        self._flush_wall = flush_wall
+        try:
+            os.makedirs(os.path.dirname(self.path), exist_ok=True)
+            self._file = _UnbufferedFile(self.path, overwrite)
+        except FileExistsError:
+            raise RecordingError(f'record.path {self.path} exists; refusing to overwrite it '
+                                 '(set record.overwrite:=true, or choose another path)') from None
+        except OSError as exc:
+            raise RecordingError(f'cannot create record.path {self.path}: {exc}') from None
+        try:
+            # With RLIMIT_FSIZE the kernel would kill us with SIGXFSZ; let write() fail instead.
+            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        except (ValueError, AttributeError):  # not the main thread, or no SIGXFSZ here
+            pass
+        self._writer = Writer(self._file, chunk_size=64 * 1024 * 1024,
+                              compression=COMPRESSION[compression])
+        self._schemas: dict[str, int] = {}
+        self._good_size = 0
+        self._last_flush_sim = None
+        self._last_flush_wall = time.monotonic()
+        self._closed = False
+        self._guard(lambda: self._writer.start(profile='ros2', library=library))
+        self._guard(lambda: self._writer.add_metadata('rosbag2', {'ROS_DISTRO': 'jazzy'}))
+
+    # --- set-up ---------------------------------------------------------------------
+    def add_channel(self, topic: str, msg_class, qos_profile) -> int:
+        """Register ``topic`` with its type and offered QoS; return the channel id."""
+        name = type_name(msg_class)
+        if name not in self._schemas:
+            text = full_definition(name).encode('utf-8')
+            self._schemas[name] = self._writer.register_schema(name, 'ros2msg', text)
+        metadata = {'offered_qos_profiles': qos_yaml(qos_profile)} if qos_profile else {}
+        return self._writer.register_channel(topic, 'cdr', self._schemas[name], metadata)
+
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        self._guard(lambda: self._writer.add_metadata(name, data))
+
+    # --- writing --------------------------------------------------------------------
+    def write(self, channel: int, log_time_ns: int, data: bytes) -> None:
+        """Add one message (dropped silently once the recording has failed)."""
+        if self.error is not None:
+            return
+        try:
+            self._writer.add_message(channel, log_time_ns, data, log_time_ns)
+        except (OSError, ValueError) as exc:
+            self._fail(exc)
+            return
+        self.messages += 1
+
+    def tick(self, sim_time: float) -> None:
+        """Flush a chunk if flush_interval of simulated or flush_wall of wall time passed."""
+        if self._last_flush_sim is None:
+            self._last_flush_sim = sim_time
+        now = time.monotonic()
+        if (sim_time - self._last_flush_sim >= self._flush_interval
+                or now - self._last_flush_wall >= self._flush_wall):
+            self.flush()
+            self._last_flush_sim = sim_time
+
+    def flush(self) -> None:
+        """Close the chunk in progress and push everything to the file."""
+        self._last_flush_wall = time.monotonic()
+        self._guard(self._writer.flush)
+
+    def close(self) -> bool:
+        """Write the summary and indexes and close the file; False if the recording failed."""
+        if self._closed:
+            return self.error is None
+        self._closed = True
+        if self.error is None:
+            self._guard(self._writer.finish)
+        try:
+            self._file.close()
+        except OSError as exc:
+            if self.error is None:
+                self._fail(exc)
+        return self.error is None
+
+    # --- failure --------------------------------------------------------------------
+    def _guard(self, action) -> None:
+        if self.error is not None:
+            return
+        try:
+            action()
+            self._good_size = self._file.tell()
+        except (OSError, ValueError) as exc:
+            self._fail(exc)
+
+    def _fail(self, exc: Exception) -> None:
+        self.error = (f'recording to {self.path} failed: {exc}; the file is cut back to its '
+                      f'last complete chunk ({self._good_size} bytes) and recording stopped, '
+                      'the simulation goes on')
+        try:
+            # Drop a half-written record, so the file ends on a record boundary.
+            self._file.truncate(self._good_size)
+        except OSError:
+            pass
+        try:
+            self._file.close()
+        except OSError:
+            pass
+        self._closed = True
+        if self._on_error is not None:
+            self._on_error(self.error)
