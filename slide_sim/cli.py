@@ -10,8 +10,10 @@ import sys
 import time
 
 from slide_sim import scenarios
+from slide_sim.bag import BagError
 from slide_sim.initial_conditions import InitialConditionError
 from slide_sim.params import ParameterError, params_from_sources
+from slide_sim.recorder import RecordingError
 from slide_sim.simulator import IntegrationError, run
 
 EXIT_BAD_INPUT = 2
@@ -46,24 +48,63 @@ def format_summary(summary: dict) -> str:
 
 
 def _simulate(args) -> int:
-    path = scenarios.resolve(args.config)
-    params = params_from_sources([path], args.set or [])
-    duration = args.duration if args.duration is not None else params['sim.duration']
-    if not (duration > 0.0 and math.isfinite(duration)):
-        raise ParameterError('--duration', duration,
-                             'a finite time > 0 s (sim.duration = 0 means "until shutdown", '
-                             'which only the node supports)')
-    stop = args.stop_on_arrival or params['sim.stop_on_arrival']
     start = time.perf_counter()
-    sim = run(params, duration, params['sim.rate'], stop_on_arrival=stop)
+    extra = {}
+    if args.from_recording:
+        from slide_sim.headless import reproduce
+        if args.config or args.set or args.duration is not None or args.stop_on_arrival:
+            raise ParameterError('--from-recording', args.from_recording,
+                                 'alone (with --out and --json): the recording holds the '
+                                 'parameters, the duration and the commands')
+        result = reproduce(args.from_recording, args.out)
+        path = args.from_recording
+        sim = result.sim
+        extra = {'reproduced_steps': result.steps, 'compared_states': result.compared,
+                 'identical_states': result.identical,
+                 'matches_recording': result.compared > 0
+                 and result.identical == result.compared}
+        if result.problem:
+            print(f'slide_sim: warning: {args.from_recording}: {result.problem}',
+                  file=sys.stderr)
+    else:
+        if not args.config:
+            raise ParameterError('CONFIG', None, 'a params file or a shipped scenario name '
+                                 '(or --from-recording RUN.mcap)')
+        path = scenarios.resolve(args.config)
+        params = params_from_sources([path], args.set or [])
+        duration = args.duration if args.duration is not None else params['sim.duration']
+        if not (duration > 0.0 and math.isfinite(duration)):
+            raise ParameterError('--duration', duration,
+                                 'a finite time > 0 s (sim.duration = 0 means "until '
+                                 'shutdown", which only the node supports)')
+        stop = args.stop_on_arrival or params['sim.stop_on_arrival']
+        if args.out:
+            from slide_sim.headless import record_run
+            result = record_run(params, duration, args.out, stop_on_arrival=stop)
+            sim = result.sim
+        else:
+            result = None
+            sim = run(params, duration, params['sim.rate'], stop_on_arrival=stop)
+    if args.out:
+        if result.recording_error:
+            print(f'slide_sim: error: {result.recording_error}', file=sys.stderr)
+            return EXIT_FAILED
+        extra['out'] = result.path
     summary = sim.summary()
     summary['wall_time_s'] = time.perf_counter() - start
     summary['config'] = path
+    summary.update(extra)
     if args.json:
         print(json.dumps(summary))
     else:
         print(f'slide_sim simulate {path}')
         print(format_summary(summary))
+        if 'reproduced_steps' in extra:
+            print(f'  reproduced {extra["reproduced_steps"]} steps; '
+                  f'{extra["identical_states"]} of {extra["compared_states"]} recorded trolley '
+                  'poses identical to the bit')
+        if 'out' in extra:
+            print(f'  recorded to {extra["out"]}')
     return 0
 
 
@@ -79,7 +120,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog='slide_sim', description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest='command', required=True)
     sim = sub.add_parser('simulate', help='run a scenario headless, as fast as possible')
-    sim.add_argument('config', help='a ROS 2 params file, or a shipped scenario name')
+    sim.add_argument('config', nargs='?',
+                     help='a ROS 2 params file, or a shipped scenario name')
     sim.add_argument('--set', action='append', metavar='NAME=VALUE',
                      help='override a parameter, e.g. --set body.mass=80 (repeatable)')
     sim.add_argument('--duration', type=float, help='simulated seconds (default: sim.duration)')
@@ -87,6 +129,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help='end the run when the trolley reaches the lower support')
     sim.add_argument('--json', action='store_true',
                      help='print the summary as one JSON object on the last line')
+    sim.add_argument('--out', metavar='RUN.mcap',
+                     help='record every step to this MCAP file, as the node records')
+    sim.add_argument('--from-recording', metavar='RUN.mcap',
+                     help='re-run a recorded run from its file: its parameters, commands and '
+                          'parameter changes; reports whether every state matches')
     sim.set_defaults(handler=_simulate)
     scn = sub.add_parser('scenarios', help='list the shipped scenario configs')
     scn.add_argument('--paths', action='store_true', help='also print each file path')
@@ -98,7 +145,8 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)
-    except (ParameterError, InitialConditionError, FileNotFoundError) as exc:
+    except (ParameterError, InitialConditionError, FileNotFoundError, RecordingError,
+            BagError) as exc:
         print(f'slide_sim: error: {exc}', file=sys.stderr)
         return EXIT_BAD_INPUT
     except IntegrationError as exc:
