@@ -6,6 +6,8 @@
 * ``realtime``: 60 s at 100 Hz; step lateness p50/p99 and the drift of simulated against wall
   time at the end.
 * ``lockstep``: 60 s at 100 Hz against ``test/scripted_controller.py`` in another process.
+* ``record``: ``max`` with and without MCAP recording, alternated run by run in this process;
+  the real-time factor of each and their ratio.
 
 Run: ``.venv/bin/python bench/node.py max|realtime|lockstep|all`` with AMENT_PREFIX_PATH set
 (``make bench`` does).
@@ -40,7 +42,8 @@ def run_node(mode, duration=60.0, extra=None, profile=False):
     ctx = Context()
     rclpy.init(context=ctx, args=['bench', '--ros-args', '--params-file', CONFIG])
     try:
-        values = {'sim.time_mode': mode, 'sim.duration': duration, **(extra or {})}
+        values = {'sim.time_mode': mode, 'sim.duration': duration, 'record.enabled': False,
+                  **(extra or {})}
         node = ZiplineSim(context=ctx, parameter_overrides=[
             Parameter(k, value=v) for k, v in values.items()])
         ex = SingleThreadedExecutor(context=ctx)
@@ -54,10 +57,29 @@ def run_node(mode, duration=60.0, extra=None, profile=False):
             profiler.disable()
         wall = time.perf_counter() - start
         summary = node.summary()
+        node.close()
         node.destroy_node()
         return wall, summary, profiler
     finally:
         rclpy.try_shutdown(context=ctx)
+
+
+def bench_record(repeat):
+    import tempfile
+    off, on = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(repeat):
+            off.append(run_node('max')[0])
+            path = os.path.join(tmp, f'run{i}.mcap')
+            on.append(run_node('max', extra={'record.enabled': True, 'record.path': path})[0])
+            size = os.path.getsize(path)
+    m_off, m_on = statistics.median(off), statistics.median(on)
+    print(f'max, 100 Hz, 60 s, recording off: median wall {m_off:.3f} s -> real-time factor '
+          f'{60.0 / m_off:.0f}')
+    print(f'max, 100 Hz, 60 s, recording on (zstd, every topic): median wall {m_on:.3f} s -> '
+          f'real-time factor {60.0 / m_on:.0f}; file {size / 1e6:.2f} MB')
+    print(f'cost of recording: wall time x{m_on / m_off:.2f} (medians of {repeat} alternated '
+          'runs)')
 
 
 def bench_max(repeat):
@@ -102,13 +124,15 @@ def bench_lockstep():
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('what', choices=('max', 'realtime', 'lockstep', 'all'))
+    parser.add_argument('what', choices=('max', 'record', 'realtime', 'lockstep', 'all'))
     parser.add_argument('--repeat', type=int, default=5)
     args = parser.parse_args()
     print(f'machine: {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}, '
           f'Python {platform.python_version()}')
     if args.what in ('max', 'all'):
         bench_max(args.repeat)
+    if args.what in ('record', 'all'):
+        bench_record(args.repeat)
     if args.what in ('lockstep', 'all'):
         bench_lockstep()
     if args.what in ('realtime', 'all'):
