@@ -27,6 +27,7 @@ CLOCK = '/clock'
 TROLLEY_POSE = 'trolley/pose'
 TROLLEY_TWIST = 'trolley/twist'
 PAYLOAD_POSE = 'payload/pose'
+PAYLOAD_TWIST = 'payload/twist'
 CABLE_TENSION = 'cable/tension'
 PENDULUM_ANGLE = 'pendulum/angle'
 BRAKE_FORCE = 'brake/force'
@@ -36,8 +37,8 @@ DIAGNOSTICS = '/diagnostics'
 
 STATE_TOPICS = (
     (CLOCK, Clock), (TROLLEY_POSE, PoseStamped), (TROLLEY_TWIST, TwistStamped),
-    (PAYLOAD_POSE, PoseStamped), (CABLE_TENSION, Float64), (PENDULUM_ANGLE, Float64),
-    (BRAKE_FORCE, Float64),
+    (PAYLOAD_POSE, PoseStamped), (PAYLOAD_TWIST, TwistStamped), (CABLE_TENSION, Float64),
+    (PENDULUM_ANGLE, Float64), (BRAKE_FORCE, Float64),
 )
 
 
@@ -67,6 +68,7 @@ class StateMessages:
     * ``trolley/twist``: its velocity in ``frame_id`` (angular part zero).
     * ``payload/pose``: the body's centre of mass; orientation = the pendulum rotation (its
       -z axis points from the attachment to the centre of mass).
+    * ``payload/twist``: the centre of mass velocity; angular.y = -dtheta/dt.
     * ``cable/tension`` (N), ``pendulum/angle`` (rad), ``brake/force`` (N, as applied).
     """
 
@@ -75,15 +77,18 @@ class StateMessages:
         self.trolley_pose = PoseStamped()
         self.trolley_twist = TwistStamped()
         self.payload_pose = PoseStamped()
+        self.payload_twist = TwistStamped()
         self.tension = Float64()
         self.angle = Float64()
         self.brake = Float64()
         self._stamp = Time()
-        for msg in (self.trolley_pose, self.trolley_twist, self.payload_pose):
+        for msg in (self.trolley_pose, self.trolley_twist, self.payload_pose,
+                    self.payload_twist):
             msg.header.frame_id = frame_id
         self.items = (
             (CLOCK, self.clock), (TROLLEY_POSE, self.trolley_pose),
             (TROLLEY_TWIST, self.trolley_twist), (PAYLOAD_POSE, self.payload_pose),
+            (PAYLOAD_TWIST, self.payload_twist),
             (CABLE_TENSION, self.tension), (PENDULUM_ANGLE, self.angle),
             (BRAKE_FORCE, self.brake),
         )
@@ -125,6 +130,15 @@ class StateMessages:
         body.pose.position.x = a + lp * math.sin(th)
         body.pose.position.z = -(f + lp * math.cos(th))
         _set_pitch(body.pose.orientation, -th)
+
+        # Body centre of mass velocity, and the pendulum's rotation rate about +y (-omega):
+        # together with the poses this is the whole state, so a recording holds it exactly.
+        om = float(y[dyn.Y_W])
+        body_twist = self.payload_twist
+        body_twist.header.stamp = stamp
+        body_twist.twist.linear.x = u + lp * math.cos(th) * om
+        body_twist.twist.linear.z = -(v - lp * math.sin(th) * om)
+        body_twist.twist.angular.y = -om
 
         self.tension.data = sim.tension
         self.angle.data = th

@@ -25,7 +25,13 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
 from rcl_interfaces.msg import ParameterEvent
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import (
+    ConditionReachedException,
+    ExternalShutdownException,
+    ShutdownException,
+    SingleThreadedExecutor,
+    TimeoutException,
+)
 from rclpy.node import Node
 from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
@@ -41,6 +47,8 @@ from slide_sim.run_recording import RunRecording
 from slide_sim.simulator import IntegrationError, Simulator
 
 SERVE_PERIOD = 0.005     # s of wall time between executor services in max mode
+SERVE_BUDGET = 0.002     # s of wall time a service may spend on callbacks that are ready
+LOCKSTEP_POLL = 0.05     # s; the lockstep wait checks its timeout this often
 REANCHOR_LATE = 0.5      # s behind schedule after which realtime re-anchors instead of bursting
 DIAGNOSTICS_PERIOD = 1.0
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -199,13 +207,13 @@ class ZiplineSim(Node):
         self._publish_state()  # state 0: in lockstep, the first one the controller answers
         while not self.done and context.ok():
             if self._paused or self._failed:
-                executor.spin_once(timeout_sec=0.05)
+                self._serve(executor, 0.05)
                 continue
             mode = self._mode
             if mode == 'max':
                 now = time.perf_counter()
                 if now >= next_serve:
-                    executor.spin_once(timeout_sec=0.0)
+                    self._serve(executor, 0.0)
                     next_serve = now + SERVE_PERIOD
                     if self._paused or not context.ok():
                         continue
@@ -230,7 +238,7 @@ class ZiplineSim(Node):
             remaining = deadline - time.perf_counter()
             if remaining <= 0.0:
                 break
-            executor.spin_once(timeout_sec=remaining)
+            self._serve(executor, remaining)
             if self._reanchor or self._paused or self.done or not self.context.ok():
                 return False
         late = time.perf_counter() - deadline
@@ -248,7 +256,7 @@ class ZiplineSim(Node):
             if (self.count_publishers(topics.BRAKE_COMMAND) > 0
                     and any(p.get_subscription_count() > 0 for p in self._state_pubs[1:])):
                 break
-            executor.spin_once(timeout_sec=0.01)
+            self._serve(executor, 0.01)
 
     def _await_command(self, executor) -> bool:
         """Serve the executor until a command arrives or the lockstep timeout passes."""
@@ -262,10 +270,31 @@ class ZiplineSim(Node):
                     f' s at t = {self._sim.t:.3f} s; stepping with {self._effective_command():g}'
                     ' N', throttle_duration_sec=5.0)
                 break
-            executor.spin_once(timeout_sec=remaining)
+            # A constant timeout keeps the executor's ready set between calls, so it serves
+            # every ready entity in turn without an extra wait per step (see _serve).
+            executor.spin_once(timeout_sec=LOCKSTEP_POLL)
             if self._paused or self.done or not self.context.ok() or self._mode != 'lockstep':
                 return False
         return True
+
+    def _serve(self, executor, timeout: float) -> None:
+        """Wait up to ``timeout`` s for work, then run every callback that is ready.
+
+        ``spin_once`` alone runs one callback per wait, and the executor then rebuilds its
+        wait set; an entity late in its order (a parameter service, a second subscription)
+        could starve behind a command that is ready at every step.  Draining the ready set
+        (within SERVE_BUDGET) serves every entity in turn.
+        """
+        executor.spin_once(timeout_sec=timeout)
+        end = time.perf_counter() + SERVE_BUDGET
+        while time.perf_counter() < end:
+            try:
+                handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0.0)
+            except (TimeoutException, ShutdownException, ConditionReachedException):
+                return
+            handler()
+            if handler.exception() is not None:
+                raise handler.exception()
 
     def _advance(self) -> None:
         """One step of 1/rate s under the current command, then publish."""

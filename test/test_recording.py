@@ -24,8 +24,8 @@ from slide_sim.messages import SIM_EPOCH_NS
 from slide_sim.zipline_sim import ZiplineSim
 
 CONFIG = os.path.join(REPO, 'config', 'zipline.yaml')
-STATE = ('/clock', 'trolley/pose', 'trolley/twist', 'payload/pose', 'cable/tension',
-         'pendulum/angle', 'brake/force')
+STATE = ('/clock', 'trolley/pose', 'trolley/twist', 'payload/pose', 'payload/twist',
+         'cable/tension', 'pendulum/angle', 'brake/force')
 
 
 def node_run(path, values, controller=None):
