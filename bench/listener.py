@@ -5,10 +5,13 @@ rclpy's own handler turns SIGTERM into a shutdown that wakes rclpy.spin.
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 
 from slide_sim import qos
 from slide_sim.messages import STATE_TOPICS
+
+RCLError = rclpy_implementation.RCLError
 
 
 def main():
@@ -25,8 +28,8 @@ def main():
         node.create_subscription(kind, name, counter(name), qos.state_qos())
     try:
         rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+    except (KeyboardInterrupt, ExternalShutdownException, RCLError):
+        pass  # SIGTERM shuts the context down under a wait
     finally:
         print(' '.join(f'{k}={v}' for k, v in counts.items()), flush=True)
         node.destroy_node()

@@ -280,21 +280,27 @@ class ZiplineSim(Node):
     def _serve(self, executor, timeout: float) -> None:
         """Wait up to ``timeout`` s for work, then run every callback that is ready.
 
-        ``spin_once`` alone runs one callback per wait, and the executor then rebuilds its
-        wait set; an entity late in its order (a parameter service, a second subscription)
-        could starve behind a command that is ready at every step.  Draining the ready set
-        (within SERVE_BUDGET) serves every entity in turn.
+        ``spin_once`` runs one callback per call and rebuilds the executor's wait set whenever
+        its timeout changes, so an entity late in the executor's order (a parameter service,
+        a second subscription) could starve behind a command that is ready at every step.
+        This runs the whole ready set (within SERVE_BUDGET); when nothing is ready it costs
+        one wait, like ``spin_once``.
         """
-        executor.spin_once(timeout_sec=timeout)
-        end = time.perf_counter() + SERVE_BUDGET
-        while time.perf_counter() < end:
+        end = None
+        while True:
             try:
-                handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0.0)
+                handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=timeout)
             except (TimeoutException, ShutdownException, ConditionReachedException):
                 return
             handler()
             if handler.exception() is not None:
                 raise handler.exception()
+            now = time.perf_counter()
+            if end is None:
+                end = now + SERVE_BUDGET
+            elif now > end:
+                return
+            timeout = 0.0
 
     def _advance(self) -> None:
         """One step of 1/rate s under the current command, then publish."""
