@@ -6,6 +6,7 @@ No ROS is needed: this drives the physics core directly.
 import argparse
 import json
 import math
+import os
 import sys
 import time
 
@@ -108,6 +109,72 @@ def _simulate(args) -> int:
     return 0
 
 
+REPORT_ROWS = (
+    ('complete', 'file complete', '', ''),
+    ('sim_time_s', 'simulated time', 's', '.3f'),
+    ('arrival_time_s', 'arrival time', 's', '.3f'),
+    ('arrival_speed_kmh', 'arrival speed', 'km/h', '.2f'),
+    ('max_speed_kmh', 'max trolley speed', 'km/h', '.2f'),
+    ('max_body_speed_kmh', 'max body speed', 'km/h', '.2f'),
+    ('max_decel_g', 'max deceleration', 'g', '.3f'),
+    ('max_decel_before_arrival_g', 'max deceleration before arrival', 'g', '.3f'),
+    ('max_tension_n', 'max tension', 'N', '.1f'),
+    ('safety_factor', 'cable safety factor', '', '.2f'),
+    ('max_sag_m', 'max f', 'm', '.3f'),
+    ('max_sag_below_chord_m', 'max sag below chord', 'm', '.3f'),
+    ('theta_min_rad', 'theta min', 'rad', '.4f'),
+    ('theta_max_rad', 'theta max', 'rad', '.4f'),
+    ('braking_distance_m', 'braking distance', 'm', '.2f'),
+    ('dissipated_work_j', 'dissipated work', 'J', '.1f'),
+    ('energy_balance_rel', 'energy balance residual', '', '.2e'),
+)
+
+
+def _cell(value, fmt: str) -> str:
+    if value is None:
+        return '-'
+    if isinstance(value, bool):
+        return 'yes' if value else 'NO'
+    return format(value, fmt)
+
+
+def _report(args) -> int:
+    from slide_sim import analysis
+    runs = []
+    for path in args.runs:
+        run = analysis.load(path, breaking_load=args.breaking_load)
+        if run.problem:
+            print(f'slide_sim: warning: {path}: {run.problem}; using what it holds',
+                  file=sys.stderr)
+        runs.append(run)
+    if args.json:
+        for run in runs:
+            print(json.dumps(run.summary))
+    else:
+        names = [os.path.basename(r.path) for r in runs]
+        width = max(16, *(len(n) for n in names))
+        print(f'{"":<36}' + ''.join(f'{n:>{width + 2}}' for n in names))
+        for key, label, unit, fmt in REPORT_ROWS:
+            cells = ''.join(f'{_cell(r.summary[key], fmt):>{width + 2}}' for r in runs)
+            print(f'{label + (f" [{unit}]" if unit else ""):<36}{cells}')
+    if args.csv:
+        os.makedirs(args.csv, exist_ok=True)
+        for run in runs:
+            stem = os.path.splitext(os.path.basename(run.path))[0]
+            for topic, series in run.topics.items():
+                name = os.path.join(args.csv, f'{stem}_{topic.strip("/").replace("/", "_")}.csv')
+                keys = list(series)
+                with open(name, 'w', encoding='utf-8') as out:
+                    out.write(','.join(keys) + '\n')
+                    for row in zip(*(series[k] for k in keys), strict=True):
+                        out.write(','.join(repr(float(v)) for v in row) + '\n')
+    if args.plot:
+        from slide_sim.plots import plot_runs
+        plot_runs(runs, args.plot)
+        print(f'plot written to {args.plot}', file=sys.stderr)
+    return 0
+
+
 def _scenarios(args) -> int:
     for name, path in scenarios.list_scenarios():
         print(f'{name:<24} {scenarios.first_line(path)}')
@@ -135,6 +202,14 @@ def build_parser() -> argparse.ArgumentParser:
                      help='re-run a recorded run from its file: its parameters, commands and '
                           'parameter changes; reports whether every state matches')
     sim.set_defaults(handler=_simulate)
+    rpt = sub.add_parser('report', help='summarise, tabulate and plot recorded runs')
+    rpt.add_argument('runs', nargs='+', metavar='RUN.mcap')
+    rpt.add_argument('--json', action='store_true', help='print one JSON object per run')
+    rpt.add_argument('--plot', metavar='OUT.png', help="draw the paper's figures (matplotlib)")
+    rpt.add_argument('--csv', metavar='DIR', help='write one CSV per run and topic')
+    rpt.add_argument('--breaking-load', type=float, metavar='N',
+                     help='cable breaking load, for the safety factor')
+    rpt.set_defaults(handler=_report)
     scn = sub.add_parser('scenarios', help='list the shipped scenario configs')
     scn.add_argument('--paths', action='store_true', help='also print each file path')
     scn.set_defaults(handler=_scenarios)
@@ -149,6 +224,9 @@ def main(argv: list[str] | None = None) -> int:
             BagError) as exc:
         print(f'slide_sim: error: {exc}', file=sys.stderr)
         return EXIT_BAD_INPUT
+    except RuntimeError as exc:  # IntegrationError, or matplotlib missing for --plot
+        print(f'slide_sim: error: {exc}', file=sys.stderr)
+        return EXIT_FAILED
     except IntegrationError as exc:
         print(f'slide_sim: error: {exc}', file=sys.stderr)
         return EXIT_FAILED

@@ -1,0 +1,190 @@
+"""Load a recorded run into numpy arrays and derive what an analyst asks of it.
+
+No rclpy, no DDS: files are read with :mod:`slide_sim.bag` (mcap + mcap-ros2-support), and
+the energy terms use the physics core's own functions (:mod:`slide_sim.dynamics`).
+
+>>> run = load('run.mcap')                       # doctest: +SKIP
+>>> run['trolley/pose']['x'], run.summary['arrival_time_s']   # doctest: +SKIP
+
+Arrays per topic: ``t`` (simulated s since the start) and the message's numeric fields by
+dotted name (``x``, ``z``, ``qy`` for poses; ``vx``, ``vz``, ``wy`` for twists; ``data``).
+Derived, in ``run.derived`` (arrays on the state time base) and ``run.summary`` (numbers):
+speed along the path, deceleration in g, arrival time and speed, max tension and the safety
+factor against a breaking load, max sag, the pendulum angle range, braking distance, and
+the energy balance (kinetic + potential + elastic, the dissipated work, their residual).
+"""
+
+from dataclasses import dataclass, field
+import math
+from typing import Any
+
+import numpy as np
+
+from slide_sim import bag
+from slide_sim import dynamics as dyn
+from slide_sim.params import Params
+
+KMH = 3.6
+EPOCH_NS = 1_000_000_000  # simulated t = 0 (slide_sim.messages.SIM_EPOCH_NS; no ROS import)
+BRAKING_THRESHOLD_N = 1.0
+
+
+def _fields(topic: str, msg) -> dict[str, float]:
+    """Flatten the numeric fields of the slide_sim message types."""
+    if hasattr(msg, 'pose'):
+        p, q = msg.pose.position, msg.pose.orientation
+        return {'x': p.x, 'y': p.y, 'z': p.z, 'qx': q.x, 'qy': q.y, 'qz': q.z, 'qw': q.w}
+    if hasattr(msg, 'twist'):
+        v, w = msg.twist.linear, msg.twist.angular
+        return {'vx': v.x, 'vy': v.y, 'vz': v.z, 'wx': w.x, 'wy': w.y, 'wz': w.z}
+    if hasattr(msg, 'data') and isinstance(msg.data, (int, float)):
+        return {'data': float(msg.data)}
+    if hasattr(msg, 'clock'):
+        return {'clock': msg.clock.sec + msg.clock.nanosec * 1e-9}
+    return {}
+
+
+@dataclass
+class Run:
+    """One recorded run: arrays per topic, its parameters, and the derived quantities."""
+
+    path: str
+    params: dict[str, Any]
+    meta: dict[str, str]
+    complete: bool
+    problem: str | None
+    topics: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    derived: dict[str, np.ndarray] = field(default_factory=dict)
+    summary: dict[str, Any] = field(default_factory=dict)
+
+    def __getitem__(self, topic: str) -> dict[str, np.ndarray]:
+        try:
+            return self.topics[topic.lstrip('/') if topic != '/clock' else topic]
+        except KeyError:
+            raise KeyError(f'{self.path} has no topic {topic!r}; it has '
+                           + ', '.join(sorted(self.topics))) from None
+
+    @property
+    def label(self) -> str:
+        p = self.params
+        import os
+        return (f'{os.path.splitext(os.path.basename(self.path))[0]} (L = '
+                f'{p["cable.length"]:g} m, m = {p["body.mass"]:g} kg, Lp = '
+                f'{p["body.pendulum_length"]:g} m)')
+
+
+STATE_TOPICS = ('trolley/pose', 'trolley/twist', 'payload/pose', 'payload/twist',
+                'cable/tension', 'pendulum/angle', 'brake/force', 'brake/command')
+
+
+def load(path: str, breaking_load: float | None = None) -> Run:
+    """Read ``path`` and derive the quantities; see the module docstring.
+
+    Raises :class:`slide_sim.bag.BagError` when the file is not MCAP or has no slide_sim
+    state topics; a file cut short loads what it has, with ``complete`` False and ``problem``.
+    """
+    source = bag.RunFile(path)
+    rows: dict[str, dict[str, list]] = {}
+    for topic, ns, _, decode in bag.messages(source, set(STATE_TOPICS)):
+        values = _fields(topic, decode())
+        series = rows.setdefault(topic, {'t': []})
+        series['t'].append((ns - EPOCH_NS) * 1e-9)
+        for key, value in values.items():
+            series.setdefault(key, []).append(value)
+    if 'trolley/pose' not in rows:
+        raise bag.BagError(f'{path} holds no slide_sim state (no trolley/pose messages); '
+                           'topics: ' + ', '.join(sorted(c.topic for c in
+                                                         source.channels.values())))
+    run = Run(path, source.parameters(), source.metadata.get(bag.METADATA, {}),
+              source.complete, source.problem)
+    run.topics = {t: {k: np.asarray(v, float) for k, v in s.items()} for t, s in rows.items()}
+    _derive(run, breaking_load)
+    return run
+
+
+def _aligned(run: Run, topic: str, key: str, n: int) -> np.ndarray:
+    """Return the field on the trolley/pose time base (a cut file may differ by one)."""
+    series = run.topics.get(topic)
+    if series is None or key not in series:
+        return np.full(n, np.nan)
+    values = series[key][:n]
+    return np.pad(values, (0, n - len(values)), constant_values=np.nan)
+
+
+def _derive(run: Run, breaking_load: float | None) -> None:
+    p = Params(run.params)
+    pose = run.topics['trolley/pose']
+    t = pose['t']
+    n = len(t)
+    a, f = pose['x'], -pose['z']
+    u = _aligned(run, 'trolley/twist', 'vx', n)
+    v = -_aligned(run, 'trolley/twist', 'vz', n)
+    theta = _aligned(run, 'pendulum/angle', 'data', n)
+    omega = -_aligned(run, 'payload/twist', 'wy', n)
+    tension = _aligned(run, 'cable/tension', 'data', n)
+    brake = _aligned(run, 'brake/force', 'data', n)
+    speed = np.hypot(u, v)
+    g = p['gravity']
+    decel = -np.gradient(speed, t) / g if n > 1 else np.zeros(n)
+    run.derived.update(t=t, a=a, f=f, speed=speed, decel_g=decel, theta=theta,
+                       tension=tension, brake_force=brake)
+
+    # Energy: the core's own E(y) on the recorded state, and the dissipated work as the
+    # trapezoid integral of the core's dissipated power, with the applied brake force.
+    P = dyn.pack(p)
+    y = np.zeros(dyn.N_Y)
+    dy = np.empty(dyn.N_Y)
+    U = np.zeros(4)
+    energy = np.empty(n)
+    power = np.empty(n)
+    for i in range(n):
+        y[:6] = a[i], f[i], theta[i], u[i], v[i], omega[i]
+        U[dyn.U_F0] = U[dyn.U_CMD] = 0.0 if math.isnan(brake[i]) else brake[i]
+        energy[i] = dyn.energy(y, P)
+        dyn.rhs(t[i], y, P, U, dy)
+        power[i] = dy[dyn.Y_WORK]
+    work = np.concatenate(([0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(t))))
+    run.derived.update(energy=energy, dissipated_work=work)
+
+    span = p['cable.span']
+    arrived = np.nonzero(a >= span)[0]
+    arrival_time = arrival_speed = None
+    if len(arrived) and arrived[0] > 0:
+        i = arrived[0]
+        w = (span - a[i - 1]) / (a[i] - a[i - 1])
+        arrival_time = float(t[i - 1] + w * (t[i] - t[i - 1]))
+        arrival_speed = float(speed[i - 1] + w * (speed[i] - speed[i - 1])) * KMH
+    before = slice(0, arrived[0] if len(arrived) else n)
+    braking = brake[before] > BRAKING_THRESHOLD_N
+    step_length = np.concatenate((np.hypot(np.diff(a), np.diff(f)), [0.0]))[before]
+    weight = (p['body.mass'] + p['trolley.mass']) * g
+    scale = max(float(np.nanmax(0.5 * (p['body.mass'] + p['trolley.mass']) * speed ** 2)),
+                weight * 1.0)
+    max_tension = float(np.nanmax(tension))
+    run.summary = {
+        'file': run.path,
+        'complete': run.complete,
+        'sim_time_s': float(t[-1]),
+        'samples': n,
+        'arrival_time_s': arrival_time,
+        'arrival_speed_kmh': arrival_speed,
+        'max_speed_kmh': float(np.nanmax(speed)) * KMH,
+        'max_body_speed_kmh': float(np.nanmax(np.hypot(
+            _aligned(run, 'payload/twist', 'vx', n), _aligned(run, 'payload/twist', 'vz', n))))
+        * KMH,
+        'max_decel_g': max(0.0, float(np.nanmax(decel))) if n > 1 else 0.0,
+        'max_decel_before_arrival_g': (max(0.0, float(np.nanmax(decel[before])))
+                                       if n > 1 else 0.0),
+        'max_tension_n': max_tension,
+        'safety_factor': (breaking_load / max_tension if breaking_load and max_tension > 0
+                          else None),
+        'max_sag_m': float(np.nanmax(f)),
+        'max_sag_below_chord_m': float(np.nanmax(f - a * p['cable.height_difference'] / span)),
+        'theta_min_rad': float(np.nanmin(theta)),
+        'theta_max_rad': float(np.nanmax(theta)),
+        'braking_distance_m': float(np.sum(step_length[braking])),
+        'energy_start_j': float(energy[0]),
+        'energy_end_j': float(energy[-1]),
+        'dissipated_work_j': float(work[-1]),
+        'energy_balance_rel': float(abs(energy[-1] - energy[0] + work[-1]) / scale),
+    }
