@@ -39,6 +39,7 @@ setup(
         'console_scripts': [
             'slide_sim = slide_sim.cli:main',
             'zipline_sim = slide_sim.zipline_sim:main',
+            'zipline_replay = slide_sim.zipline_replay:main',
         ],
     },
 )

@@ -195,6 +195,23 @@ SPECS: tuple[Spec, ...] = (
          group='node'),
 )
 
+# The zipline_replay node's parameters (its command-line options map onto them).
+REPLAY_SPECS: tuple[Spec, ...] = (
+    Spec('file', '', '', 'the MCAP recording to play', group='replay'),
+    Spec('rate', 1.0, '1', 'playback speed: 2 plays twice as fast as recorded', 0.0, 1000.0,
+         low_open=True, group='replay'),
+    Spec('loop', False, '', 'start again at the end', group='replay'),
+    Spec('start', 0.0, 's', 'simulated time to start from (earlier messages are skipped)',
+         0.0, 1e7, group='replay'),
+    Spec('topics', '', '', 'topics to play, separated by spaces or commas (empty = all)',
+         group='replay'),
+    Spec('remap', '', '', 'topic renames "from:=to", separated by spaces', group='replay'),
+    Spec('clock', True, '', 'publish /clock from the log times (the recorded /clock is not '
+         'played then)', group='replay'),
+    Spec('start_paused', False, '', 'wait for ~/pause false before the first message',
+         group='replay'),
+)
+
 SPEC_BY_NAME: dict[str, Spec] = {s.name: s for s in SPECS}
 PHYSICS_NAMES: tuple[str, ...] = tuple(s.name for s in SPECS if s.group == 'physics')
 

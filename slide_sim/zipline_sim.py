@@ -26,11 +26,8 @@ import numpy as np
 from rcl_interfaces.msg import ParameterEvent
 import rclpy
 from rclpy.executors import (
-    ConditionReachedException,
     ExternalShutdownException,
-    ShutdownException,
     SingleThreadedExecutor,
-    TimeoutException,
 )
 from rclpy.node import Node
 from std_msgs.msg import Float64
@@ -44,10 +41,10 @@ from slide_sim.messages import CableMarkers, StateMessages
 from slide_sim.params import NODE_NAME, SPEC_BY_NAME, SPECS, ParameterError, Params
 from slide_sim.recorder import RecordingError
 from slide_sim.run_recording import RunRecording
+from slide_sim.serve import serve
 from slide_sim.simulator import IntegrationError, Simulator
 
 SERVE_PERIOD = 0.005     # s of wall time between executor services in max mode
-SERVE_BUDGET = 0.002     # s of wall time a service may spend on callbacks that are ready
 LOCKSTEP_POLL = 0.05     # s; the lockstep wait checks its timeout this often
 REANCHOR_LATE = 0.5      # s behind schedule after which realtime re-anchors instead of bursting
 DIAGNOSTICS_PERIOD = 1.0
@@ -271,36 +268,14 @@ class ZiplineSim(Node):
                     ' N', throttle_duration_sec=5.0)
                 break
             # A constant timeout keeps the executor's ready set between calls, so it serves
-            # every ready entity in turn without an extra wait per step (see _serve).
+            # every ready entity in turn without an extra wait per step (see serve).
             executor.spin_once(timeout_sec=LOCKSTEP_POLL)
             if self._paused or self.done or not self.context.ok() or self._mode != 'lockstep':
                 return False
         return True
 
     def _serve(self, executor, timeout: float) -> None:
-        """Wait up to ``timeout`` s for work, then run every callback that is ready.
-
-        ``spin_once`` runs one callback per call and rebuilds the executor's wait set whenever
-        its timeout changes, so an entity late in the executor's order (a parameter service,
-        a second subscription) could starve behind a command that is ready at every step.
-        This runs the whole ready set (within SERVE_BUDGET); when nothing is ready it costs
-        one wait, like ``spin_once``.
-        """
-        end = None
-        while True:
-            try:
-                handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=timeout)
-            except (TimeoutException, ShutdownException, ConditionReachedException):
-                return
-            handler()
-            if handler.exception() is not None:
-                raise handler.exception()
-            now = time.perf_counter()
-            if end is None:
-                end = now + SERVE_BUDGET
-            elif now > end:
-                return
-            timeout = 0.0
+        serve(executor, timeout)
 
     def _advance(self) -> None:
         """One step of 1/rate s under the current command, then publish."""
