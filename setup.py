@@ -40,6 +40,7 @@ setup(
             'slide_sim = slide_sim.cli:main',
             'zipline_sim = slide_sim.zipline_sim:main',
             'zipline_replay = slide_sim.zipline_replay:main',
+            'brake_controller = slide_sim.brake_controller:main',
         ],
     },
 )

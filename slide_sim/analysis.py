@@ -126,8 +126,12 @@ def _derive(run: Run, breaking_load: float | None) -> None:
     speed = np.hypot(u, v)
     g = p['gravity']
     decel = -np.gradient(speed, t) / g if n > 1 else np.zeros(n)
+    body_speed = np.hypot(_aligned(run, 'payload/twist', 'vx', n),
+                          _aligned(run, 'payload/twist', 'vz', n))
+    body_decel = -np.gradient(body_speed, t) / g if n > 1 else np.zeros(n)
     run.derived.update(t=t, a=a, f=f, speed=speed, decel_g=decel, theta=theta,
-                       tension=tension, brake_force=brake)
+                       tension=tension, brake_force=brake, body_speed=body_speed,
+                       body_decel_g=body_decel)
 
     # Energy: the core's own E(y) on the recorded state, and the dissipated work as the
     # trapezoid integral of the core's dissipated power, with the applied brake force.
@@ -169,9 +173,9 @@ def _derive(run: Run, breaking_load: float | None) -> None:
         'arrival_time_s': arrival_time,
         'arrival_speed_kmh': arrival_speed,
         'max_speed_kmh': float(np.nanmax(speed)) * KMH,
-        'max_body_speed_kmh': float(np.nanmax(np.hypot(
-            _aligned(run, 'payload/twist', 'vx', n), _aligned(run, 'payload/twist', 'vz', n))))
-        * KMH,
+        'max_body_speed_kmh': float(np.nanmax(body_speed)) * KMH,
+        'max_body_decel_before_arrival_g': (max(0.0, float(np.nanmax(body_decel[before])))
+                                            if n > 1 else 0.0),
         'max_decel_g': max(0.0, float(np.nanmax(decel))) if n > 1 else 0.0,
         'max_decel_before_arrival_g': (max(0.0, float(np.nanmax(decel[before])))
                                        if n > 1 else 0.0),

@@ -289,8 +289,10 @@ class ZiplineSim(Node):
             return
         self._k += 1
         self._publish_state()
+        stop_at = self._params['sim.stop_at_position']
         if ((self._duration > 0.0 and sim.t >= self._duration - 0.5 * self._dt)
-                or (self._params['sim.stop_on_arrival'] and sim.arrived)):
+                or (self._params['sim.stop_on_arrival'] and sim.arrived)
+                or (stop_at > 0.0 and sim.y[0] >= stop_at)):
             self.done = True
 
     def _fail(self, reason: str) -> None:

@@ -1,0 +1,143 @@
+"""A closed-loop harness: zipline_sim in lockstep against the brake controller under test.
+
+    from slide_sim.testing import closed_loop
+
+    with closed_loop({'body.mass': 80.0}) as loop:
+        controller = MyController(context=loop.context)        # a Node in the same executor
+        result = loop.run(controller, until='arrival', time_limit=90.0)
+    # or: loop.run(['./my_controller', '--ros-args', ...])   # a command: a separate process
+
+    result.summary['arrival_speed_kmh'], result.t, result.x, result.speed, result.brake_force
+
+The simulator runs in this process in ``lockstep`` mode, with its own rclpy Context; a node
+controller shares its executor, a command controller is started as a process (any language)
+with ``use_sim_time:=true`` appended when it is a ROS executable.  The run is recorded to
+MCAP (kept when ``keep_mcap`` names a file, else in a temporary folder) and loaded with
+:mod:`slide_sim.analysis`: the arrays and the summary come from the same file that
+``slide_sim report`` would read.  Same inputs, same trajectory, to the bit.
+"""
+
+from contextlib import contextmanager
+from dataclasses import dataclass
+import os
+import shutil
+import subprocess
+import tempfile
+
+import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+
+from slide_sim import analysis
+from slide_sim.params import SPEC_BY_NAME
+from slide_sim.zipline_sim import ZiplineSim
+
+UNTIL = ('arrival', 'position', 'time')
+
+
+@dataclass
+class ClosedLoopResult:
+    """The trajectory (on the state time base) and the analysis of one closed-loop run."""
+
+    run: analysis.Run
+    mcap: str | None
+
+    @property
+    def summary(self) -> dict:
+        return self.run.summary
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        derived = self.__dict__['run'].derived
+        if name == 'x':
+            return derived['a']
+        if name in derived:
+            return derived[name]
+        raise AttributeError(name)
+
+
+class ClosedLoop:
+    """One harness session; use it through :func:`closed_loop`."""
+
+    def __init__(self, overrides: dict, params_file: str | None, keep_mcap: str | None,
+                 lockstep_timeout: float):
+        self.context = Context()
+        args = ['slide_sim_testing', '--ros-args']
+        if params_file:
+            args += ['--params-file', params_file]
+        rclpy.init(context=self.context, args=args)
+        self._overrides = dict(overrides)
+        self._keep = keep_mcap
+        self._tmp = tempfile.mkdtemp(prefix='slide_sim_closed_loop_')
+        self._timeout = lockstep_timeout
+        self._runs = 0
+
+    def run(self, controller, until: str = 'arrival', time_limit: float = 120.0,
+            position: float = 0.0, env: dict | None = None) -> ClosedLoopResult:
+        """Run until ``until`` holds, or for ``time_limit`` simulated seconds at most.
+
+        ``until``: 'arrival' (the lower support), 'position' (the trolley passes
+        ``position`` m, e.g. the end of a braking zone) or 'time'.
+        """
+        if until not in UNTIL:
+            raise ValueError(f'until = {until!r}: one of {UNTIL}')
+        if until == 'position' and not position > 0.0:
+            raise ValueError('until = "position" needs position > 0 (m along the span)')
+        self._runs += 1
+        path = self._keep or os.path.join(self._tmp, f'run{self._runs}.mcap')
+        values = {**self._overrides, 'sim.time_mode': 'lockstep', 'sim.duration': time_limit,
+                  'sim.stop_on_arrival': until == 'arrival',
+                  'sim.stop_at_position': position if until == 'position' else 0.0,
+                  'sim.lockstep_timeout':
+                  self._timeout, 'record.enabled': True, 'record.path': path,
+                  'record.overwrite': True}
+        # Coerce to the declared types (80 -> 80.0), and refuse a bad value with its reason.
+        values = {k: SPEC_BY_NAME[k].coerce(v) if k in SPEC_BY_NAME else v
+                  for k, v in values.items()}
+        sim = ZiplineSim(context=self.context,
+                         parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(sim)
+        process = None
+        try:
+            if isinstance(controller, (list, tuple)):
+                command = list(controller)
+                if '--ros-args' in command:
+                    command += ['-p', 'use_sim_time:=true']
+                process = subprocess.Popen(command, env={**os.environ, **(env or {})})
+            else:
+                executor.add_node(controller)
+            code = sim.run(executor)
+            if code != 0:
+                raise RuntimeError(f'zipline_sim ended with status {code}')
+        finally:
+            sim.close()
+            if process is not None:
+                process.terminate()
+                try:
+                    process.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    process.kill()
+            if not isinstance(controller, (list, tuple)):
+                executor.remove_node(controller)
+            sim.destroy_node()
+        return ClosedLoopResult(analysis.load(path), path if self._keep else None)
+
+    def close(self) -> None:
+        rclpy.try_shutdown(context=self.context)
+        shutil.rmtree(self._tmp, ignore_errors=True)
+
+
+@contextmanager
+def closed_loop(overrides: dict | None = None, params_file: str | None = None,
+                keep_mcap: str | None = None, lockstep_timeout: float = 10.0):
+    """Yield a :class:`ClosedLoop` for simulator parameter ``overrides`` (dotted names).
+
+    They apply on top of ``params_file``; ``keep_mcap`` keeps the recording at that path.
+    """
+    loop = ClosedLoop(overrides or {}, params_file, keep_mcap, lockstep_timeout)
+    try:
+        yield loop
+    finally:
+        loop.close()
