@@ -46,6 +46,7 @@ from slide_sim.simulator import IntegrationError, Simulator
 
 SERVE_PERIOD = 0.005     # s of wall time between executor services in max mode
 LOCKSTEP_POLL = 0.05     # s; the lockstep wait checks its timeout this often
+CONNECT_SETTLE = 0.3     # s of wall time for a lockstep controller's endpoints to match
 REANCHOR_LATE = 0.5      # s behind schedule after which realtime re-anchors instead of bursting
 DIAGNOSTICS_PERIOD = 1.0
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -200,6 +201,7 @@ class ZiplineSim(Node):
         next_serve = time.perf_counter()
         if self._mode == 'lockstep':
             self._wait_for_controller(executor)
+        self.loop_started = time.perf_counter()  # after any wait for a controller
         self._command_fresh = False
         self._publish_state()  # state 0: in lockstep, the first one the controller answers
         while not self.done and context.ok():
@@ -247,12 +249,21 @@ class ZiplineSim(Node):
         return True
 
     def _wait_for_controller(self, executor) -> None:
-        """In lockstep, give a controller up to sim.lockstep_timeout to connect before step 0."""
+        """In lockstep, give a controller up to sim.lockstep_timeout to connect before step 0.
+
+        Connected means a publisher on brake/command and a subscriber on a state topic; then
+        CONNECT_SETTLE more wall seconds let the controller's other subscriptions match too,
+        since DDS discovers a participant's endpoints one by one and a controller that
+        misses the first half of state 0 (say its pose) could not answer it.
+        """
         deadline = time.perf_counter() + self._params['sim.lockstep_timeout']
         while time.perf_counter() < deadline and self.context.ok():
             if (self.count_publishers(topics.BRAKE_COMMAND) > 0
                     and any(p.get_subscription_count() > 0 for p in self._state_pubs[1:])):
-                break
+                settle = time.perf_counter() + CONNECT_SETTLE
+                while time.perf_counter() < settle and self.context.ok():
+                    self._serve(executor, 0.01)
+                return
             self._serve(executor, 0.01)
 
     def _await_command(self, executor) -> bool:
