@@ -86,19 +86,35 @@ def load(path: str, breaking_load: float | None = None) -> Run:
     source = bag.RunFile(path)
     rows: dict[str, dict[str, list]] = {}
     for topic, ns, _, decode in bag.messages(source, set(STATE_TOPICS)):
-        values = _fields(topic, decode())
+        try:
+            values = _fields(topic, decode())
+        except Exception as exc:  # corrupt bytes surface as many error types in the decoder
+            source.problem = (f'a {topic} message at t = {(ns - EPOCH_NS) * 1e-9:.3f} s cannot '
+                              f'be decoded ({type(exc).__name__}: {exc}); read up to there')
+            source.complete = False
+            break
         series = rows.setdefault(topic, {'t': []})
         series['t'].append((ns - EPOCH_NS) * 1e-9)
         for key, value in values.items():
             series.setdefault(key, []).append(value)
-    if 'trolley/pose' not in rows:
-        raise bag.BagError(f'{path} holds no slide_sim state (no trolley/pose messages); '
+    if len(rows.get('trolley/pose', {}).get('t', [])) < 2:
+        raise bag.BagError(f'{path} holds no slide_sim state (fewer than two trolley/pose '
+                           'messages); '
                            'topics: ' + ', '.join(sorted(c.topic for c in
                                                          source.channels.values())))
-    run = Run(path, source.parameters(), source.metadata.get(bag.METADATA, {}),
-              source.complete, source.problem)
-    run.topics = {t: {k: np.asarray(v, float) for k, v in s.items()} for t, s in rows.items()}
-    _derive(run, breaking_load)
+    try:
+        parameters = source.parameters()
+        p = Params(parameters)
+    except (ValueError, TypeError) as exc:  # ParameterError and JSON errors are ValueErrors
+        raise bag.BagError(f'{path}: the slide_sim metadata record is unusable: {exc}') from None
+    run = Run(path, parameters, source.metadata.get(bag.METADATA, {}), source.complete,
+              source.problem)
+    # Trim to a common length: a corrupt message may leave a field one short.
+    run.topics = {}
+    for t, series in rows.items():
+        n = min(len(v) for v in series.values())
+        run.topics[t] = {k: np.asarray(v[:n], float) for k, v in series.items()}
+    _derive(run, p, breaking_load)
     return run
 
 
@@ -111,8 +127,7 @@ def _aligned(run: Run, topic: str, key: str, n: int) -> np.ndarray:
     return np.pad(values, (0, n - len(values)), constant_values=np.nan)
 
 
-def _derive(run: Run, breaking_load: float | None) -> None:
-    p = Params(run.params)
+def _derive(run: Run, p: Params, breaking_load: float | None) -> None:
     pose = run.topics['trolley/pose']
     t = pose['t']
     n = len(t)

@@ -119,7 +119,9 @@ def rhs(t, y, P, U, dy):
     # Resistance at the trolley.
     eps = P[P_EPS]
     coulomb = brake_force(t, U) + P[P_ROLL] * math.sqrt(fa * fa + ff * ff)
-    c_lin = coulomb / math.sqrt(u * u + v * v + eps * eps) + P[P_VISC]
+    denom = math.sqrt(u * u + v * v + eps * eps)
+    # At rest with eps**2 underflowing, the direction is undefined: the smoothed force is 0.
+    c_lin = (coulomb / denom if denom > 0.0 else 0.0) + P[P_VISC]
     ra = -c_lin * u
     rf = -c_lin * v
 
@@ -141,7 +143,9 @@ def rhs(t, y, P, U, dy):
         ms = m * lp * s
         # Schur complement of the 2x2 translational block; > 0 when m_t > 0 or k > 0.
         det = m * k * k + m * lp * lp * mt / mtot
-        thdd = (q3 - (mc * q1 - ms * q2) / mtot) / det
+        # det > 0 for validated parameters; only an underflow could make it 0 (then: NaN,
+        # which the integrator reports as a non-finite state instead of raising here).
+        thdd = (q3 - (mc * q1 - ms * q2) / mtot) / det if det > 0.0 else math.nan
         add = (q1 - mc * thdd) / mtot
         fdd = (q2 + ms * thdd) / mtot
     else:

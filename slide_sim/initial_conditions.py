@@ -31,8 +31,21 @@ def _lengths(a0, f, span, h):
 def solve_initial(params) -> tuple[float, float]:
     """Return ``(f0, T0)`` for ``params`` (a :class:`slide_sim.params.Params`).
 
-    Raises :class:`InitialConditionError` when no tension root exists.
+    Raises :class:`InitialConditionError` when no tension root exists, or when extreme
+    values (a subnormal length, an overflowing stiffness) leave no finite one to find.
     """
+    try:
+        return _solve(params)
+    except InitialConditionError:
+        raise
+    except (ValueError, ArithmeticError) as exc:
+        raise InitialConditionError(
+            f'the initial state cannot be solved for these parameters ({exc}); check '
+            'cable.length, cable.axial_stiffness, the masses and gravity for extreme values'
+            ) from None
+
+
+def _solve(params) -> tuple[float, float]:
     span = params['cable.span']
     h = params['cable.height_difference']
     length = params['cable.length']

@@ -104,14 +104,14 @@ _G = 'physics'
 SPECS: tuple[Spec, ...] = (
     # Cable and supports (paper section 2, model.md).
     Spec('cable.span', 600.0, 'm', 'horizontal distance l from the upper to the lower support',
-         0.0, 1e5, low_open=True),
+         1e-3, 1e5),
     Spec('cable.height_difference', 60.0, 'm',
          'vertical drop h from the upper to the lower support (negative: uphill)', -1e5, 1e5),
-    Spec('cable.length', 603.2, 'm', 'unstretched cable length L', 0.0, 2e5, low_open=True),
+    Spec('cable.length', 603.2, 'm', 'unstretched cable length L', 1e-3, 2e5),
     Spec('cable.axial_stiffness', 6.0e6, 'N', 'axial stiffness EA (Young modulus x area)',
-         0.0, 1e12, low_open=True),
+         1e-3, 1e12),
     # Body and trolley (paper section 4, model.md "general rigid-body pendulum").
-    Spec('body.mass', 150.0, 'kg', 'mass m of the hanging body (rider)', 0.0, 1e6, low_open=True),
+    Spec('body.mass', 150.0, 'kg', 'mass m of the hanging body (rider)', 1e-6, 1e6),
     Spec('body.pendulum_length', 0.0, 'm',
          'distance Lp from the attachment point to the body centre of mass (0 = sliding mass)',
          0.0, 100.0),
@@ -126,7 +126,7 @@ SPECS: tuple[Spec, ...] = (
          0.0, 1e5, low_open=True),
     Spec('initial.angle', 0.0, 'rad', 'initial pendulum angle theta0 (0 = hanging straight down)',
          -math.pi, math.pi),
-    Spec('gravity', 9.81, 'm/s^2', 'gravitational acceleration g', 0.0, 1000.0, low_open=True),
+    Spec('gravity', 9.81, 'm/s^2', 'gravitational acceleration g', 1e-6, 1000.0),
     # Brake actuator and resistance: all act at the trolley against its velocity, except drag.
     Spec('brake.max_force', 3000.0, 'N', 'largest brake force; larger commands are clamped',
          0.0, 1e7, live=True),
@@ -149,19 +149,22 @@ SPECS: tuple[Spec, ...] = (
     Spec('resistance.smoothing_speed', 0.05, 'm/s',
          'speed scale eps of the smooth v/sqrt(v^2 + eps^2) that regularises brake and rolling '
          'friction at v = 0',
-         0.0, 10.0, low_open=True, live=True),
+         1e-6, 10.0, live=True),
     # Integrator error control.
     Spec('integrator.rtol', 1e-8, '1', 'relative tolerance of the adaptive DOP853 integrator',
          1e-14, 1e-2),
     Spec('integrator.atol', 1e-9, '1', 'absolute tolerance of the adaptive DOP853 integrator',
          1e-16, 1.0),
+    Spec('integrator.max_steps', 100000, '',
+         'most internal steps in one tick; a tick that needs more is an integration failure',
+         10, 10**9),
     # Node and run control (used by the ROS node and the headless CLI, not by the physics).
     Spec('sim.rate', 100.0, 'Hz', 'step and publish rate; one step is 1/rate simulated seconds',
-         0.0, 10000.0, low_open=True, group='node'),
+         0.001, 10000.0, group='node'),
     Spec('sim.time_mode', 'accelerated', '', 'how simulated time relates to wall time',
          choices=('realtime', 'accelerated', 'max', 'lockstep'), live=True, group='node'),
     Spec('sim.time_scale', 10.0, '1', 'speed-up over real time in accelerated mode',
-         0.0, 10000.0, low_open=True, live=True, group='node'),
+         0.001, 10000.0, live=True, group='node'),
     Spec('sim.duration', 60.0, 's', 'simulated seconds to run (0 = until shutdown)',
          0.0, 1e7, live=True, group='node'),
     Spec('sim.stop_on_arrival', False, '',

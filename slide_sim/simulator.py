@@ -69,7 +69,7 @@ class Simulator:
         self._ctl = np.zeros(itg.N_C)
         self._ctl[itg.C_RTOL] = params['integrator.rtol']
         self._ctl[itg.C_ATOL] = params['integrator.atol']
-        self._ctl[itg.C_MAX_STEPS] = 1_000_000
+        self._ctl[itg.C_MAX_STEPS] = params['integrator.max_steps']
         self._ext = itg.new_extremes()
         tension = dyn.rhs(0.0, self._y, self._P, self._U, self._dy)
         self._ctl[itg.C_TENSION] = tension

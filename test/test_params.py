@@ -16,7 +16,7 @@ from slide_sim.scenarios import list_scenarios
 
 
 @pytest.mark.parametrize('name, value, fragment', [
-    ('body.mass', 0.0, '(0.0, 1000000.0] kg'),
+    ('body.mass', 0.0, '[1e-06, 1000000.0] kg'),
     ('body.mass', -3.0, "'body.mass' = -3.0"),
     ('cable.axial_stiffness', math.nan, 'finite number'),
     ('cable.length', math.inf, 'finite number'),
