@@ -14,7 +14,7 @@ export AMENT_PREFIX_PATH := $(abspath $(VENV))
 # Keep DDS discovery on this machine unless the caller widens it (see README, "Network").
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: setup run test lint bench clean
+.PHONY: setup run test lint bench bench-reliability clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -40,6 +40,14 @@ test: setup lint
 bench: setup
 	$(PY) bench/physics.py
 	$(PY) bench/node.py all
+	$(PY) bench/closed_loop.py
+
+# The long reliability runs (about 15 min): flood, kill -9 x20, 1 h max, 10 min realtime.
+bench-reliability: setup
+	$(PY) bench/reliability.py flood --seconds 10
+	$(PY) bench/reliability.py kill --times 20
+	$(PY) bench/reliability.py long-max --minutes 60
+	$(PY) bench/reliability.py long-realtime --minutes 10
 
 clean:
 	rm -rf $(VENV) build install log *.egg-info

@@ -20,12 +20,9 @@ from slide_sim import bag
 from slide_sim import messages as topics
 from slide_sim.brake_input import BrakeInput
 from slide_sim.messages import CableMarkers, StateMessages
-from slide_sim.params import NODE_NAME, SPECS, Params
+from slide_sim.params import LIVE_NAMES, NODE_NAME, Params
 from slide_sim.run_recording import PARAMETER_EVENTS, RunRecording
 from slide_sim.simulator import Simulator
-
-LIVE_NAMES = frozenset(s.name for s in SPECS if s.live)
-MARKER_RATE = 10.0  # Hz of simulated time, as the node
 
 
 @dataclass
@@ -75,7 +72,7 @@ def record_run(params: Params, duration: float | None, out: str | None,
     next_event = 0
     state = StateMessages(params['frame_id'])
     markers = CableMarkers(params['frame_id'], sim.packed)
-    marker_every = max(1, int(round(rate / MARKER_RATE)))
+    marker_every = max(1, int(round(rate / topics.MARKER_RATE)))
     recording = (RunRecording(params, time_mode, writer, out, include_diagnostics=False)
                  if out else None)
     result = HeadlessResult(sim, 0, recording.path if recording else None)

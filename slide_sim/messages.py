@@ -21,6 +21,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from slide_sim import dynamics as dyn
 
 SIM_EPOCH_NS = 1_000_000_000
+MARKER_RATE = 10.0  # Hz of simulated time at which markers are published (and recorded)
 
 # Relative names, so a namespace applies; /clock is global by ROS convention.
 CLOCK = '/clock'

@@ -252,6 +252,7 @@ CONTROLLER_SPECS: tuple[Spec, ...] = (
 )
 
 SPEC_BY_NAME: dict[str, Spec] = {s.name: s for s in SPECS}
+LIVE_NAMES: frozenset[str] = frozenset(s.name for s in SPECS if s.live)
 PHYSICS_NAMES: tuple[str, ...] = tuple(s.name for s in SPECS if s.group == 'physics')
 
 

@@ -17,6 +17,7 @@ and while it waits for the command in ``lockstep``.  So callbacks never race the
 """
 
 from collections import deque
+import gc
 import os
 import sys
 import time
@@ -38,7 +39,7 @@ from slide_sim import qos, ros_params
 from slide_sim.brake_input import BrakeInput
 from slide_sim.initial_conditions import InitialConditionError
 from slide_sim.messages import CableMarkers, StateMessages
-from slide_sim.params import NODE_NAME, SPEC_BY_NAME, SPECS, ParameterError, Params
+from slide_sim.params import LIVE_NAMES, NODE_NAME, SPEC_BY_NAME, SPECS, ParameterError, Params
 from slide_sim.recorder import RecordingError
 from slide_sim.run_recording import RunRecording
 from slide_sim.serve import serve
@@ -50,7 +51,6 @@ CONNECT_SETTLE = 0.3     # s of wall time for a lockstep controller's endpoints 
 REANCHOR_LATE = 0.5      # s behind schedule after which realtime re-anchors instead of bursting
 DIAGNOSTICS_PERIOD = 1.0
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
-LIVE_NAMES = frozenset(s.name for s in SPECS if s.live)
 
 
 class ZiplineSim(Node):
@@ -111,7 +111,7 @@ class ZiplineSim(Node):
         self._mode = p['sim.time_mode']
         self._scale = p['sim.time_scale'] if self._mode == 'accelerated' else 1.0
         self._duration = p['sim.duration']
-        self._marker_every = max(1, int(round(self._rate / 10.0)))  # 10 Hz of simulated time
+        self._marker_every = max(1, int(round(self._rate / topics.MARKER_RATE)))
         self._reanchor = True
 
     def validate_parameters_callback(self, changes):
@@ -198,6 +198,10 @@ class ZiplineSim(Node):
     def run(self, executor) -> int:
         """Step until the duration, the arrival (if asked) or shutdown; return the exit code."""
         context = self.context
+        # Move everything alive now (modules, numba, rclpy) out of the collector's sight: a
+        # full collection over it took 40 ms and made realtime steps that late.
+        gc.collect()
+        gc.freeze()
         next_serve = time.perf_counter()
         if self._mode == 'lockstep':
             self._wait_for_controller(executor)

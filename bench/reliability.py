@@ -1,0 +1,221 @@
+"""Reliability benchmarks: command flood, kill -9 at random moments, long runs.
+
+    reliability.py flood [--seconds 10] [--rate 10000]
+    reliability.py kill [--times 20]
+    reliability.py long-max [--minutes 60]          # simulated minutes, max mode, recording
+    reliability.py long-realtime [--minutes 10]     # wall minutes, with the example controller
+
+test/test_reliability_long.py runs short versions of each in CI. Results: docs/RELIABILITY.md.
+"""
+
+import argparse
+import os
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+
+from slide_sim import bag
+from slide_sim.brake_controller import BrakeController
+from slide_sim.params import SPEC_BY_NAME, load_params_file
+from slide_sim.scenarios import resolve
+from slide_sim.zipline_sim import ZiplineSim
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+BIN = os.path.dirname(sys.executable)
+CONFIG = os.path.join(os.path.dirname(HERE), 'config', 'zipline.yaml')
+
+
+def rss_mb() -> float:
+    with open('/proc/self/status', encoding='ascii') as stream:
+        for line in stream:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024.0
+    return float('nan')
+
+
+def _node(ctx, values):
+    base = load_params_file(CONFIG)
+    base.update(values)
+    return ZiplineSim(context=ctx, parameter_overrides=[
+        Parameter(k, value=SPEC_BY_NAME[k].coerce(v)) for k, v in base.items()])
+
+
+def flood(seconds=10.0, rate=10000.0) -> dict:
+    """Realtime node in this process, a flooder process; lateness, memory, last value."""
+    ctx = Context()
+    rclpy.init(context=ctx, args=['flood'])
+    try:
+        sim = _node(ctx, {'sim.time_mode': 'realtime', 'sim.duration': seconds + 3.0,
+                          'record.enabled': False, 'brake.time_constant': 0.0,
+                          'brake.command_timeout': 0.0})
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(sim)
+        final = 1234.5
+        proc = subprocess.Popen([sys.executable, os.path.join(HERE, 'flooder.py'), str(rate),
+                                 str(seconds), str(final)], stdout=subprocess.PIPE, text=True)
+        rss_before = rss_mb()
+        sim.run(ex)
+        out = proc.communicate(timeout=60)[0].strip()
+        p50, p99 = sim.lateness_percentiles()
+        return {'sent': out, 'p50_ms': p50 * 1e3, 'p99_ms': p99 * 1e3,
+                'max_ms': max(sim._lateness) * 1e3, 'rss_before_mb': rss_before,
+                'rss_after_mb': rss_mb(), 'held_command': sim._brake.value, 'final': final,
+                'applied_force': sim._sim.brake_force, 'refused': sim._brake.rejected,
+                'sim_time': sim._sim.t}
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+def kill(times=20, seed=1, domain=150) -> list[dict]:
+    """Start zipline_sim, SIGKILL it at a random moment, read the file; repeat.
+
+    Each run gets a DDS domain of its own, so no /clock of an earlier, killed run can be
+    taken for this one's.
+    """
+    rng = random.Random(seed)
+    results = []
+    folder = tempfile.mkdtemp(prefix='slide_sim_kill_')
+    for i in range(times):
+        ctx = Context()
+        rclpy.init(context=ctx, args=['kill'], domain_id=domain + i % 50)
+        listener = Node('kill_listener', context=ctx)
+        clocks = []
+        listener.create_subscription(Clock, '/clock', clocks.append, 100)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(listener)
+        try:
+            path = os.path.join(folder, f'run{i}.mcap')
+            proc = subprocess.Popen([os.path.join(BIN, 'zipline_sim'), '--ros-args',
+                                     '--params-file', CONFIG, '-p', 'sim.time_mode:=realtime',
+                                     '-p', 'sim.duration:=0.0', '-p', f'record.path:={path}',
+                                     '-p', 'record.flush_interval:=1000.0'],
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                    env={**os.environ, 'ROS_DOMAIN_ID': str(domain + i % 50)})
+            deadline = time.monotonic() + 30
+            while not clocks and time.monotonic() < deadline:
+                ex.spin_once(timeout_sec=0.05)
+            end = time.monotonic() + rng.uniform(0.2, 3.0)
+            while time.monotonic() < end:
+                ex.spin_once(timeout_sec=0.01)
+            proc.send_signal(signal.SIGKILL)
+            proc.wait(timeout=10)
+            for _ in range(20):
+                ex.spin_once(timeout_sec=0.005)
+            at_kill = max(c.clock.sec * 10**9 + c.clock.nanosec for c in clocks) * 1e-9 - 1.0
+            run = bag.RunFile(path)
+            stamps = [ns for _, ns, _, _ in bag.messages(run, {'trolley/pose'})]
+            last = (stamps[-1] - 10**9) * 1e-9 if stamps else 0.0
+            results.append({'run': i, 'sim_at_kill_s': at_kill, 'last_recorded_s': last,
+                            'lost_s': at_kill - last, 'readable': True,
+                            'messages': len(stamps)})
+        finally:
+            listener.destroy_node()
+            rclpy.try_shutdown(context=ctx)
+    return results
+
+
+def long_max(minutes=60.0) -> dict:
+    """Max mode with recording for ``minutes`` simulated minutes; RSS and RTF per minute."""
+    ctx = Context()
+    rclpy.init(context=ctx, args=['long'])
+    folder = tempfile.mkdtemp(prefix='slide_sim_long_')
+    try:
+        sim = _node(ctx, {'sim.time_mode': 'max', 'sim.duration': minutes * 60.0,
+                          'record.enabled': True,
+                          'record.path': os.path.join(folder, 'long.mcap'),
+                          'resistance.viscous': 5.0})
+        marks = []
+        probe = Node('probe', context=ctx)
+
+        def sample():
+            marks.append((time.perf_counter(), sim._sim.t, rss_mb()))
+        probe.create_timer(0.25, sample)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(sim)
+        ex.add_node(probe)
+        sample()
+        sim.run(ex)
+        sample()
+        sim.close()
+        size = os.path.getsize(os.path.join(folder, 'long.mcap'))
+
+        def rtf(t_from, t_to):
+            inside = [m for m in marks if t_from <= m[1] <= t_to]
+            return ((inside[-1][1] - inside[0][1]) / (inside[-1][0] - inside[0][0])
+                    if len(inside) > 1 else float('nan'))
+        end = marks[-1][1]
+        # RSS after the first simulated minute (imports and JIT are done) against the end.
+        after_first = next(m[2] for m in marks if m[1] >= 60.0)
+        return {'sim_s': end, 'wall_s': marks[-1][0] - marks[0][0],
+                'rtf_first_minute': rtf(0.0, 60.0), 'rtf_last_minute': rtf(end - 60.0, end),
+                'rss_after_first_minute_mb': after_first, 'rss_end_mb': marks[-1][2],
+                'rss_growth_mb': marks[-1][2] - after_first, 'file_mb': size / 1e6,
+                'finite': bool(all(map(lambda v: v == v, sim._sim.y)))}
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+def long_realtime(minutes=10.0) -> dict:
+    """Realtime with the example controller for ``minutes`` wall minutes; worst lateness."""
+    ctx = Context()
+    rclpy.init(context=ctx, args=['long_rt'])
+    try:
+        base = load_params_file(resolve('paper_long_mass'))
+        sim = _node(ctx, {**base, 'sim.time_mode': 'realtime',
+                          'sim.duration': minutes * 60.0, 'record.enabled': False,
+                          'body.mass': 80.0, 'trolley.mass': 5.0,
+                          'body.pendulum_length': 1.0, 'body.radius_of_gyration': 0.3,
+                          'brake.max_force': 3000.0, 'resistance.viscous': 2.0})
+        ctl = BrakeController(context=ctx, parameter_overrides=[
+            Parameter('use_sim_time', value=True), Parameter('rider.mass', value=85.0),
+            Parameter('gravity', value=10.0)])
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(sim)
+        ex.add_node(ctl)
+        sim.run(ex)
+        p50, p99 = sim.lateness_percentiles()
+        return {'steps': len(sim._lateness), 'p50_ms': p50 * 1e3, 'p99_ms': p99 * 1e3,
+                'max_ms': max(sim._lateness) * 1e3,
+                'later_than_10ms': sum(1 for v in sim._lateness if v > 0.010)}
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('what', choices=('flood', 'kill', 'long-max', 'long-realtime'))
+    parser.add_argument('--seconds', type=float, default=10.0)
+    parser.add_argument('--rate', type=float, default=10000.0)
+    parser.add_argument('--times', type=int, default=20)
+    parser.add_argument('--minutes', type=float)
+    args = parser.parse_args()
+    import platform
+    print(f'machine: {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}')
+    if args.what == 'flood':
+        print(flood(args.seconds, args.rate))
+    elif args.what == 'kill':
+        rows = kill(args.times)
+        for row in rows:
+            print(row)
+        empty = sum(1 for r in rows if r['messages'] == 0)
+        print(f'max lost: {max(r["lost_s"] for r in rows):.3f} s simulated (realtime: = wall); '
+              f'{len(rows)} of {len(rows)} files read without error; {empty} killed before '
+              'their first flush (header and metadata only)')
+    elif args.what == 'long-max':
+        print(long_max(args.minutes or 60.0))
+    else:
+        print(long_realtime(args.minutes or 10.0))
+
+
+if __name__ == '__main__':
+    main()
