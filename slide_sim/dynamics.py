@@ -189,16 +189,3 @@ def dissipated_power(t: float, y: np.ndarray, P: np.ndarray, U: np.ndarray) -> f
     dy = np.empty(N_Y)
     rhs(t, y, P, U, dy)
     return float(dy[Y_WORK])
-
-
-def body_position(y: np.ndarray, P: np.ndarray) -> tuple[float, float]:
-    """Centre of mass of the body, (a_p, f_p) = r + Lp (sin theta, cos theta) (paper (14))."""
-    lp = P[P_LP]
-    return (float(y[Y_A] + lp * math.sin(y[Y_TH])), float(y[Y_F] + lp * math.cos(y[Y_TH])))
-
-
-def body_velocity(y: np.ndarray, P: np.ndarray) -> tuple[float, float]:
-    """Velocity of the body's centre of mass in (a, f)."""
-    lp = P[P_LP]
-    return (float(y[Y_U] + lp * math.cos(y[Y_TH]) * y[Y_W]),
-            float(y[Y_V] - lp * math.sin(y[Y_TH]) * y[Y_W]))

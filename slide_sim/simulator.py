@@ -5,7 +5,6 @@ on who steps it.  A brake command is held constant over each step (zero-order ho
 actuator lag ``brake.time_constant`` acts on it inside the step, solved exactly.
 """
 
-from dataclasses import dataclass
 import math
 from typing import Callable
 
@@ -22,16 +21,6 @@ LIVE_PHYSICS = tuple(s.name for s in SPECS if s.live and s.group == 'physics')
 
 class IntegrationError(RuntimeError):
     """A step could not be completed; the simulator keeps the last good state."""
-
-
-@dataclass(frozen=True)
-class Sample:
-    """One published snapshot of the run (SI units, paper coordinates; see dynamics.py)."""
-
-    t: float
-    y: np.ndarray
-    tension: float
-    brake_force: float
 
 
 class Simulator:
@@ -158,9 +147,6 @@ class Simulator:
     def dissipated_work(self) -> float:
         """Work done against brake, friction, damping and drag since the reset, J."""
         return float(self._y[dyn.Y_WORK])
-
-    def sample(self) -> Sample:
-        return Sample(self._t, self._y.copy(), self.tension, self.brake_force)
 
     def summary(self) -> dict:
         """Run summary: extremes over the whole simulated interval and the energy balance.
