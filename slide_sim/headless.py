@@ -12,7 +12,6 @@ values, to the last bit.
 
 from dataclasses import dataclass
 
-from rcl_interfaces.msg import ParameterEvent
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64
 
@@ -20,7 +19,7 @@ from slide_sim import bag
 from slide_sim import messages as topics
 from slide_sim.brake_input import BrakeInput
 from slide_sim.messages import CableMarkers, StateMessages
-from slide_sim.params import LIVE_NAMES, NODE_NAME, Params
+from slide_sim.params import NODE_NAME, Params, in_force
 from slide_sim.run_recording import PARAMETER_EVENTS, RunRecording
 from slide_sim.simulator import Simulator
 
@@ -81,9 +80,8 @@ def record_run(params: Params, duration: float | None, out: str | None,
     def emit(k):
         ns = state.fill(sim)
         if recording is not None:
-            recording.state(ns, sim.t, state_msgs)
-            if k % marker_every == 0:
-                recording.write(recording.markers_channel, ns, markers.fill(state))
+            recording.step(ns, sim.t, state_msgs,
+                           markers.fill(state) if k % marker_every == 0 else None)
         if expected is not None and ns in expected:
             result.compared += 1
             result.identical += expected[ns] == pose_values(state.trolley_pose.pose)
@@ -100,13 +98,11 @@ def record_run(params: Params, duration: float | None, out: str | None,
                     recording.write(recording.command_channel, now, Float64(data=payload))
             else:
                 pending = pending.replace(payload)
-                active = active.replace({n: pending[n] for n in LIVE_NAMES})
+                active = in_force(active, pending)
                 sim.update(pending)
                 if recording is not None:
-                    event = ParameterEvent(node='/' + NODE_NAME, changed_parameters=[
-                        Parameter(n, value=v).to_parameter_msg() for n, v in payload.items()])
-                    event.stamp.sec, event.stamp.nanosec = divmod(now, 1_000_000_000)
-                    recording.write(recording.parameters_channel, now, event)
+                    recording.parameters(now, '/' + NODE_NAME, [
+                        Parameter(n, value=v) for n, v in payload.items()])
         sim.step((k + 1) * dt - sim.t, brake.effective(sim.t, active))
         emit(k + 1)
         result.steps = k + 1

@@ -253,6 +253,17 @@ CONTROLLER_SPECS: tuple[Spec, ...] = (
 
 SPEC_BY_NAME: dict[str, Spec] = {s.name: s for s in SPECS}
 LIVE_NAMES: frozenset[str] = frozenset(s.name for s in SPECS if s.live)
+
+
+def in_force(active: 'Params', pending: 'Params') -> 'Params':
+    """Return the parameters in force after a change: the live ones taken from ``pending``.
+
+    The others keep their ``active`` values until the next reset.  The node and the
+    reproduction of a recording both use this, so they apply a change the same way.
+    """
+    return active.replace({n: pending[n] for n in LIVE_NAMES})
+
+
 PHYSICS_NAMES: tuple[str, ...] = tuple(s.name for s in SPECS if s.group == 'physics')
 
 

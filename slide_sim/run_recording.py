@@ -85,8 +85,12 @@ class RunRecording:
     def error(self) -> str | None:
         return self.recorder.error
 
-    def state(self, ns: int, sim_time: float, messages) -> list[bytes]:
-        """Serialise the state messages of one step, record them, return the bytes."""
+    def step(self, ns: int, sim_time: float, messages, markers=None
+             ) -> tuple[list[bytes], bytes | None]:
+        """Serialise and record the state messages (and markers, if given) of one step.
+
+        Returns the bytes, so that the node publishes exactly what it recorded.
+        """
         out = []
         write = self.recorder.write
         for channel, msg in zip(self.state_channels, messages, strict=True):
@@ -94,8 +98,16 @@ class RunRecording:
             if channel is not None:
                 write(channel, ns, data)
             out.append(data)
+        marker_data = self.write(self.markers_channel, ns, markers) if markers else None
         self.recorder.tick(sim_time)
-        return out
+        return out, marker_data
+
+    def parameters(self, ns: int, node: str, changes) -> None:
+        """Record accepted parameter changes (rclpy Parameters) as a ParameterEvent at ns."""
+        event = ParameterEvent(node=node, changed_parameters=[c.to_parameter_msg()
+                                                               for c in changes])
+        event.stamp.sec, event.stamp.nanosec = divmod(ns, 1_000_000_000)
+        self.write(self.parameters_channel, ns, event)
 
     def write(self, channel: int | None, ns: int, msg) -> bytes:
         """Serialise and record one message on ``channel`` (None: not recorded)."""

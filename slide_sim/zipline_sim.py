@@ -24,7 +24,6 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
-from rcl_interfaces.msg import ParameterEvent
 import rclpy
 from rclpy.executors import (
     ExternalShutdownException,
@@ -39,7 +38,15 @@ from slide_sim import qos, ros_params
 from slide_sim.brake_input import BrakeInput
 from slide_sim.initial_conditions import InitialConditionError
 from slide_sim.messages import CableMarkers, StateMessages
-from slide_sim.params import LIVE_NAMES, NODE_NAME, SPEC_BY_NAME, SPECS, ParameterError, Params
+from slide_sim.params import (
+    LIVE_NAMES,
+    NODE_NAME,
+    SPEC_BY_NAME,
+    SPECS,
+    ParameterError,
+    Params,
+    in_force,
+)
 from slide_sim.recorder import RecordingError
 from slide_sim.run_recording import RunRecording
 from slide_sim.serve import serve
@@ -123,15 +130,12 @@ class ZiplineSim(Node):
         """Apply an accepted batch: live values now, the rest on the next ~/reset."""
         candidate, _ = ros_params.validate(self._pending, changes)
         self._pending = candidate
-        self._params = self._params.replace({n: candidate[n] for n in LIVE_NAMES})
+        self._params = in_force(self._params, candidate)
         self._sim.update(candidate)
         self._apply_run_settings()
         if self._recording is not None:
-            event = ParameterEvent(node=self.get_fully_qualified_name(),
-                                   changed_parameters=[c.to_parameter_msg() for c in changes])
-            ns = topics.stamp_ns(self._sim.t)
-            event.stamp.sec, event.stamp.nanosec = divmod(ns, 1_000_000_000)
-            self._recording.write(self._recording.parameters_channel, ns, event)
+            self._recording.parameters(topics.stamp_ns(self._sim.t),
+                                       self.get_fully_qualified_name(), changes)
         deferred = [c.name for c in changes if c.name in SPEC_BY_NAME and c.name not in LIVE_NAMES]
         if deferred:
             self.get_logger().info(f'{", ".join(deferred)}: will apply on ~/reset')
@@ -322,19 +326,19 @@ class ZiplineSim(Node):
 
     def _publish_state(self) -> None:
         ns = self._state.fill(self._sim)
+        markers = (self._markers.fill(self._state) if self._k % self._marker_every == 0
+                   else None)
         rec = self._recording
         if rec is None:
             for pub, msg in zip(self._state_pubs, self._state_msgs, strict=True):
                 pub.publish(msg)
         else:
             # Serialise once: the same bytes go to DDS and to the file.
-            for pub, data in zip(self._state_pubs,
-                                 rec.state(ns, self._sim.t, self._state_msgs), strict=True):
+            datas, markers = rec.step(ns, self._sim.t, self._state_msgs, markers)
+            for pub, data in zip(self._state_pubs, datas, strict=True):
                 pub.publish(data)
-        if self._k % self._marker_every == 0:
-            markers = self._markers.fill(self._state)
-            self._marker_pub.publish(markers if rec is None else
-                                     rec.write(rec.markers_channel, ns, markers))
+        if markers is not None:
+            self._marker_pub.publish(markers)
 
     # --- recording ----------------------------------------------------------------------
     def _start_recording(self) -> None:
