@@ -68,6 +68,7 @@ class ZiplineSim(Node):
         values = ros_params.declare_all(self, SPECS)
         self._params = Params(values)          # raises ParameterError with the reason
         self._pending = self._params           # what the next ~/reset will use
+        self._accepted = None                  # the batch the on-set callback just validated
         self._sim = Simulator(self._params)    # raises InitialConditionError
         self.exit_code = EXIT_OK
         self.done = False
@@ -124,11 +125,12 @@ class ZiplineSim(Node):
     def validate_parameters_callback(self, changes):
         """Refuse a batch that breaks a range or a joint rule; say why."""
         candidate, reason = ros_params.validate(self._pending, changes)
+        self._accepted = candidate  # rclpy calls the post-set callback next, with this batch
         return ros_params.result(candidate is not None, reason)
 
     def apply_parameters_callback(self, changes) -> None:
         """Apply an accepted batch: live values now, the rest on the next ~/reset."""
-        candidate, _ = ros_params.validate(self._pending, changes)
+        candidate, self._accepted = self._accepted, None
         self._pending = candidate
         self._params = in_force(self._params, candidate)
         self._sim.update(candidate)
