@@ -7,7 +7,7 @@ PY := $(VENV)/bin/python
 PIP := $(PY) -m pip --disable-pip-version-check -q
 STAMP := $(VENV)/.slide_sim-installed
 SOURCES := setup.py setup.cfg package.xml resource/slide_sim requirements.txt requirements-dev.txt \
-	$(wildcard slide_sim/*.py config/*.yaml launch/*.py)
+	$(wildcard slide_sim/*.py slide_sim/*/*.py config/*.yaml config/*/*.yaml launch/*.py)
 
 # The ROS wheels find their packages through the ament index at the venv prefix.
 export AMENT_PREFIX_PATH := $(abspath $(VENV))

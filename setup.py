@@ -38,9 +38,9 @@ setup(
     entry_points={
         'console_scripts': [
             'slide_sim = slide_sim.cli:main',
-            'zipline_sim = slide_sim.zipline_sim:main',
-            'zipline_replay = slide_sim.zipline_replay:main',
-            'brake_controller = slide_sim.brake_controller:main',
+            'zipline_sim = slide_sim.ros.zipline_sim:main',
+            'zipline_replay = slide_sim.ros.zipline_replay:main',
+            'brake_controller = slide_sim.ros.brake_controller:main',
         ],
     },
 )

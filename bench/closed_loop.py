@@ -19,10 +19,10 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
-from slide_sim.brake_controller import BrakeController
-from slide_sim.params import SPEC_BY_NAME, load_params_file
-from slide_sim.scenarios import resolve
-from slide_sim.zipline_sim import ZiplineSim
+from slide_sim.core.params import SPEC_BY_NAME, load_params_file
+from slide_sim.core.scenarios import resolve
+from slide_sim.ros.brake_controller import BrakeController
+from slide_sim.ros.zipline_sim import ZiplineSim
 
 CONTROLLER = {'rider.mass': 85.0, 'gravity': 10.0}
 

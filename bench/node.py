@@ -28,7 +28,7 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
-from slide_sim.zipline_sim import ZiplineSim
+from slide_sim.ros.zipline_sim import ZiplineSim
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)

@@ -24,11 +24,11 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
-from slide_sim import bag
-from slide_sim.brake_controller import BrakeController
-from slide_sim.params import SPEC_BY_NAME, load_params_file
-from slide_sim.scenarios import resolve
-from slide_sim.zipline_sim import ZiplineSim
+from slide_sim.core.params import SPEC_BY_NAME, load_params_file
+from slide_sim.core.scenarios import resolve
+from slide_sim.recording import bag
+from slide_sim.ros.brake_controller import BrakeController
+from slide_sim.ros.zipline_sim import ZiplineSim
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 BIN = os.path.dirname(sys.executable)

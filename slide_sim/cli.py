@@ -10,12 +10,12 @@ import os
 import sys
 import time
 
-from slide_sim import scenarios
-from slide_sim.bag import BagError
-from slide_sim.initial_conditions import InitialConditionError
-from slide_sim.params import ParameterError, params_from_sources
-from slide_sim.recorder import RecordingError
-from slide_sim.simulator import IntegrationError, run
+from slide_sim.core import scenarios
+from slide_sim.core.initial_conditions import InitialConditionError
+from slide_sim.core.params import ParameterError, params_from_sources
+from slide_sim.core.simulator import IntegrationError, run
+from slide_sim.recording.bag import BagError
+from slide_sim.recording.recorder import RecordingError
 
 EXIT_BAD_INPUT = 2
 EXIT_FAILED = 1
@@ -52,7 +52,7 @@ def _simulate(args) -> int:
     start = time.perf_counter()
     extra = {}
     if args.from_recording:
-        from slide_sim.headless import reproduce
+        from slide_sim.recording.headless import reproduce
         if args.config or args.set or args.duration is not None or args.stop_on_arrival:
             raise ParameterError('--from-recording', args.from_recording,
                                  'alone (with --out and --json): the recording holds the '
@@ -80,7 +80,7 @@ def _simulate(args) -> int:
                                  'shutdown", which only the node supports)')
         stop = args.stop_on_arrival or params['sim.stop_on_arrival']
         if args.out:
-            from slide_sim.headless import record_run
+            from slide_sim.recording.headless import record_run
             result = record_run(params, duration, args.out, stop_on_arrival=stop)
             sim = result.sim
         else:
@@ -169,7 +169,7 @@ def _report(args) -> int:
                     for row in zip(*(series[k] for k in keys), strict=True):
                         out.write(','.join(repr(float(v)) for v in row) + '\n')
     if args.plot:
-        from slide_sim.plots import plot_runs
+        from slide_sim.analysis.plots import plot_runs
         plot_runs(runs, args.plot)
         print(f'plot written to {args.plot}', file=sys.stderr)
     return 0

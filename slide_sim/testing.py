@@ -31,8 +31,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
 from slide_sim import analysis
-from slide_sim.params import SPEC_BY_NAME
-from slide_sim.zipline_sim import ZiplineSim
+from slide_sim.core.params import SPEC_BY_NAME
+from slide_sim.ros.zipline_sim import ZiplineSim
 
 UNTIL = ('arrival', 'position', 'time')
 

@@ -40,8 +40,8 @@ def link_executables(prefix: str = sys.prefix) -> list[str]:
 
 def warm_up() -> None:
     """Compile (or load from cache) every numba kernel by running a short simulation."""
-    from slide_sim.params import Params
-    from slide_sim.simulator import run
+    from slide_sim.core.params import Params
+    from slide_sim.core.simulator import run
     run(Params({'body.pendulum_length': 1.0, 'body.radius_of_gyration': 1.0}), 0.05, 100.0,
         stop_on_arrival=True)
 

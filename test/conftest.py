@@ -5,8 +5,8 @@ import tempfile
 
 import pytest
 
-from slide_sim.params import Params, load_params_file
-from slide_sim.scenarios import resolve
+from slide_sim.core.params import Params, load_params_file
+from slide_sim.core.scenarios import resolve
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

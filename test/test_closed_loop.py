@@ -19,9 +19,9 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
-from slide_sim.brake_controller import BrakeController
-from slide_sim.params import load_params_file
-from slide_sim.scenarios import resolve
+from slide_sim.core.params import load_params_file
+from slide_sim.core.scenarios import resolve
+from slide_sim.ros.brake_controller import BrakeController
 from slide_sim.testing import closed_loop
 
 ZONE_START, ZONE_STOP = 300.0, 560.0

@@ -18,10 +18,10 @@ from rosutil import executor_for, overrides, ros_context, spin_until, start, wai
 from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
 
-from slide_sim import dynamics as dyn
-from slide_sim.messages import SIM_EPOCH_NS
-from slide_sim.simulator import run
-from slide_sim.zipline_sim import ZiplineSim
+from slide_sim.core import dynamics as dyn
+from slide_sim.core.simulator import run
+from slide_sim.ros.messages import SIM_EPOCH_NS
+from slide_sim.ros.zipline_sim import ZiplineSim
 
 CONFIG = os.path.join(REPO, 'config', 'zipline.yaml')
 DEEP = QoSProfile(depth=100_000, reliability=ReliabilityPolicy.RELIABLE)

@@ -9,7 +9,7 @@ from conftest import scenario
 import numpy as np
 import pytest
 
-from slide_sim.simulator import run
+from slide_sim.core.simulator import run
 
 
 def descent(name):

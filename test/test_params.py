@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from slide_sim.params import (
+from slide_sim.core.params import (
     SPECS,
     ParameterError,
     Params,
@@ -12,7 +12,7 @@ from slide_sim.params import (
     load_params_file,
     params_from_sources,
 )
-from slide_sim.scenarios import list_scenarios
+from slide_sim.core.scenarios import list_scenarios
 
 
 @pytest.mark.parametrize('name, value, fragment', [

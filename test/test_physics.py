@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from slide_sim import dynamics as dyn
-from slide_sim.initial_conditions import solve_initial
-from slide_sim.params import Params
-from slide_sim.simulator import Simulator, run
+from slide_sim.core import dynamics as dyn
+from slide_sim.core.initial_conditions import solve_initial
+from slide_sim.core.params import Params
+from slide_sim.core.simulator import Simulator, run
 
 
 def _energy_run(params, duration=60.0, rate=100.0):

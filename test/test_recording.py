@@ -18,10 +18,10 @@ from rosutil import executor_for, overrides, ros_context, spin_until, start
 from test_node import DEEP, LockstepBrake, client_node, collect
 import yaml
 
-from slide_sim import bag
-from slide_sim.message_definitions import SEPARATOR, msg_text
-from slide_sim.messages import SIM_EPOCH_NS
-from slide_sim.zipline_sim import ZiplineSim
+from slide_sim.recording import bag
+from slide_sim.recording.message_definitions import SEPARATOR, msg_text
+from slide_sim.ros.messages import SIM_EPOCH_NS
+from slide_sim.ros.zipline_sim import ZiplineSim
 
 CONFIG = os.path.join(REPO, 'config', 'zipline.yaml')
 STATE = ('/clock', 'trolley/pose', 'trolley/twist', 'payload/pose', 'payload/twist',

@@ -20,12 +20,13 @@ from rosutil import BIN, executor_for, overrides, ros_context, spin_until, start
 from std_srvs.srv import Trigger
 from test_node import client_node
 
-from slide_sim import analysis, bag
-from slide_sim.brake_input import BrakeInput
-from slide_sim.initial_conditions import InitialConditionError
-from slide_sim.params import SPECS, ParameterError, Params
-from slide_sim.simulator import IntegrationError, Simulator, run
-from slide_sim.zipline_sim import ZiplineSim
+from slide_sim import analysis
+from slide_sim.core.brake_input import BrakeInput
+from slide_sim.core.initial_conditions import InitialConditionError
+from slide_sim.core.params import SPECS, ParameterError, Params
+from slide_sim.core.simulator import IntegrationError, Simulator, run
+from slide_sim.recording import bag
+from slide_sim.ros.zipline_sim import ZiplineSim
 
 CONFIG = os.path.join(REPO, 'config', 'zipline.yaml')
 NASTY = st.one_of(

@@ -15,7 +15,8 @@ from std_msgs.msg import Float64
 from std_srvs.srv import SetBool
 from test_node import client_node, collect
 
-from slide_sim import analysis, bag
+from slide_sim import analysis
+from slide_sim.recording import bag
 
 CONFIG = os.path.join(REPO, 'config', 'zipline.yaml')
 
@@ -153,7 +154,7 @@ def test_report_cli_json_csv_and_the_plot(paper_files, tmp_path):
                            capture_output=True, text=True, timeout=300)
     assert 'arrival speed [km/h]' in table.stdout and 'paper_short_pendulum' in table.stdout
     # The axes matplotlib made: the paper's panels, labelled with units.
-    from slide_sim.plots import plot_runs
+    from slide_sim.analysis.plots import plot_runs
     axes = plot_runs([analysis.load(f) for f in files], str(tmp_path / 'again.png'))
     titles = [ax.get_title() for ax in axes]
     assert any('Fig. 5' in t for t in titles) and any('Fig. 9' in t for t in titles)

@@ -29,12 +29,30 @@ import math
 
 import numpy as np
 
-from slide_sim._jit import njit
+from slide_sim.core._jit import njit
+from slide_sim.core.params import PHYSICS_NAMES, SPEC_BY_NAME
 
-# Indices into the packed parameter array P.
-P_SPAN, P_H, P_LEN, P_EA, P_M, P_LP, P_K, P_MT, P_G = range(9)
-P_ROLL, P_VISC, P_HALF_RHO_CDA, P_WIND, P_EPS = range(9, 14)
-N_P = 14
+# The packed parameter array P: one slot per physics parameter of the declaration table, in
+# table order (``params.PHYSICS_NAMES``), so that a new parameter is one row there plus its
+# use here.  Numbers are stored as they are, booleans as 0/1, a string as its index in the
+# spec's choices.  Kernels read slots through these module constants (compile-time for numba).
+SLOT: dict[str, int] = {name: i for i, name in enumerate(PHYSICS_NAMES)}
+N_P = len(PHYSICS_NAMES)
+P_SPAN = SLOT['cable.span']
+P_H = SLOT['cable.height_difference']
+P_LEN = SLOT['cable.length']
+P_EA = SLOT['cable.axial_stiffness']
+P_M = SLOT['body.mass']
+P_LP = SLOT['body.pendulum_length']
+P_K = SLOT['body.radius_of_gyration']
+P_MT = SLOT['trolley.mass']
+P_G = SLOT['gravity']
+P_ROLL = SLOT['resistance.rolling']
+P_VISC = SLOT['resistance.viscous']
+P_CDA = SLOT['resistance.drag_area']
+P_RHO = SLOT['resistance.air_density']
+P_WIND = SLOT['resistance.wind_speed']
+P_EPS = SLOT['resistance.smoothing_speed']
 
 # Indices into the state vector y.
 Y_A, Y_F, Y_TH, Y_U, Y_V, Y_W, Y_WORK = range(7)
@@ -42,26 +60,18 @@ N_Y = 7
 
 # Indices into the brake input U.
 U_F0, U_CMD, U_TAU, U_T0 = range(4)
+N_U = 4
+
+
+def _slot_value(spec, value) -> float:
+    if spec.choices is not None:
+        return float(spec.choices.index(value))
+    return float(value)
 
 
 def pack(params) -> np.ndarray:
-    """Pack a :class:`slide_sim.params.Params` into the array the kernels read."""
-    p = np.zeros(N_P)
-    p[P_SPAN] = params['cable.span']
-    p[P_H] = params['cable.height_difference']
-    p[P_LEN] = params['cable.length']
-    p[P_EA] = params['cable.axial_stiffness']
-    p[P_M] = params['body.mass']
-    p[P_LP] = params['body.pendulum_length']
-    p[P_K] = params['body.radius_of_gyration']
-    p[P_MT] = params['trolley.mass']
-    p[P_G] = params['gravity']
-    p[P_ROLL] = params['resistance.rolling']
-    p[P_VISC] = params['resistance.viscous']
-    p[P_HALF_RHO_CDA] = 0.5 * params['resistance.air_density'] * params['resistance.drag_area']
-    p[P_WIND] = params['resistance.wind_speed']
-    p[P_EPS] = params['resistance.smoothing_speed']
-    return p
+    """Pack a :class:`slide_sim.core.params.Params` into the array the kernels read."""
+    return np.array([_slot_value(SPEC_BY_NAME[n], params[n]) for n in PHYSICS_NAMES])
 
 
 @njit
@@ -132,8 +142,9 @@ def rhs(t, y, P, U, dy):
     vb = v - lp * s * om
     wa = ub - P[P_WIND]
     speed_rel = math.sqrt(wa * wa + vb * vb)
-    ga = -P[P_HALF_RHO_CDA] * speed_rel * wa
-    gf = -P[P_HALF_RHO_CDA] * speed_rel * vb
+    half_rho_cda = 0.5 * P[P_RHO] * P[P_CDA]
+    ga = -half_rho_cda * speed_rel * wa
+    gf = -half_rho_cda * speed_rel * vb
 
     q1 = fa + ra + ga + m * lp * om * om * s
     q2 = mtot * g + ff + rf + gf + m * lp * om * om * c

@@ -21,9 +21,10 @@ from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64
 from visualization_msgs.msg import MarkerArray
 
-from slide_sim import __version__, qos
-from slide_sim import messages as topics
-from slide_sim.recorder import Recorder, default_path
+from slide_sim import __version__
+from slide_sim.recording.recorder import Recorder, default_path
+from slide_sim.ros import messages as topics
+from slide_sim.ros import qos
 
 PARAMETER_EVENTS = '/parameter_events'
 METADATA = 'slide_sim'

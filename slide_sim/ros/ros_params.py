@@ -1,4 +1,4 @@
-"""ROS parameter declarations generated from the one table in :mod:`slide_sim.params`."""
+"""ROS parameter declarations generated from the one table in :mod:`slide_sim.core.params`."""
 
 from typing import Any, Iterable
 
@@ -13,7 +13,7 @@ from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from slide_sim.params import SPEC_BY_NAME, ParameterError, Params, Spec
+from slide_sim.core.params import SPEC_BY_NAME, ParameterError, Params, Spec
 
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
           float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}

@@ -33,12 +33,9 @@ from rclpy.node import Node
 from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
 
-from slide_sim import messages as topics
-from slide_sim import qos, ros_params
-from slide_sim.brake_input import BrakeInput
-from slide_sim.initial_conditions import InitialConditionError
-from slide_sim.messages import CableMarkers, StateMessages
-from slide_sim.params import (
+from slide_sim.core.brake_input import BrakeInput
+from slide_sim.core.initial_conditions import InitialConditionError
+from slide_sim.core.params import (
     LIVE_NAMES,
     NODE_NAME,
     SPEC_BY_NAME,
@@ -47,10 +44,13 @@ from slide_sim.params import (
     Params,
     in_force,
 )
-from slide_sim.recorder import RecordingError
-from slide_sim.run_recording import RunRecording
-from slide_sim.serve import serve
-from slide_sim.simulator import IntegrationError, Simulator
+from slide_sim.core.simulator import IntegrationError, Simulator
+from slide_sim.recording.recorder import RecordingError
+from slide_sim.recording.run_recording import RunRecording
+from slide_sim.ros import messages as topics
+from slide_sim.ros import qos, ros_params
+from slide_sim.ros.messages import CableMarkers, StateMessages
+from slide_sim.ros.serve import serve
 
 SERVE_PERIOD = 0.005     # s of wall time between executor services in max mode
 LOCKSTEP_POLL = 0.05     # s; the lockstep wait checks its timeout this often

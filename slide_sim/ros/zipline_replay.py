@@ -29,9 +29,10 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 import yaml
 
-from slide_sim import bag, ros_params
-from slide_sim.params import REPLAY_SPECS, ParameterError
-from slide_sim.serve import serve
+from slide_sim.core.params import REPLAY_SPECS, ParameterError
+from slide_sim.recording import bag
+from slide_sim.ros import ros_params
+from slide_sim.ros.serve import serve
 
 CLOCK = '/clock'
 SLIDE_SIM_TOPIC = 'trolley/pose'

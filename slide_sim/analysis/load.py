@@ -1,7 +1,8 @@
 """Load a recorded run into numpy arrays and derive what an analyst asks of it.
 
-No rclpy, no DDS: files are read with :mod:`slide_sim.bag` (mcap + mcap-ros2-support), and
-the energy terms use the physics core's own functions (:mod:`slide_sim.dynamics`).
+No rclpy, no DDS: files are read with :mod:`slide_sim.recording.bag` (mcap and
+mcap-ros2-support), and the energy terms use the physics core's own functions
+(:mod:`slide_sim.core.dynamics`).
 
 >>> run = load('run.mcap')                       # doctest: +SKIP
 >>> run['trolley/pose']['x'], run.summary['arrival_time_s']   # doctest: +SKIP
@@ -20,12 +21,12 @@ from typing import Any
 
 import numpy as np
 
-from slide_sim import bag
-from slide_sim import dynamics as dyn
-from slide_sim.params import Params
+from slide_sim.core import dynamics as dyn
+from slide_sim.core.params import Params
+from slide_sim.recording import bag
 
 KMH = 3.6
-EPOCH_NS = 1_000_000_000  # simulated t = 0 (slide_sim.messages.SIM_EPOCH_NS; no ROS import)
+EPOCH_NS = 1_000_000_000  # simulated t = 0 (slide_sim.ros.messages.SIM_EPOCH_NS; no ROS import)
 BRAKING_THRESHOLD_N = 1.0
 
 
@@ -80,7 +81,7 @@ STATE_TOPICS = ('trolley/pose', 'trolley/twist', 'payload/pose', 'payload/twist'
 def load(path: str, breaking_load: float | None = None) -> Run:
     """Read ``path`` and derive the quantities; see the module docstring.
 
-    Raises :class:`slide_sim.bag.BagError` when the file is not MCAP or has no slide_sim
+    Raises :class:`slide_sim.recording.bag.BagError` when the file is not MCAP or has no slide_sim
     state topics; a file cut short loads what it has, with ``complete`` False and ``problem``.
     """
     source = bag.RunFile(path)
@@ -153,7 +154,7 @@ def _derive(run: Run, p: Params, breaking_load: float | None) -> None:
     P = dyn.pack(p)
     y = np.zeros(dyn.N_Y)
     dy = np.empty(dyn.N_Y)
-    U = np.zeros(4)
+    U = np.zeros(dyn.N_U)
     energy = np.empty(n)
     power = np.empty(n)
     for i in range(n):

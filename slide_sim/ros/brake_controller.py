@@ -38,8 +38,8 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import Float64
 
-from slide_sim import qos, ros_params
-from slide_sim.params import CONTROLLER_SPECS, ParameterError
+from slide_sim.core.params import CONTROLLER_SPECS, ParameterError
+from slide_sim.ros import qos, ros_params
 
 
 class BrakeController(Node):

@@ -29,7 +29,7 @@ def _lengths(a0, f, span, h):
 
 
 def solve_initial(params) -> tuple[float, float]:
-    """Return ``(f0, T0)`` for ``params`` (a :class:`slide_sim.params.Params`).
+    """Return ``(f0, T0)`` for ``params`` (a :class:`slide_sim.core.params.Params`).
 
     Raises :class:`InitialConditionError` when no tension root exists, or when extreme
     values (a subnormal length, an overflowing stiffness) leave no finite one to find.

@@ -1,7 +1,7 @@
 """Record a run to an MCAP file laid out as rosbag2's MCAP storage writes it.
 
 * Header profile ``ros2``; schemas ``pkg/msg/Type`` with encoding ``ros2msg`` and the full
-  definition text (:mod:`slide_sim.message_definitions`); messages ``cdr``, the bytes of
+  definition text (:mod:`slide_sim.recording.message_definitions`); messages ``cdr``, the bytes of
   ``rclpy.serialization.serialize_message``; log and publish time = simulated time in ns.
 * Channel metadata ``offered_qos_profiles`` in rosbag2's YAML (every field).  The enums are
   written as integers, the format rosbag2 reads when the file's ``rosbag2`` metadata record
@@ -25,7 +25,7 @@ from typing import Callable
 
 from mcap.writer import CompressionType, Writer
 
-from slide_sim.message_definitions import full_definition, type_name
+from slide_sim.recording.message_definitions import full_definition, type_name
 
 COMPRESSION = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
                'none': CompressionType.NONE}

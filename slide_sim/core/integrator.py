@@ -14,8 +14,8 @@ import math
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _dop
 
-from slide_sim._jit import njit
-from slide_sim.dynamics import (
+from slide_sim.core._jit import njit
+from slide_sim.core.dynamics import (
     N_Y,
     P_G,
     P_H,

@@ -18,7 +18,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import ColorRGBA, Float64
 from visualization_msgs.msg import Marker, MarkerArray
 
-from slide_sim import dynamics as dyn
+from slide_sim.core import dynamics as dyn
 
 SIM_EPOCH_NS = 1_000_000_000
 MARKER_RATE = 10.0  # Hz of simulated time at which markers are published (and recorded)

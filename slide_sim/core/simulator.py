@@ -10,10 +10,10 @@ from typing import Callable
 
 import numpy as np
 
-from slide_sim import dynamics as dyn
-from slide_sim import integrator as itg
-from slide_sim.initial_conditions import solve_initial
-from slide_sim.params import SPECS, Params
+from slide_sim.core import dynamics as dyn
+from slide_sim.core import integrator as itg
+from slide_sim.core.initial_conditions import solve_initial
+from slide_sim.core.params import SPECS, Params
 
 KMH = 3.6
 LIVE_PHYSICS = tuple(s.name for s in SPECS if s.live and s.group == 'physics')

@@ -15,13 +15,13 @@ from dataclasses import dataclass
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64
 
-from slide_sim import bag
-from slide_sim import messages as topics
-from slide_sim.brake_input import BrakeInput
-from slide_sim.messages import CableMarkers, StateMessages
-from slide_sim.params import NODE_NAME, Params, in_force
-from slide_sim.run_recording import PARAMETER_EVENTS, RunRecording
-from slide_sim.simulator import Simulator
+from slide_sim.core.brake_input import BrakeInput
+from slide_sim.core.params import NODE_NAME, Params, in_force
+from slide_sim.core.simulator import Simulator
+from slide_sim.recording import bag
+from slide_sim.recording.run_recording import PARAMETER_EVENTS, RunRecording
+from slide_sim.ros import messages as topics
+from slide_sim.ros.messages import CableMarkers, StateMessages
 
 
 @dataclass

@@ -1,0 +1,1 @@
+"""The ROS 2 layer: the nodes, their messages, QoS and parameter declarations."""
