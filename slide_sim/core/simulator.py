@@ -14,6 +14,7 @@ from slide_sim.core import dynamics as dyn
 from slide_sim.core import integrator as itg
 from slide_sim.core.initial_conditions import solve_initial
 from slide_sim.core.params import SPECS, Params
+from slide_sim.core.state import State
 
 KMH = 3.6
 LIVE_PHYSICS = tuple(s.name for s in SPECS if s.live and s.group == 'physics')
@@ -39,6 +40,7 @@ class Simulator:
         self._next = params
         self._K = itg.work_array()
         self._dy = np.empty(dyn.N_Y)
+        self.state = State(self)  # the named view; reads the arrays live
         self.reset()
 
     # --- set-up -----------------------------------------------------------------------
