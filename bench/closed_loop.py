@@ -62,7 +62,7 @@ def once(separate: bool) -> float:
             ex.add_node(ctl)
         sim.run(ex)
         wall = time.perf_counter() - sim.loop_started  # from step 0, after the connect wait
-        assert sim._lockstep_timeouts == 0, 'the controller missed steps'
+        assert sim.lockstep_timeouts == 0, 'the controller missed steps'
         sim.destroy_node()
         return wall
     finally:

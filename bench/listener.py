@@ -17,14 +17,14 @@ RCLError = rclpy_implementation.RCLError
 def main():
     rclpy.init()
     node = Node('bench_listener')
-    counts = {name: 0 for name, _ in STATE_TOPICS}
+    counts = {t.name: 0 for t in STATE_TOPICS}
 
     def counter(name):
         def callback(_msg):
             counts[name] += 1
         return callback
 
-    for name, kind in STATE_TOPICS:
+    for name, kind in ((t.name, t.kind) for t in STATE_TOPICS):
         node.create_subscription(kind, name, counter(name), qos.state_qos())
     try:
         rclpy.spin(node)

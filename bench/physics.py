@@ -20,8 +20,9 @@ from scipy.integrate import solve_ivp
 
 from slide_sim.core.initial_conditions import solve_initial
 from slide_sim.core.params import Params, load_params_file
+from slide_sim.core.run import run
 from slide_sim.core.scenarios import resolve
-from slide_sim.core.simulator import Simulator, run
+from slide_sim.core.simulator import Simulator
 
 DURATION = 60.0
 RTOL = 1e-8

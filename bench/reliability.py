@@ -68,10 +68,10 @@ def flood(seconds=10.0, rate=10000.0) -> dict:
         out = proc.communicate(timeout=60)[0].strip()
         p50, p99 = sim.lateness_percentiles()
         return {'sent': out, 'p50_ms': p50 * 1e3, 'p99_ms': p99 * 1e3,
-                'max_ms': max(sim._lateness) * 1e3, 'rss_before_mb': rss_before,
-                'rss_after_mb': rss_mb(), 'held_command': sim._brake.value, 'final': final,
-                'applied_force': sim._sim.brake_force, 'refused': sim._brake.rejected,
-                'sim_time': sim._sim.t}
+                'max_ms': max(sim.lateness) * 1e3, 'rss_before_mb': rss_before,
+                'rss_after_mb': rss_mb(), 'held_command': sim.simulation.brake.value,
+                'final': final, 'applied_force': sim.simulation.state.brake_force,
+                'refused': sim.simulation.brake.rejected, 'sim_time': sim.simulation.t}
     finally:
         rclpy.try_shutdown(context=ctx)
 
@@ -138,7 +138,7 @@ def long_max(minutes=60.0) -> dict:
         probe = Node('probe', context=ctx)
 
         def sample():
-            marks.append((time.perf_counter(), sim._sim.t, rss_mb()))
+            marks.append((time.perf_counter(), sim.simulation.t, rss_mb()))
         probe.create_timer(0.25, sample)
         ex = SingleThreadedExecutor(context=ctx)
         ex.add_node(sim)
@@ -160,7 +160,7 @@ def long_max(minutes=60.0) -> dict:
                 'rtf_first_minute': rtf(0.0, 60.0), 'rtf_last_minute': rtf(end - 60.0, end),
                 'rss_after_first_minute_mb': after_first, 'rss_end_mb': marks[-1][2],
                 'rss_growth_mb': marks[-1][2] - after_first, 'file_mb': size / 1e6,
-                'finite': bool(all(map(lambda v: v == v, sim._sim.y)))}
+                'finite': all(v == v for v in sim.simulation.state.as_dict().values())}
     finally:
         rclpy.try_shutdown(context=ctx)
 
@@ -184,9 +184,9 @@ def long_realtime(minutes=10.0) -> dict:
         ex.add_node(ctl)
         sim.run(ex)
         p50, p99 = sim.lateness_percentiles()
-        return {'steps': len(sim._lateness), 'p50_ms': p50 * 1e3, 'p99_ms': p99 * 1e3,
-                'max_ms': max(sim._lateness) * 1e3,
-                'later_than_10ms': sum(1 for v in sim._lateness if v > 0.010)}
+        return {'steps': len(sim.lateness), 'p50_ms': p50 * 1e3, 'p99_ms': p99 * 1e3,
+                'max_ms': max(sim.lateness) * 1e3,
+                'later_than_10ms': sum(1 for v in sim.lateness if v > 0.010)}
     finally:
         rclpy.try_shutdown(context=ctx)
 

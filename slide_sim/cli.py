@@ -1,6 +1,8 @@
-"""The headless ``slide_sim`` command: ``simulate`` a scenario at full speed, list ``scenarios``.
+"""The ``slide_sim`` command: ``simulate`` a scenario, ``report`` on runs, list ``scenarios``.
 
-No ROS is needed: this drives the physics core directly.
+``simulate`` drives the core's run loop (:class:`slide_sim.core.run.Run`) without a node or
+DDS; with ``--out`` or ``--from-recording`` it also needs the ROS message packages (the files
+hold ROS messages), not a running ROS graph.
 """
 
 import argparse
@@ -13,12 +15,10 @@ import time
 from slide_sim.core import scenarios
 from slide_sim.core.initial_conditions import InitialConditionError
 from slide_sim.core.params import ParameterError, params_from_sources
-from slide_sim.core.simulator import IntegrationError, run
+from slide_sim.core.run import Run
+from slide_sim.core.units import EXIT_BAD_INPUT, EXIT_FAILED
 from slide_sim.recording.bag import BagError
 from slide_sim.recording.recorder import RecordingError
-
-EXIT_BAD_INPUT = 2
-EXIT_FAILED = 1
 
 SUMMARY_ROWS = (
     ('arrival_time_s', 'arrival time', 's', '.3f'),
@@ -59,7 +59,7 @@ def _simulate(args) -> int:
                                  'parameters, the duration and the commands')
         result = reproduce(args.from_recording, args.out)
         path = args.from_recording
-        sim = result.sim
+        run = result.run
         extra = {'reproduced_steps': result.steps, 'compared_states': result.compared,
                  'identical_states': result.identical,
                  'matches_recording': result.compared > 0
@@ -78,20 +78,22 @@ def _simulate(args) -> int:
             raise ParameterError('--duration', duration,
                                  'a finite time > 0 s (sim.duration = 0 means "until '
                                  'shutdown", which only the node supports)')
-        stop = args.stop_on_arrival or params['sim.stop_on_arrival']
+        overrides = {'sim.duration': duration}
+        if args.stop_on_arrival:
+            overrides['sim.stop_on_arrival'] = True
+        params = params.replace(overrides)
         if args.out:
             from slide_sim.recording.headless import record_run
-            result = record_run(params, duration, args.out, stop_on_arrival=stop)
-            sim = result.sim
+            result = record_run(params, args.out)
+            run = result.run
         else:
-            result = None
-            sim = run(params, duration, params['sim.rate'], stop_on_arrival=stop)
+            run = Run(params).run_to_end()
     if args.out:
         if result.recording_error:
             print(f'slide_sim: error: {result.recording_error}', file=sys.stderr)
             return EXIT_FAILED
         extra['out'] = result.path
-    summary = sim.summary()
+    summary = run.summary()
     summary['wall_time_s'] = time.perf_counter() - start
     summary['config'] = path
     summary.update(extra)
@@ -225,9 +227,6 @@ def main(argv: list[str] | None = None) -> int:
         print(f'slide_sim: error: {exc}', file=sys.stderr)
         return EXIT_BAD_INPUT
     except RuntimeError as exc:  # IntegrationError, or matplotlib missing for --plot
-        print(f'slide_sim: error: {exc}', file=sys.stderr)
-        return EXIT_FAILED
-    except IntegrationError as exc:
         print(f'slide_sim: error: {exc}', file=sys.stderr)
         return EXIT_FAILED
 

@@ -39,11 +39,10 @@ def link_executables(prefix: str = sys.prefix) -> list[str]:
 
 
 def warm_up() -> None:
-    """Compile (or load from cache) every numba kernel by running a short simulation."""
-    from slide_sim.core.params import Params
-    from slide_sim.core.simulator import run
-    run(Params({'body.pendulum_length': 1.0, 'body.radius_of_gyration': 1.0}), 0.05, 100.0,
-        stop_on_arrival=True)
+    """Compile (or load from cache) every numba kernel of the installed package."""
+    from slide_sim.core.warmup import compile_kernels
+    compiled, seconds = compile_kernels()
+    print(('compiled' if compiled else 'loaded') + f' the physics kernels in {seconds:.1f} s')
 
 
 def main(argv: list[str] | None = None) -> int:

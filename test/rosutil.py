@@ -49,6 +49,11 @@ def wait_matched(executor, publisher, timeout=10.0):
     spin_until(executor, lambda: publisher.get_subscription_count() > 0, timeout)
 
 
+def wait_subscribed(executor, node, topic, timeout=10.0):
+    """Spin until ``topic`` (fully qualified) has a subscriber, as ``node`` sees the graph."""
+    spin_until(executor, lambda: node.count_subscribers(topic) > 0, timeout)
+
+
 def start(name, *args, **kwargs) -> subprocess.Popen:
     """Start a console script of this venv."""
     return subprocess.Popen([os.path.join(BIN, name), *args], stdout=subprocess.PIPE,

@@ -14,12 +14,18 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from rosutil import executor_for, overrides, ros_context, spin_until, start, wait_matched
+from rosutil import (
+    executor_for,
+    overrides,
+    ros_context,
+    spin_until,
+    start,
+    wait_subscribed,
+)
 from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
 
-from slide_sim.core import dynamics as dyn
-from slide_sim.core.simulator import run
+from slide_sim.core.run import run
 from slide_sim.ros.messages import SIM_EPOCH_NS
 from slide_sim.ros.zipline_sim import ZiplineSim
 
@@ -65,15 +71,16 @@ def test_params_file_loads_and_a_bad_set_is_refused_with_its_reason():
         assert sim.get_parameter('body.mass').value == 80.0
         assert sim.get_parameter('sim.time_mode').value == 'accelerated'
 
+        physics = sim.simulation.sim  # the parameters the integrator uses now
         good = set_params(resistance__viscous=7.5)  # live
         assert good.successful
-        assert sim._sim.packed[dyn.P_VISC] == 7.5
+        assert physics.params['resistance.viscous'] == 7.5
         good = set_params(body__mass=95.0)          # applies on reset
-        assert good.successful and sim._sim.packed[dyn.P_M] == 80.0
+        assert good.successful and physics.params['body.mass'] == 80.0
         future = helper.reset.call_async(Trigger.Request())
         spin_until(ex, future.done)
         assert future.result().success
-        assert sim._sim.packed[dyn.P_M] == 95.0
+        assert physics.params['body.mass'] == 95.0
         sim.destroy_node()
         helper.destroy_node()
 
@@ -102,12 +109,12 @@ def test_max_mode_publishes_the_headless_trajectory():
         listener = client_node(ctx)
         poses = collect(listener, PoseStamped, '/trolley/pose')
         ex = executor_for(ctx, sim, listener)
-        wait_matched(ex, sim._state_pubs[1])
+        wait_subscribed(ex, sim, '/trolley/pose')
         assert sim.run(ex) == 0
         spin_until(ex, lambda: len(poses) == 501)
         rows = []
         run(scenario('zipline'), 5.0, 100.0, on_sample=lambda s: rows.append(
-            (s.t, s.y[dyn.Y_A], s.y[dyn.Y_F])))
+            (s.t, s.state.a, s.state.f)))
         got = np.array([(seconds(m.header.stamp), m.pose.position.x, -m.pose.position.z)
                         for m in poses])
         ref = np.array(rows)
@@ -161,11 +168,11 @@ def test_brake_command_is_clamped_lagged_and_invalid_values_are_refused():
             command = min(script(k)[-1], max_force)
             expected.append(command + (expected[-1] - command) * math.exp(-dt / tau))
         assert np.allclose(applied, expected, rtol=1e-12, atol=1e-9)
-        assert sim._brake.rejected == 30
+        assert sim.simulation.brake.rejected == 30
         assert brake.step >= 60
         # And it slows the trolley (a sliding mass here): compare with 0.6 s unbraked.
         free = run(scenario('zipline', body__pendulum_length=0.0), 0.6, 100.0)
-        assert sim._sim.y[dyn.Y_U] < free.y[dyn.Y_U] - 0.05
+        assert sim.simulation.state.u < free.state.u - 0.05
         sim.destroy_node()
         ctl.destroy_node()
 
@@ -196,7 +203,7 @@ def test_lockstep_with_a_controller_process_is_deterministic_to_the_bit():
     assert first == second
     # The controller braked, so the trajectory depends on its answers.
     free = run(scenario('zipline', body__pendulum_length=0.0), 2.0, 100.0)
-    assert first[-1][1] < free.y[dyn.Y_U] - 0.1
+    assert first[-1][1] < free.state.u - 0.1
 
 
 def test_lockstep_without_a_controller_steps_on_timeout():
@@ -205,8 +212,8 @@ def test_lockstep_without_a_controller_steps_on_timeout():
             'sim.time_mode': 'lockstep', 'sim.duration': 0.1, 'sim.lockstep_timeout': 0.02}))
         ex = executor_for(ctx, sim)
         assert sim.run(ex) == 0
-        assert sim._lockstep_timeouts == 10
-        assert sim._sim.t == pytest.approx(0.1)
+        assert sim.lockstep_timeouts == 10
+        assert sim.simulation.t == pytest.approx(0.1)
         sim.destroy_node()
 
 
@@ -220,7 +227,7 @@ def test_realtime_tracks_wall_time_and_clock_drives_use_sim_time_nodes():
         seen = []
         follower.create_timer(0.5, lambda: seen.append(follower.get_clock().now().nanoseconds))
         ex = executor_for(ctx, sim, follower)
-        wait_matched(ex, sim._state_pubs[0])
+        wait_subscribed(ex, sim, '/clock')
         start_wall = time.perf_counter()
         assert sim.run(ex) == 0
         wall = time.perf_counter() - start_wall
@@ -285,7 +292,7 @@ def test_reset_pause_and_step_services():
                 spin_until(cex, restarted, timeout=5.0)
                 results['after_reset'] = min(restarted())
             finally:
-                sim.done = True
+                sim.request_stop()
 
         worker = threading.Thread(target=script)
         worker.start()

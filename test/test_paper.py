@@ -9,7 +9,7 @@ from conftest import scenario
 import numpy as np
 import pytest
 
-from slide_sim.core.simulator import run
+from slide_sim.core.run import run
 
 
 def descent(name):
@@ -18,7 +18,8 @@ def descent(name):
 
     def keep(sim):
         if not sim.arrived:
-            rows.append((sim.t, *sim.y[:6]))
+            s = sim.state
+            rows.append((sim.t, s.a, s.f, s.theta, s.u, s.v, s.omega))
 
     sim = run(scenario(name), 60.0, 100.0, on_sample=keep)
     return sim.summary(), np.array(rows)

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from slide_sim.core import dynamics as dyn
 from slide_sim.core.initial_conditions import solve_initial
 from slide_sim.core.params import Params
-from slide_sim.core.simulator import Simulator, run
+from slide_sim.core.run import run
+from slide_sim.core.simulator import Simulator
 
 
 def _energy_run(params, duration=60.0, rate=100.0):
@@ -43,11 +43,11 @@ def test_energy_lost_equals_the_dissipated_work():
     brake = 40.0  # below the 83 N downhill pull: the rider keeps moving
     sim = Simulator(params)
     e0 = sim.energy()
-    times, power = [0.0], [dyn.dissipated_power(0.0, sim.y, sim.packed, sim._U)]
+    times, power = [0.0], [sim.rates()['power']]
     for _ in range(6000):
         sim.step(0.01, brake)
         times.append(sim.t)
-        power.append(dyn.dissipated_power(sim.t, sim.y, sim.packed, sim._U))
+        power.append(sim.rates()['power'])
     lost = e0 - sim.energy()
     assert lost > 1e4  # resistance did real work
     # The books balance to the integrator's accuracy ...
@@ -80,7 +80,8 @@ def test_algebraic_tension_equals_the_papers_five_state_form_while_taut(name):
     params = scenario(name)
     f0, t0 = solve_initial(params)
     rows = []
-    run(params, 20.0, 100.0, on_sample=lambda s: rows.append((s.t, *s.y[:2], s.tension)))
+    run(params, 20.0, 100.0, on_sample=lambda s: rows.append(
+        (s.t, s.state.a, s.state.f, s.tension)))
     rows = np.array(rows)
     assert np.all(rows[:, 3] > 0.0)  # taut throughout: the two forms must agree
     args = (600.0, 60.0, params['cable.length'], params['cable.axial_stiffness'],
@@ -97,7 +98,7 @@ def test_stiff_cable_path_lies_on_the_ellipse():
     ea = 1e11
     params = scenario('paper_long_mass', cable__axial_stiffness=ea)
     rows = []
-    run(params, 20.0, 100.0, on_sample=lambda s: rows.append(s.y[:2].copy()))
+    run(params, 20.0, 100.0, on_sample=lambda s: rows.append((s.state.a, s.state.f)))
     a, f = np.array(rows).T
     total = np.hypot(a, f) + np.hypot(600.0 - a, f - 60.0)
     # Foci A and B, L1 + L2 = L: within 3e-4 m, 5e-7 of L (the stretch T L / EA with the
@@ -115,10 +116,10 @@ def test_heavy_damping_settles_at_the_analytic_equilibrium(lp, k, mt):
                       resistance__viscous=10.0, body__pendulum_length=lp,
                       body__radius_of_gyration=k, trolley__mass=mt)
     sim = run(params, 1500.0, 20.0)
-    a, f = sim.y[dyn.Y_A], sim.y[dyn.Y_F]
+    a, f = sim.state.a, sim.state.f
     cos1 = a / math.hypot(a, f)
     cos2 = (600.0 - a) / math.hypot(600.0 - a, f - 60.0)
-    assert math.hypot(sim.y[dyn.Y_U], sim.y[dyn.Y_V]) < 1e-5
+    assert sim.state.speed < 1e-5
     assert cos1 == pytest.approx(cos2, abs=1e-9)
     # The elastic stretch T L / EA (< 1e-3 m) shifts cos(alpha) by less than 2e-6.
     assert cos1 == pytest.approx(600.0 / 603.2, abs=3e-6)
@@ -174,7 +175,7 @@ def test_brake_slows_and_follows_its_lag():
     params = scenario('zipline', brake__time_constant=0.5)
     free = run(params, 20.0, 100.0)
     braked = run(params, 20.0, 100.0, brake=lambda t, s: 400.0)
-    assert braked.y[dyn.Y_A] < free.y[dyn.Y_A] - 50.0
+    assert braked.state.a < free.state.a - 50.0
     sim = Simulator(params)
     sim.step(0.5, 1000.0)
     assert sim.brake_force == pytest.approx(1000.0 * (1.0 - math.exp(-1.0)), rel=1e-12)
@@ -187,17 +188,15 @@ def test_brake_slows_and_follows_its_lag():
 @pytest.mark.parametrize('bad', [math.nan, math.inf, -1.0])
 def test_invalid_brake_command_is_refused_and_leaves_the_state(bad):
     sim = Simulator(Params())
-    before = sim.y.copy()
+    before = sim.state.as_dict()
     with pytest.raises(ValueError, match='brake command'):
         sim.step(0.01, bad)
-    assert np.array_equal(before, sim.y) and sim.t == 0.0
+    assert sim.state.as_dict() == before and sim.t == 0.0
 
 
 def test_the_body_hangs_where_the_cable_points():
     # With the pendulum at rest at theta0 = 0 the trolley starts at the static equilibrium.
     params = scenario('paper_long_pendulum')
-    sim = Simulator(params)
-    dy = np.empty(dyn.N_Y)
-    dyn.rhs(0.0, sim.y, sim.packed, sim._U, dy)
-    assert abs(dy[dyn.Y_V]) < 1e-9  # (13b): no vertical acceleration at the start
-    assert dy[dyn.Y_U] > 0.0         # and it starts downhill
+    rates = Simulator(params).rates()
+    assert abs(rates['dv_dt']) < 1e-9  # (13b): no vertical acceleration at the start
+    assert rates['du_dt'] > 0.0         # and it starts downhill

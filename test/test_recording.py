@@ -14,7 +14,7 @@ import pytest
 from rclpy.parameter import Parameter
 from rosbags.rosbag2 import Reader as RosbagsReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-from rosutil import executor_for, overrides, ros_context, spin_until, start
+from rosutil import executor_for, overrides, ros_context, spin_until, start, wait_subscribed
 from test_node import DEEP, LockstepBrake, client_node, collect
 import yaml
 
@@ -39,9 +39,9 @@ def node_run(path, values, controller=None):
         if controller:
             controller(listener, sim)
         ex = executor_for(ctx, sim, listener)
-        spin_until(ex, lambda: sim._state_pubs[1].get_subscription_count() > 0)
+        wait_subscribed(ex, sim, '/trolley/pose')
         assert sim.run(ex) == 0
-        steps = sim._k
+        steps = sim.simulation.k
         spin_until(ex, lambda: len(poses) == steps + 1)
         sim.close()
         sim.destroy_node()

@@ -12,19 +12,19 @@ import subprocess
 from conftest import REPO, scenario
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-import numpy as np
 import pytest
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from rosutil import BIN, executor_for, overrides, ros_context, spin_until, start
-from std_srvs.srv import Trigger
+from std_srvs.srv import SetBool, Trigger
 from test_node import client_node
 
 from slide_sim import analysis
 from slide_sim.core.brake_input import BrakeInput
 from slide_sim.core.initial_conditions import InitialConditionError
 from slide_sim.core.params import SPECS, ParameterError, Params
-from slide_sim.core.simulator import IntegrationError, Simulator, run
+from slide_sim.core.run import run
+from slide_sim.core.simulator import IntegrationError, Simulator
 from slide_sim.recording import bag
 from slide_sim.ros.zipline_sim import ZiplineSim
 
@@ -47,7 +47,7 @@ def test_brake_commands_of_any_value_never_make_the_state_non_finite(values):
         command = brake.effective(sim.t, params)
         assert math.isfinite(command) and command >= 0.0
         sim.step(0.01, command)
-        assert np.all(np.isfinite(sim.y)) and math.isfinite(sim.tension)
+        assert all(math.isfinite(v) for v in sim.state.as_dict().values())
         assert 0.0 <= sim.brake_force <= params['brake.max_force']
 
 
@@ -73,7 +73,7 @@ def test_physics_edge_cases_run_finite_and_conserve_energy(name):
     sim = run(Params(EDGES[name]), 20.0, 100.0)
     s = sim.summary()
     assert s['sim_time_s'] == pytest.approx(20.0)
-    assert np.all(np.isfinite(sim.y))
+    assert all(math.isfinite(v) for v in sim.state.as_dict().values())
     assert s['energy_drift_rel'] < 1e-6  # no resistance: E is conserved, a sensible run
     assert s['max_tension_n'] > 0.0
 
@@ -92,16 +92,19 @@ def test_impossible_edges_are_refused_at_start(values, error):
 def test_an_infeasible_step_fails_clearly_and_keeps_the_state():
     # A tiny regularisation under full brake makes the equations too stiff for the budget.
     sim = Simulator(Params({'resistance.smoothing_speed': 1e-6, 'integrator.max_steps': 1000}))
-    before = sim.y.copy()
+    before = sim.state.as_dict()
     with pytest.raises(IntegrationError, match='step limit'):
         sim.step(0.01, 3000.0)
-    assert np.array_equal(sim.y, before) and sim.t == 0.0
+    assert sim.state.as_dict() == before and sim.t == 0.0
 
 
 # --- parameter abuse through the real SetParameters service ---------------------------------
 NAMES = [s.name for s in SPECS if not s.name.startswith('record.')]
 VALUES = st.one_of(NASTY, st.integers(-10**6, 10**6), st.booleans(),
                    st.text(max_size=8), st.floats(0.0, 1e4))
+
+
+GOOD: dict = {}  # the parameters the live node started with
 
 
 @pytest.fixture(scope='module')
@@ -111,36 +114,67 @@ def live_node():
             {'record.enabled': False, 'sim.time_mode': 'max', 'sim.duration': 0.0}))
         helper = client_node(ctx)
         client = helper.create_client(SetParameters, '/zipline_sim/set_parameters')
-        reset = helper.create_client(Trigger, '/zipline_sim/reset')
         ex = executor_for(ctx, sim, helper)
         assert client.wait_for_service(timeout_sec=10.0)
-        yield sim, client, reset, ex
+        services = Services(helper, ex)
+        assert services.call(helper.pause, SetBool.Request(data=True)).success
+        GOOD.update({n: sim.simulation.params[n] for n in NAMES})
+        yield sim, client, services, ex
         sim.destroy_node()
         helper.destroy_node()
+
+
+class Services:
+    """Call the node's services through a client, as ros2 service call does."""
+
+    def __init__(self, helper, executor):
+        self.helper, self.executor = helper, executor
+
+    def call(self, client, request):
+        assert client.wait_for_service(timeout_sec=10.0)
+        future = client.call_async(request)
+        spin_until(self.executor, future.done)
+        return future.result()
+
+    def step(self):
+        return self.call(self.helper.step, Trigger.Request())
+
+    def reset(self):
+        return self.call(self.helper.reset, Trigger.Request())
 
 
 @settings(max_examples=80, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.lists(st.tuples(st.sampled_from(NAMES), VALUES), min_size=1, max_size=4))
 def test_random_parameter_sets_are_accepted_finite_or_refused_with_a_reason(live_node, batch):
-    sim, client, reset, ex = live_node
+    sim, client, services, ex = live_node
     request = SetParameters.Request(
         parameters=[Parameter(name, value=value).to_parameter_msg() for name, value in batch])
     future = client.call_async(request)
     spin_until(ex, future.done)
     for result in future.result().results:
         assert result.successful or result.reason  # refused: always with a reason
-    future = reset.call_async(Trigger.Request())  # apply the non-live ones too
-    spin_until(ex, future.done)
-    assert future.result().success or 'reset refused' in future.result().message
+    reset = services.reset()  # apply the non-live ones too
+    assert reset.success or 'reset refused' in reset.message
+    run = sim.simulation
     for _ in range(5):
-        sim._advance()
-    assert np.all(np.isfinite(sim._sim.y)) or sim._failed
-    if sim._failed:  # a set that makes stepping infeasible ends in a clean, recoverable stop
-        sim.set_parameters([Parameter('resistance.smoothing_speed', value=0.05)])
-        future = reset.call_async(Trigger.Request())
-        spin_until(ex, future.done)
-        assert not sim._failed or not future.result().success
+        t0, k0 = run.t, run.k
+        stepped = services.step()
+        if stepped.success:
+            # A step that succeeds advances by exactly one tick and leaves a finite state.
+            assert run.k == k0 + 1 and run.t > t0
+            assert all(math.isfinite(v) for v in run.state.as_dict().values())
+        else:
+            # One that fails says why, keeps the state and time, and stops the run cleanly.
+            assert run.stop_reason == 'failed' and run.failure
+            assert run.k == k0 and run.t == t0
+            break
+    if run.stop_reason == 'failed':
+        # Recoverable without a restart: back to the parameters the node started with, a
+        # reset must succeed and the run step again.
+        sim.set_parameters([Parameter(n, value=v) for n, v in GOOD.items()])
+        assert services.reset().success
+        assert run.stop_reason is None and services.step().success
 
 
 # --- integrator failure ------------------------------------------------------------------
@@ -166,18 +200,22 @@ def test_integrator_failure_without_duration_pauses_and_reset_recovers():
             'record.enabled': False, 'sim.duration': 0.0, 'resistance.smoothing_speed': 1e-6,
             'integrator.max_steps': 1000, 'brake.command_timeout': 0.01,
             'brake.on_timeout': 'full'}))
+        helper = client_node(ctx)
+        services = Services(helper, executor_for(ctx, sim, helper))
+        assert services.call(helper.pause, SetBool.Request(data=True)).success
         for _ in range(300):  # the full brake stops the rider; at rest the step is too stiff
-            sim._advance()
-            if sim._failed:
+            if not services.step().success:
                 break
-        assert sim._failed and not sim.done and sim.exit_code == 0
+        run = sim.simulation
+        assert run.stop_reason == 'failed' and 'step limit' in run.failure
+        assert not sim.done and sim.exit_code == 0  # without a duration it waits for a reset
         sim.set_parameters([Parameter('resistance.smoothing_speed', value=0.05)])
-        response = sim.reset_callback(Trigger.Request(), Trigger.Response())
-        assert response.success and not sim._failed
+        assert services.reset().success and run.stop_reason is None
         for _ in range(3):
-            sim._advance()
-        assert not sim._failed and sim._sim.t == pytest.approx(0.03)
+            assert services.step().success
+        assert run.t == pytest.approx(0.03)
         sim.destroy_node()
+        helper.destroy_node()
 
 
 # --- untrusted files ------------------------------------------------------------------------

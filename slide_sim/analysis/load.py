@@ -2,7 +2,7 @@
 
 No rclpy, no DDS: files are read with :mod:`slide_sim.recording.bag` (mcap and
 mcap-ros2-support), and the energy terms use the physics core's own functions
-(:mod:`slide_sim.core.dynamics`).
+(:mod:`slide_sim.core.evaluate`).
 
 >>> run = load('run.mcap')                       # doctest: +SKIP
 >>> run['trolley/pose']['x'], run.summary['arrival_time_s']   # doctest: +SKIP
@@ -16,17 +16,15 @@ the energy balance (kinetic + potential + elastic, the dissipated work, their re
 """
 
 from dataclasses import dataclass, field
-import math
 from typing import Any
 
 import numpy as np
 
-from slide_sim.core import dynamics as dyn
-from slide_sim.core.params import Params
+from slide_sim.core.evaluate import energy_and_power
+from slide_sim.core.params import Params, total_weight
+from slide_sim.core.units import KMH, METADATA, sim_time
 from slide_sim.recording import bag
 
-KMH = 3.6
-EPOCH_NS = 1_000_000_000  # simulated t = 0 (slide_sim.ros.messages.SIM_EPOCH_NS; no ROS import)
 BRAKING_THRESHOLD_N = 1.0
 
 
@@ -90,12 +88,12 @@ def load(path: str, breaking_load: float | None = None) -> Run:
         try:
             values = _fields(topic, decode())
         except Exception as exc:  # corrupt bytes surface as many error types in the decoder
-            source.problem = (f'a {topic} message at t = {(ns - EPOCH_NS) * 1e-9:.3f} s cannot '
+            source.problem = (f'a {topic} message at t = {sim_time(ns):.3f} s cannot '
                               f'be decoded ({type(exc).__name__}: {exc}); read up to there')
             source.complete = False
             break
         series = rows.setdefault(topic, {'t': []})
-        series['t'].append((ns - EPOCH_NS) * 1e-9)
+        series['t'].append(sim_time(ns))
         for key, value in values.items():
             series.setdefault(key, []).append(value)
     if len(rows.get('trolley/pose', {}).get('t', [])) < 2:
@@ -108,7 +106,7 @@ def load(path: str, breaking_load: float | None = None) -> Run:
         p = Params(parameters)
     except (ValueError, TypeError) as exc:  # ParameterError and JSON errors are ValueErrors
         raise bag.BagError(f'{path}: the slide_sim metadata record is unusable: {exc}') from None
-    run = Run(path, parameters, source.metadata.get(bag.METADATA, {}), source.complete,
+    run = Run(path, parameters, source.metadata.get(METADATA, {}), source.complete,
               source.problem)
     # Trim to a common length: a corrupt message may leave a field one short.
     run.topics = {}
@@ -151,18 +149,7 @@ def _derive(run: Run, p: Params, breaking_load: float | None) -> None:
 
     # Energy: the core's own E(y) on the recorded state, and the dissipated work as the
     # trapezoid integral of the core's dissipated power, with the applied brake force.
-    P = dyn.pack(p)
-    y = np.zeros(dyn.N_Y)
-    dy = np.empty(dyn.N_Y)
-    U = np.zeros(dyn.N_U)
-    energy = np.empty(n)
-    power = np.empty(n)
-    for i in range(n):
-        y[:6] = a[i], f[i], theta[i], u[i], v[i], omega[i]
-        U[dyn.U_F0] = U[dyn.U_CMD] = 0.0 if math.isnan(brake[i]) else brake[i]
-        energy[i] = dyn.energy(y, P)
-        dyn.rhs(t[i], y, P, U, dy)
-        power[i] = dy[dyn.Y_WORK]
+    energy, power = energy_and_power(p, t, a, f, theta, u, v, omega, brake)
     work = np.concatenate(([0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(t))))
     run.derived.update(energy=energy, dissipated_work=work)
 
@@ -177,7 +164,7 @@ def _derive(run: Run, p: Params, breaking_load: float | None) -> None:
     before = slice(0, arrived[0] if len(arrived) else n)
     braking = brake[before] > BRAKING_THRESHOLD_N
     step_length = np.concatenate((np.hypot(np.diff(a), np.diff(f)), [0.0]))[before]
-    weight = (p['body.mass'] + p['trolley.mass']) * g
+    weight = total_weight(p)
     scale = max(float(np.nanmax(0.5 * (p['body.mass'] + p['trolley.mass']) * speed ** 2)),
                 weight * 1.0)
     max_tension = float(np.nanmax(tension))

@@ -19,6 +19,8 @@ import math
 
 from scipy.optimize import brentq
 
+from slide_sim.core.params import total_weight
+
 
 class InitialConditionError(ValueError):
     """No physical (tension) initial state exists for the given parameters."""
@@ -51,7 +53,7 @@ def _solve(params) -> tuple[float, float]:
     length = params['cable.length']
     ea = params['cable.axial_stiffness']
     a0 = params['initial.position']
-    weight = (params['body.mass'] + params['trolley.mass']) * params['gravity']
+    weight = total_weight(params)
     stiff = ea / length
 
     def elongation(f):

@@ -316,6 +316,11 @@ class Params(Mapping):
         return f'Params({self._values!r})'
 
 
+def total_weight(v: Mapping[str, Any]) -> float:
+    """Weight of everything the cable carries: body and trolley, N."""
+    return (v['body.mass'] + v['trolley.mass']) * v['gravity']
+
+
 def check_joint(v: Mapping[str, Any]) -> None:
     """Check the rules that join several parameters; raise ParameterError on the first broken."""
     span = v['cable.span']

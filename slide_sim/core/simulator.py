@@ -1,22 +1,21 @@
 """The stepping API of the physics core: a :class:`Simulator` advanced tick by tick.
 
-The ROS node and the headless CLI both drive this class, so that a trajectory does not depend
-on who steps it.  A brake command is held constant over each step (zero-order hold); the
-actuator lag ``brake.time_constant`` acts on it inside the step, solved exactly.
+:class:`slide_sim.core.run.Run` drives it for every entry point, so that a trajectory does
+not depend on who steps it.  A brake command is held constant over each step (zero-order
+hold); the actuator lag ``brake.time_constant`` acts on it inside the step, solved exactly.
 """
 
 import math
-from typing import Callable
 
 import numpy as np
 
 from slide_sim.core import dynamics as dyn
 from slide_sim.core import integrator as itg
 from slide_sim.core.initial_conditions import solve_initial
-from slide_sim.core.params import SPECS, Params
+from slide_sim.core.params import SPECS, Params, total_weight
 from slide_sim.core.state import State
+from slide_sim.core.units import KMH
 
-KMH = 3.6
 LIVE_PHYSICS = tuple(s.name for s in SPECS if s.live and s.group == 'physics')
 
 
@@ -86,11 +85,18 @@ class Simulator:
         """
         if not (dt > 0.0 and math.isfinite(dt)):
             raise ValueError(f'dt = {dt!r} s: a step must be a finite time > 0')
+        return self.step_to(self._t + dt, brake_command, stop_at_arrival)
+
+    def step_to(self, t_end: float, brake_command: float = 0.0,
+                stop_at_arrival: bool = False) -> bool:
+        """Advance to the time ``t_end`` (> t); otherwise as :meth:`step`."""
+        if not (t_end > self._t and math.isfinite(t_end)):
+            raise ValueError(f't_end = {t_end!r} s: a step must end after t = {self._t!r} s')
         if not (math.isfinite(brake_command) and brake_command >= 0.0):
             raise ValueError(f'brake command {brake_command!r} N: allowed is a finite force '
                              '>= 0 N (larger than brake.max_force is clamped)')
         ctl = self._ctl
-        ctl[itg.C_T_END] = self._t + dt
+        ctl[itg.C_T_END] = t_end
         ctl[itg.C_CMD] = min(float(brake_command), self._params['brake.max_force'])
         ctl[itg.C_STOP] = 1.0 if stop_at_arrival else 0.0
         status = itg.tick(self._y, self._P, self._U, ctl, self._K, self._ext, self._dy)
@@ -106,6 +112,16 @@ class Simulator:
     @property
     def params(self) -> Params:
         return self._params
+
+    @property
+    def span(self) -> float:
+        """Horizontal distance between the supports, m (``cable.span``)."""
+        return self._params['cable.span']
+
+    @property
+    def height_difference(self) -> float:
+        """Drop from the upper to the lower support, m (``cable.height_difference``)."""
+        return self._params['cable.height_difference']
 
     @property
     def t(self) -> float:
@@ -133,14 +149,21 @@ class Simulator:
         return float(self._U[dyn.U_F0])
 
     @property
-    def acceleration(self) -> np.ndarray:
-        """``dy/dt`` at the current state, after the last step."""
-        return self._dy
-
-    @property
     def arrived(self) -> bool:
         """Whether the trolley has reached the lower support (a >= span) in this run."""
         return math.isfinite(self._ext[itg.X_T_ARR])
+
+    def rates(self) -> dict[str, float]:
+        """Time derivatives of the state now, by name (``du_dt`` = a'', ``dv_dt`` = f'', ...).
+
+        ``power`` is the rate at which brake, friction, damping and drag take energy, W.
+        """
+        dy = np.empty(dyn.N_Y)
+        dyn.rhs(self._t, self._y, self._P, self._U, dy)
+        return {'da_dt': float(dy[dyn.Y_A]), 'df_dt': float(dy[dyn.Y_F]),
+                'dtheta_dt': float(dy[dyn.Y_TH]), 'du_dt': float(dy[dyn.Y_U]),
+                'dv_dt': float(dy[dyn.Y_V]), 'domega_dt': float(dy[dyn.Y_W]),
+                'power': float(dy[dyn.Y_WORK])}
 
     def energy(self) -> float:
         """Mechanical energy now, J."""
@@ -159,7 +182,7 @@ class Simulator:
         """
         x = self._ext
         p = self._params
-        weight = (p['body.mass'] + p['trolley.mass']) * p['gravity']
+        weight = total_weight(p)
         scale = max(float(x[itg.X_KE]), weight * 1.0)
         drift = abs(self.energy() - self._e0 + self.dissipated_work()) / scale
         arrival = float(x[itg.X_T_ARR])
@@ -182,30 +205,3 @@ class Simulator:
             'integrator_steps': int(x[itg.X_ACC_STEPS]),
             'rejected_steps': int(x[itg.X_REJ_STEPS]),
         }
-
-
-BrakeLaw = Callable[[float, Simulator], float]
-
-
-def run(params: Params, duration: float, rate: float, stop_on_arrival: bool = False,
-        brake: BrakeLaw | None = None, on_sample: Callable[[Simulator], None] | None = None
-        ) -> Simulator:
-    """Run headless for ``duration`` s at ``rate`` ticks per second; return the simulator.
-
-    ``brake(t, sim)`` gives the command for the next tick (default 0 N); ``on_sample(sim)``
-    sees the state after every tick and once at the start.
-    """
-    sim = Simulator(params)
-    dt = 1.0 / rate
-    n_ticks = int(round(duration * rate))
-    if on_sample is not None:
-        on_sample(sim)
-    for k in range(n_ticks):
-        command = brake(sim.t, sim) if brake is not None else 0.0
-        # Tick boundaries are k*dt exactly, so no rounding accumulates over a long run.
-        stopped = sim.step((k + 1) * dt - sim.t, command, stop_on_arrival)
-        if on_sample is not None:
-            on_sample(sim)
-        if stopped:
-            break
-    return sim

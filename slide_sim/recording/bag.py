@@ -15,7 +15,7 @@ from mcap.records import Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
-METADATA = 'slide_sim'
+from slide_sim.core.units import METADATA
 
 
 class BagError(ValueError):

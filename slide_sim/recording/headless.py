@@ -15,9 +15,9 @@ from dataclasses import dataclass
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64
 
-from slide_sim.core.brake_input import BrakeInput
-from slide_sim.core.params import NODE_NAME, Params, in_force
-from slide_sim.core.simulator import Simulator
+from slide_sim.core.params import NODE_NAME, Params
+from slide_sim.core.run import Event, Run
+from slide_sim.core.units import sim_time
 from slide_sim.recording import bag
 from slide_sim.recording.run_recording import PARAMETER_EVENTS, RunRecording
 from slide_sim.ros import messages as topics
@@ -26,13 +26,20 @@ from slide_sim.ros.messages import CableMarkers, StateMessages
 
 @dataclass
 class HeadlessResult:
-    sim: Simulator
-    steps: int
+    run: Run
     path: str | None = None
     recording_error: str | None = None
     compared: int = 0          # reproduced steps whose recorded pose was found
     identical: int = 0         # ... and equal to the last bit
     problem: str | None = None  # why the source recording was incomplete, if it was
+
+    @property
+    def sim(self):
+        return self.run.sim
+
+    @property
+    def steps(self) -> int:
+        return self.run.k
 
 
 def pose_values(pose) -> tuple[float, ...]:
@@ -51,63 +58,44 @@ def _parameter_value(value) -> object:
             4: value.string_value}.get(value.type)
 
 
-def record_run(params: Params, duration: float | None, out: str | None,
-               stop_on_arrival: bool = False, events=(), expected=None,
+def record_run(params: Params, out: str | None, events=(), expected=None,
                writer: str = 'slide_sim simulate', time_mode: str = 'headless'
                ) -> HeadlessResult:
-    """Step ``params`` for ``duration`` s (or until the events' end), recording to ``out``.
+    """Run ``params`` to its end (:class:`slide_sim.core.run.Run`), recording to ``out``.
 
-    ``events`` is a time-ordered iterable of ``(ns, kind, payload)`` with kind ``command``
-    (a float) or ``parameters`` (a dict), applied before the step that starts at ``ns``.
-    ``expected`` maps ns to recorded ``trolley/pose`` values (:func:`pose_values`).
+    ``events`` (:class:`slide_sim.core.run.Event`) are replayed before the steps that start
+    at their stamps, and recorded as the node records them.  ``expected`` maps ns to
+    recorded ``trolley/pose`` values (:func:`pose_values`).
     """
-    rate = params['sim.rate']
-    dt = 1.0 / rate
-    n_steps = int(round(duration * rate))
-    sim = Simulator(params)
-    active, pending = params, params
-    brake = BrakeInput()
-    events = list(events)
-    next_event = 0
+    run = Run(params)
+    run.schedule(events)
     state = StateMessages(params['frame_id'])
-    markers = CableMarkers(params['frame_id'], sim.packed)
-    marker_every = max(1, int(round(rate / topics.MARKER_RATE)))
+    markers = CableMarkers(params['frame_id'], run.sim)
+    marker_every = max(1, int(round(params['sim.rate'] / topics.MARKER_RATE)))
     recording = (RunRecording(params, time_mode, writer, out, include_diagnostics=False)
                  if out else None)
-    result = HeadlessResult(sim, 0, recording.path if recording else None)
+    result = HeadlessResult(run, recording.path if recording else None)
     state_msgs = [msg for _, msg in state.items]
 
-    def emit(k):
-        ns = state.fill(sim)
+    def record_event(event):
+        if event.kind == 'command':
+            recording.write(recording.command_channel, event.ns, Float64(data=event.payload))
+        else:
+            recording.parameters(event.ns, '/' + NODE_NAME, [
+                Parameter(n, value=v) for n, v in event.payload.items()])
+
+    def emit(run):
+        ns = state.fill(run.sim)
         if recording is not None:
-            recording.step(ns, sim.t, state_msgs,
-                           markers.fill(state) if k % marker_every == 0 else None)
+            recording.step(ns, run.t, state_msgs,
+                           markers.fill(state) if run.k % marker_every == 0 else None)
         if expected is not None and ns in expected:
             result.compared += 1
             result.identical += expected[ns] == pose_values(state.trolley_pose.pose)
 
-    emit(0)
-    for k in range(n_steps):
-        now = topics.stamp_ns(sim.t)
-        while next_event < len(events) and events[next_event][0] <= now:
-            _, kind, payload = events[next_event]
-            next_event += 1
-            if kind == 'command':
-                brake.offer(payload, sim.t)
-                if recording is not None:
-                    recording.write(recording.command_channel, now, Float64(data=payload))
-            else:
-                pending = pending.replace(payload)
-                active = in_force(active, pending)
-                sim.update(pending)
-                if recording is not None:
-                    recording.parameters(now, '/' + NODE_NAME, [
-                        Parameter(n, value=v) for n, v in payload.items()])
-        sim.step((k + 1) * dt - sim.t, brake.effective(sim.t, active))
-        emit(k + 1)
-        result.steps = k + 1
-        if stop_on_arrival and sim.arrived:
-            break  # at the end of the step in which it arrived, as the node does
+    if recording is not None:
+        run.on_event = record_event
+    run.run_to_end(emit)
     if recording is not None:
         recording.close()
         result.recording_error = recording.error
@@ -126,16 +114,17 @@ def reproduce(path: str, out: str | None = None) -> HeadlessResult:
             expected[ns] = pose_values(decode().pose)
             last_ns = ns if last_ns is None else max(last_ns, ns)
         elif topic == topics.BRAKE_COMMAND:
-            events.append((ns, 'command', float(decode().data)))
+            events.append(Event(ns, 'command', float(decode().data)))
         else:
             changes = {p.name: _parameter_value(p.value) for p in decode().changed_parameters}
-            events.append((ns, 'parameters', changes))
+            events.append(Event(ns, 'parameters', changes))
     params = Params(run.parameters())
     if last_ns is None:
         raise bag.BagError(f'{path} has no trolley/pose messages to reproduce')
-    duration = topics.sim_time(last_ns)
-    events.sort(key=lambda e: e[0])  # stable: the file order stays within one step
-    result = record_run(params, duration, out, events=events, expected=expected,
+    # It ends where the recording ends: by the recorded stop rules, or (for a run that was
+    # stopped from outside) at its last recorded state.
+    params = params.replace({'sim.duration': sim_time(last_ns)})
+    result = record_run(params, out, events=events, expected=expected,
                         writer='slide_sim simulate --from-recording', time_mode='reproduced')
     result.problem = run.problem
     return result

@@ -8,7 +8,7 @@ simulated time at which it took effect: the start of the step it was applied to.
 The metadata record ``slide_sim`` holds every parameter value (JSON text, by dotted name) and
 ``slide_sim.version``, ``slide_sim.time_mode``, ``slide_sim.start_wall_time`` (UTC, ISO 8601),
 ``slide_sim.writer`` and ``slide_sim.sim_epoch_ns``.  With the commands and the parameter
-events this is enough to re-run the trajectory (:mod:`slide_sim.reproduce`).
+events this is enough to re-run the trajectory (:mod:`slide_sim.recording.headless`).
 """
 
 import datetime
@@ -22,22 +22,15 @@ from std_msgs.msg import Float64
 from visualization_msgs.msg import MarkerArray
 
 from slide_sim import __version__
+from slide_sim.core.units import METADATA
 from slide_sim.recording.recorder import Recorder, default_path
 from slide_sim.ros import messages as topics
-from slide_sim.ros import qos
 
-PARAMETER_EVENTS = '/parameter_events'
-METADATA = 'slide_sim'
+PARAMETER_EVENTS = topics.PARAMETER_EVENTS
 
 
 def _qos_for(topic: str):
-    if topic == topics.CLOCK:
-        return qos.clock_qos()
-    if topic == topics.MARKERS:
-        return qos.latched_qos()
-    if topic == topics.BRAKE_COMMAND:
-        return qos.command_qos()
-    return qos.state_qos()
+    return topics.TOPIC_BY_NAME[topic].qos()
 
 
 def selected(params) -> set[str] | None:
@@ -65,7 +58,7 @@ class RunRecording:
                 return None
             return self.recorder.add_channel(topic, kind, _qos_for(topic))
 
-        self.state_channels = [channel(name, kind) for name, kind in topics.STATE_TOPICS]
+        self.state_channels = [channel(t.name, t.kind) for t in topics.STATE_TOPICS]
         self.markers_channel = channel(topics.MARKERS, MarkerArray)
         self.command_channel = channel(topics.BRAKE_COMMAND, Float64)
         self.parameters_channel = channel(PARAMETER_EVENTS, ParameterEvent)

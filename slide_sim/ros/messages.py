@@ -10,20 +10,26 @@ Simulated time t = 0 is stamped ``SIM_EPOCH_NS`` (1 s) of ROS time, because a RO
 reads as "unset" (tf2, message_filters and ``use_sim_time`` nodes wait for a non-zero clock).
 """
 
+from dataclasses import dataclass
 import math
+from typing import Callable
 
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Point, PoseStamped, TwistStamped
+from rcl_interfaces.msg import ParameterEvent
+from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import ColorRGBA, Float64
 from visualization_msgs.msg import Marker, MarkerArray
 
-from slide_sim.core import dynamics as dyn
+from slide_sim.core.units import SIM_EPOCH_NS, sim_time, stamp_ns  # noqa: F401 (re-exported)
+from slide_sim.ros import qos
 
-SIM_EPOCH_NS = 1_000_000_000
 MARKER_RATE = 10.0  # Hz of simulated time at which markers are published (and recorded)
 
-# Relative names, so a namespace applies; /clock is global by ROS convention.
+# Relative names, so a namespace applies; /clock, /diagnostics and /parameter_events are
+# global by ROS convention.
 CLOCK = '/clock'
 TROLLEY_POSE = 'trolley/pose'
 TROLLEY_TWIST = 'trolley/twist'
@@ -35,22 +41,41 @@ BRAKE_FORCE = 'brake/force'
 BRAKE_COMMAND = 'brake/command'
 MARKERS = 'markers'
 DIAGNOSTICS = '/diagnostics'
+PARAMETER_EVENTS = '/parameter_events'
 
-STATE_TOPICS = (
-    (CLOCK, Clock), (TROLLEY_POSE, PoseStamped), (TROLLEY_TWIST, TwistStamped),
-    (PAYLOAD_POSE, PoseStamped), (PAYLOAD_TWIST, TwistStamped), (CABLE_TENSION, Float64),
-    (PENDULUM_ANGLE, Float64), (BRAKE_FORCE, Float64),
+
+@dataclass(frozen=True)
+class Topic:
+    """One topic of slide_sim: its name, type and QoS, and (per-step state) its message.
+
+    ``state`` names the attribute of :class:`StateMessages` that holds the message filled
+    each step; topics without one are published (or received) at other moments.
+    """
+
+    name: str
+    kind: type
+    qos: Callable[[], QoSProfile]
+    state: str | None = None
+
+
+# The one table where topic, type, QoS and builder line up; the node's publishers, the
+# recorder's channels and the readers all take it from here.
+TOPICS: tuple[Topic, ...] = (
+    Topic(CLOCK, Clock, qos.clock_qos, 'clock'),
+    Topic(TROLLEY_POSE, PoseStamped, qos.state_qos, 'trolley_pose'),
+    Topic(TROLLEY_TWIST, TwistStamped, qos.state_qos, 'trolley_twist'),
+    Topic(PAYLOAD_POSE, PoseStamped, qos.state_qos, 'payload_pose'),
+    Topic(PAYLOAD_TWIST, TwistStamped, qos.state_qos, 'payload_twist'),
+    Topic(CABLE_TENSION, Float64, qos.state_qos, 'tension'),
+    Topic(PENDULUM_ANGLE, Float64, qos.state_qos, 'angle'),
+    Topic(BRAKE_FORCE, Float64, qos.state_qos, 'brake'),
+    Topic(MARKERS, MarkerArray, qos.latched_qos),
+    Topic(BRAKE_COMMAND, Float64, qos.command_qos),
+    Topic(DIAGNOSTICS, DiagnosticArray, qos.diagnostics_qos),
+    Topic(PARAMETER_EVENTS, ParameterEvent, qos.parameter_events_qos),
 )
-
-
-def stamp_ns(t: float) -> int:
-    """Return the ROS time in ns of simulated time ``t`` (s)."""
-    return SIM_EPOCH_NS + int(round(t * 1e9))
-
-
-def sim_time(ns: int) -> float:
-    """Return the simulated time (s) of a ROS time in ns."""
-    return (ns - SIM_EPOCH_NS) * 1e-9
+TOPIC_BY_NAME: dict[str, Topic] = {t.name: t for t in TOPICS}
+STATE_TOPICS: tuple[Topic, ...] = tuple(t for t in TOPICS if t.state is not None)
 
 
 def _set_pitch(quaternion, angle: float) -> None:
@@ -71,6 +96,8 @@ class StateMessages:
       -z axis points from the attachment to the centre of mass).
     * ``payload/twist``: the centre of mass velocity; angular.y = -dtheta/dt.
     * ``cable/tension`` (N), ``pendulum/angle`` (rad), ``brake/force`` (N, as applied).
+
+    ``items`` pairs each topic of ``STATE_TOPICS`` with its message, in the table's order.
     """
 
     def __init__(self, frame_id: str):
@@ -86,24 +113,15 @@ class StateMessages:
         for msg in (self.trolley_pose, self.trolley_twist, self.payload_pose,
                     self.payload_twist):
             msg.header.frame_id = frame_id
-        self.items = (
-            (CLOCK, self.clock), (TROLLEY_POSE, self.trolley_pose),
-            (TROLLEY_TWIST, self.trolley_twist), (PAYLOAD_POSE, self.payload_pose),
-            (PAYLOAD_TWIST, self.payload_twist),
-            (CABLE_TENSION, self.tension), (PENDULUM_ANGLE, self.angle),
-            (BRAKE_FORCE, self.brake),
-        )
+        self.items = tuple((t.name, getattr(self, t.state)) for t in STATE_TOPICS)
 
     def fill(self, sim) -> int:
         """Fill every message from ``sim``'s current state; return the stamp in ns."""
         ns = stamp_ns(sim.t)
         stamp = self._stamp
         stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
-        y = sim.y
-        P = sim.packed
-        a, f, th = float(y[dyn.Y_A]), float(y[dyn.Y_F]), float(y[dyn.Y_TH])
-        u, v = float(y[dyn.Y_U]), float(y[dyn.Y_V])
-        lp = float(P[dyn.P_LP])
+        s = sim.state
+        a, f, th = s.a, s.f, s.theta
 
         self.clock.clock = stamp
         pose = self.trolley_pose
@@ -111,7 +129,7 @@ class StateMessages:
         pose.pose.position.x = a
         pose.pose.position.z = -f
         # Path tangent: perpendicular to the cable force, i.e. to e1 + e2, pointing toward +a.
-        span, h = float(P[dyn.P_SPAN]), float(P[dyn.P_H])
+        span, h = sim.span, sim.height_difference
         l1 = math.hypot(a, f) or 1.0
         l2 = math.hypot(span - a, h - f) or 1.0
         na, nf = -a / l1 + (span - a) / l2, -f / l1 + (h - f) / l2
@@ -123,35 +141,34 @@ class StateMessages:
 
         twist = self.trolley_twist
         twist.header.stamp = stamp
-        twist.twist.linear.x = u
-        twist.twist.linear.z = -v
+        twist.twist.linear.x = s.vx
+        twist.twist.linear.z = s.vz
 
         body = self.payload_pose
         body.header.stamp = stamp
-        body.pose.position.x = a + lp * math.sin(th)
-        body.pose.position.z = -(f + lp * math.cos(th))
+        body.pose.position.x = s.body_x
+        body.pose.position.z = s.body_z
         _set_pitch(body.pose.orientation, -th)
 
         # Body centre of mass velocity, and the pendulum's rotation rate about +y (-omega):
         # together with the poses this is the whole state, so a recording holds it exactly.
-        om = float(y[dyn.Y_W])
         body_twist = self.payload_twist
         body_twist.header.stamp = stamp
-        body_twist.twist.linear.x = u + lp * math.cos(th) * om
-        body_twist.twist.linear.z = -(v - lp * math.sin(th) * om)
-        body_twist.twist.angular.y = -om
+        body_twist.twist.linear.x = s.body_vx
+        body_twist.twist.linear.z = s.body_vz
+        body_twist.twist.angular.y = -s.omega
 
-        self.tension.data = sim.tension
+        self.tension.data = s.tension
         self.angle.data = th
-        self.brake.data = sim.brake_force
+        self.brake.data = s.brake_force
         return ns
 
 
 class CableMarkers:
     """A MarkerArray of the supports, the two cable segments, the trolley and the body."""
 
-    def __init__(self, frame_id: str, P):
-        span, h = float(P[dyn.P_SPAN]), float(P[dyn.P_H])
+    def __init__(self, frame_id: str, sim):
+        span, h = sim.span, sim.height_difference
         self.array = MarkerArray()
         kinds = (('supports', Marker.SPHERE_LIST, (0.6, 0.6, 0.6), 1.0),
                  ('cable', Marker.LINE_STRIP, (0.9, 0.9, 0.2), 0.05),

@@ -26,3 +26,14 @@ def clock_qos() -> QoSProfile:
 def latched_qos() -> QoSProfile:
     """Low-rate topics (markers): transient local, so a late RViz still gets the last one."""
     return _reliable(1, DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def diagnostics_qos() -> QoSProfile:
+    """``/diagnostics``: reliable keep-last 10, what diagnostic_aggregator and rqt subscribe."""
+    return _reliable(10, DurabilityPolicy.VOLATILE)
+
+
+def parameter_events_qos() -> QoSProfile:
+    """``/parameter_events``: rclpy's own profile for it (reliable, keep-last 1000)."""
+    return _reliable(1000, DurabilityPolicy.VOLATILE)
+

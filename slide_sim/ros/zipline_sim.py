@@ -1,10 +1,14 @@
-"""The ``zipline_sim`` node: steps the physics core in simulated time and publishes its state.
+"""The ``zipline_sim`` node: ROS wiring around the core's run loop (:class:`Run`).
+
+The node declares the parameters, publishes the state, takes brake commands, serves
+``~/reset``, ``~/pause`` and ``~/step``, and schedules the steps on the wall clock. Whatever a
+run means (stop rules, parameters in force and pending, the stale-command policy) is the
+core's :class:`slide_sim.core.run.Run`, the same object the headless tools drive.
 
 Time modes (``sim.time_mode``):
 
 * ``realtime``: one step of ``1/sim.rate`` simulated seconds per ``1/sim.rate`` wall seconds,
-  scheduled against the wall clock (deadline k = anchor + k * period), so timer jitter does not
-  accumulate into drift;
+  against deadlines from :class:`slide_sim.core.pacing.Pacer`;
 * ``accelerated``: the same at ``sim.time_scale`` times real time;
 * ``max``: as fast as the machine allows; the executor is served every ``SERVE_PERIOD`` of wall
   time, not every step, because one ``spin_once`` costs about 50 steps;
@@ -12,133 +16,112 @@ Time modes (``sim.time_mode``):
   ``sim.lockstep_timeout`` wall seconds, with a warning), apply it over [t_k, t_k + dt], repeat.
 
 The loop runs in the thread that calls :meth:`ZiplineSim.run` and serves the executor itself
-between steps: while it waits for a deadline (``spin_once(timeout)``), periodically in ``max``,
-and while it waits for the command in ``lockstep``.  So callbacks never race the integrator.
+between steps, so callbacks never race the integrator.
 """
 
-from collections import deque
 import gc
-import os
+import signal
 import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-import numpy as np
 import rclpy
-from rclpy.executors import (
-    ExternalShutdownException,
-    SingleThreadedExecutor,
-)
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
 
-from slide_sim.core.brake_input import BrakeInput
 from slide_sim.core.initial_conditions import InitialConditionError
-from slide_sim.core.params import (
-    LIVE_NAMES,
-    NODE_NAME,
-    SPEC_BY_NAME,
-    SPECS,
-    ParameterError,
-    Params,
-    in_force,
-)
-from slide_sim.core.simulator import IntegrationError, Simulator
+from slide_sim.core.pacing import Pacer
+from slide_sim.core.params import NODE_NAME, SPEC_BY_NAME, SPECS, ParameterError, Params
+from slide_sim.core.run import FAILED, Run
+from slide_sim.core.simulator import IntegrationError
+from slide_sim.core.units import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
+from slide_sim.core.warmup import compile_kernels
 from slide_sim.recording.recorder import RecordingError
 from slide_sim.recording.run_recording import RunRecording
 from slide_sim.ros import messages as topics
-from slide_sim.ros import qos, ros_params
+from slide_sim.ros import ros_params
 from slide_sim.ros.messages import CableMarkers, StateMessages
 from slide_sim.ros.serve import serve
 
 SERVE_PERIOD = 0.005     # s of wall time between executor services in max mode
 LOCKSTEP_POLL = 0.05     # s; the lockstep wait checks its timeout this often
 CONNECT_SETTLE = 0.3     # s of wall time for a lockstep controller's endpoints to match
-REANCHOR_LATE = 0.5      # s behind schedule after which realtime re-anchors instead of bursting
-DIAGNOSTICS_PERIOD = 1.0
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+DIAGNOSTICS_PERIOD = 1.0  # s of simulated time between /diagnostics (every time mode)
+IDLE_DIAGNOSTICS = 1.0   # s of wall time between /diagnostics while paused or failed
 
 
 class ZiplineSim(Node):
-    """Zipline simulator node; see the module docstring and the README for the interface."""
+    """Zipline simulator node; see the module docstring and the README for the interface.
+
+    ``simulation`` is the core's :class:`Run` it drives (read it, e.g. ``.state``,
+    ``.summary()``; change it only through parameters, topics and services).
+    """
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
+        compiled, seconds = compile_kernels()  # before simulated time starts
+        if compiled:
+            self.get_logger().info(f'compiled the physics kernels in {seconds:.1f} s '
+                                   '(first run after an install; cached from now on)')
         values = ros_params.declare_all(self, SPECS)
-        self._params = Params(values)          # raises ParameterError with the reason
-        self._pending = self._params           # what the next ~/reset will use
+        self.simulation = Run(Params(values))  # raises ParameterError, InitialConditionError
         self._accepted = None                  # the batch the on-set callback just validated
-        self._sim = Simulator(self._params)    # raises InitialConditionError
         self.exit_code = EXIT_OK
-        self.done = False
+        self._stop_requested = False
         self._paused = False
-        self._failed = False
-        self._k = 0
-        self._brake = BrakeInput()
         self._command_fresh = False            # lockstep: a command arrived since the publish
-        self._lockstep_timeouts = 0
+        self.lockstep_timeouts = 0
+        self._partner_seen = False
         self._recording = None
         self._run_index = 0
-        self._lateness = deque(maxlen=100_000)  # realtime/accelerated step lateness, s
-        self._reanchor = True
-        self._wall_start = time.perf_counter()
-        self._rtf_mark = (self._wall_start, 0.0)
-        self._rtf = 0.0
-        self._apply_run_settings()
+        self._pacer = Pacer()
+        self._next_diagnostics = 0.0
+        self._reanchor_next = True
 
-        state, command = qos.state_qos(), qos.command_qos()
-        self._state = StateMessages(self._params['frame_id'])
-        self._state_pubs = [self.create_publisher(kind, name, qos.clock_qos() if
-                                                  name == topics.CLOCK else state)
-                            for name, kind in topics.STATE_TOPICS]
+        frame = self.simulation.params['frame_id']
+        self._state = StateMessages(frame)
         self._state_msgs = [msg for _, msg in self._state.items]
-        self._markers = CableMarkers(self._params['frame_id'], self._sim.packed)
-        self._marker_pub = self.create_publisher(type(self._markers.array), topics.MARKERS,
-                                                 qos.latched_qos())
-        self._diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
-        self.create_subscription(Float64, topics.BRAKE_COMMAND, self.brake_callback, command)
+        self._markers = CableMarkers(frame, self.simulation.sim)
+        self._pubs = {t.name: self.create_publisher(t.kind, t.name, t.qos())
+                      for t in topics.TOPICS
+                      if t.name not in (topics.BRAKE_COMMAND, topics.PARAMETER_EVENTS)}
+        self._state_pubs = [self._pubs[t.name] for t in topics.STATE_TOPICS]
+        command = topics.TOPIC_BY_NAME[topics.BRAKE_COMMAND]
+        self.create_subscription(command.kind, command.name, self.brake_callback, command.qos())
         self.create_service(Trigger, '~/reset', self.reset_callback)
         self.create_service(SetBool, '~/pause', self.pause_callback)
         self.create_service(Trigger, '~/step', self.step_callback)
         self.add_on_set_parameters_callback(self.validate_parameters_callback)
         self.add_post_set_parameters_callback(self.apply_parameters_callback)
-        self.create_timer(DIAGNOSTICS_PERIOD, self.diagnostics_callback)
+        self.create_timer(IDLE_DIAGNOSTICS, self.idle_diagnostics_callback)
         self._start_recording()
+        p = self.simulation.params
+        mode = p['sim.time_mode']
         self.get_logger().info(
-            f'zipline_sim: {self._mode} at {self._rate:g} Hz'
-            + (f' x{self._scale:g}' if self._mode == 'accelerated' else '')
-            + (f' for {self._duration:g} s' if self._duration > 0 else ' until shutdown')
-            + f'; initial tension {self._sim.initial_tension:.1f} N')
+            f'zipline_sim: {mode} at {p["sim.rate"]:g} Hz'
+            + (f' x{p["sim.time_scale"]:g}' if mode == 'accelerated' else '')
+            + (f' for {p["sim.duration"]:g} s' if p['sim.duration'] > 0 else ' until shutdown')
+            + f'; initial tension {self.simulation.sim.initial_tension:.1f} N')
 
     # --- parameters -------------------------------------------------------------------
-    def _apply_run_settings(self) -> None:
-        p = self._params
-        self._rate = p['sim.rate']
-        self._dt = 1.0 / self._rate
-        self._mode = p['sim.time_mode']
-        self._scale = p['sim.time_scale'] if self._mode == 'accelerated' else 1.0
-        self._duration = p['sim.duration']
-        self._marker_every = max(1, int(round(self._rate / topics.MARKER_RATE)))
-        self._reanchor = True
-
     def validate_parameters_callback(self, changes):
         """Refuse a batch that breaks a range or a joint rule; say why."""
-        candidate, reason = ros_params.validate(self._pending, changes)
+        candidate, reason = ros_params.validate(self.simulation.pending, changes)
         self._accepted = candidate  # rclpy calls the post-set callback next, with this batch
         return ros_params.result(candidate is not None, reason)
 
     def apply_parameters_callback(self, changes) -> None:
         """Apply an accepted batch: live values now, the rest on the next ~/reset."""
         candidate, self._accepted = self._accepted, None
-        self._pending = candidate
-        self._params = in_force(self._params, candidate)
-        self._sim.update(candidate)
-        self._apply_run_settings()
+        deferred = self.simulation.accept(candidate)
+        self._reanchor_next = True
         if self._recording is not None:
-            self._recording.parameters(topics.stamp_ns(self._sim.t),
-                                       self.get_fully_qualified_name(), changes)
-        deferred = [c.name for c in changes if c.name in SPEC_BY_NAME and c.name not in LIVE_NAMES]
+            self._recording.parameters(topics.stamp_ns(self.simulation.t),
+                                       self.get_fully_qualified_name(),
+                                       [c for c in changes if c.name in SPEC_BY_NAME])
         if deferred:
             self.get_logger().info(f'{", ".join(deferred)}: will apply on ~/reset')
 
@@ -149,44 +132,51 @@ class ZiplineSim(Node):
         if self._recording is not None:
             # Stamped with the start of the step it applies to: the current state's time.
             self._recording.write(self._recording.command_channel,
-                                  topics.stamp_ns(self._sim.t), msg)
-        if not self._brake.offer(value, self._sim.t):
+                                  topics.stamp_ns(self.simulation.t), msg)
+        if not self.simulation.offer_command(value):
             self.get_logger().warning(
-                f'brake/command {value!r} N refused: allowed is a finite force >= 0 N '
-                f'(above brake.max_force = {self._params["brake.max_force"]:g} N it is clamped)',
-                throttle_duration_sec=1.0)
+                f'brake/command {value!r} N refused: allowed is a finite force >= 0 N (above '
+                f'brake.max_force = {self.simulation.params["brake.max_force"]:g} N it is '
+                'clamped)', throttle_duration_sec=1.0)
             return
         self._command_fresh = True
 
-    def _effective_command(self) -> float:
-        return self._brake.effective(self._sim.t, self._params)
-
     def reset_callback(self, request, response):
         """Re-solve the initial state with the current parameters and restart time."""
-        pending = self._pending
         try:
-            self._sim.reset(pending)
+            self.simulation.reset()
         except (InitialConditionError, ParameterError) as exc:
             response.success, response.message = False, f'reset refused: {exc}'
             return response
-        self._params = pending
-        self._apply_run_settings()
-        self._markers = CableMarkers(self._params['frame_id'], self._sim.packed)
-        self._k = 0
-        self._brake = BrakeInput()
-        self._failed = False
-        self.done = False
+        self._markers = CableMarkers(self.simulation.params['frame_id'], self.simulation.sim)
         self._command_fresh = False
         self._close_recording()
-        self._start_recording()
+        try:
+            self._start_recording()
+        except ParameterError as exc:
+            # The run goes on unrecorded rather than the node dying in a service callback.
+            self.get_logger().error(f'reset: recording not started: {exc}')
+            response.success = False
+            response.message = f'reset done, but the recording could not start: {exc}'
+            self._restart_figures()
+            self._publish_state()
+            return response
+        self._restart_figures()
         self._publish_state()
         response.success = True
-        response.message = f'reset: t = 0, initial tension {self._sim.initial_tension:.1f} N'
+        response.message = (f'reset: t = 0, initial tension '
+                            f'{self.simulation.sim.initial_tension:.1f} N')
         return response
+
+    def _restart_figures(self) -> None:
+        self._pacer.restart()
+        self._reanchor_next = True
+        self._next_diagnostics = 0.0
+        self.lockstep_timeouts = 0
 
     def pause_callback(self, request, response):
         self._paused = bool(request.data)
-        self._reanchor = True
+        self._reanchor_next = True
         response.success = True
         response.message = 'paused' if self._paused else 'running'
         return response
@@ -196,67 +186,85 @@ class ZiplineSim(Node):
             response.success, response.message = False, 'not paused: call ~/pause first'
             return response
         self._advance()
-        response.success = not self._failed
-        response.message = f't = {self._sim.t:.6f} s'
+        response.success = self.simulation.stop_reason != FAILED
+        response.message = f't = {self.simulation.t:.6f} s'
         return response
 
     # --- the loop -----------------------------------------------------------------------
+    @property
+    def done(self) -> bool:
+        """The run has ended (a stop rule, a failure in duration mode, or a stop request)."""
+        sim = self.simulation
+        failed_for_good = sim.stop_reason == FAILED and sim.params['sim.duration'] > 0.0
+        return self._stop_requested or (sim.done and sim.stop_reason != FAILED) or \
+            failed_for_good
+
+    def request_stop(self) -> None:
+        """End the loop after the step in progress (signal handlers and tests call this)."""
+        self._stop_requested = True
+
     def run(self, executor) -> int:
-        """Step until the duration, the arrival (if asked) or shutdown; return the exit code."""
-        context = self.context
+        """Step until a stop rule holds or :meth:`request_stop`; return the exit code."""
         # Move everything alive now (modules, numba, rclpy) out of the collector's sight: a
         # full collection over it took 40 ms and made realtime steps that late.
         gc.collect()
         gc.freeze()
-        next_serve = time.perf_counter()
-        if self._mode == 'lockstep':
+        context = self.context
+        if self.simulation.params['sim.time_mode'] == 'lockstep':
             self._wait_for_controller(executor)
-        self.loop_started = time.perf_counter()  # after any wait for a controller
+        self._pacer.restart()  # after any wait for a controller
         self._command_fresh = False
         self._publish_state()  # state 0: in lockstep, the first one the controller answers
+        next_serve = time.perf_counter()
         while not self.done and context.ok():
-            if self._paused or self._failed:
+            if self._paused or self.simulation.stop_reason == FAILED:
                 self._serve(executor, 0.05)
                 continue
-            mode = self._mode
+            mode = self.simulation.params['sim.time_mode']
             if mode == 'max':
                 now = time.perf_counter()
                 if now >= next_serve:
                     self._serve(executor, 0.0)
                     next_serve = now + SERVE_PERIOD
-                    if self._paused or not context.ok():
+                    if self._paused or self.done or not context.ok():
                         continue
                 self._advance()
             elif mode == 'lockstep':
                 if self._await_command(executor):
                     self._advance()
-            else:
-                if self._await_deadline(executor):
-                    self._advance()
+            elif self._await_deadline(executor):
+                self._advance()
+        self._publish_final_status()
         return self.exit_code
+
+    def _period(self) -> float:
+        p = self.simulation.params
+        scale = p['sim.time_scale'] if p['sim.time_mode'] == 'accelerated' else 1.0
+        return self.simulation.dt / scale
 
     def _await_deadline(self, executor) -> bool:
         """Serve the executor until the next step is due; False if something changed."""
-        if self._reanchor:
-            self._anchor = (time.perf_counter(), self._k)
-            self._reanchor = False
-        period = self._dt / self._scale
-        wall0, k0 = self._anchor
-        deadline = wall0 + (self._k - k0 + 1) * period
+        if self._reanchor_next:
+            self._pacer.reanchor()
+            self._reanchor_next = False
+        deadline = self._pacer.deadline(self.simulation.k, self._period())
         while True:
             remaining = deadline - time.perf_counter()
             if remaining <= 0.0:
                 break
             self._serve(executor, remaining)
-            if self._reanchor or self._paused or self.done or not self.context.ok():
+            if (self._reanchor_next or self._paused or self.done
+                    or not self.context.ok()):
                 return False
-        late = time.perf_counter() - deadline
-        if late > REANCHOR_LATE:
+        late = self._pacer.stepped(deadline)
+        if late > self._pacer.reanchor_late:
             self.get_logger().warning(f'{late:.3f} s behind schedule: re-anchoring',
                                       throttle_duration_sec=5.0)
-            self._reanchor = True
-        self._lateness.append(late)
         return True
+
+    def _partner_connected(self) -> bool:
+        return (self.count_publishers(topics.BRAKE_COMMAND) > 0
+                and any(p.get_subscription_count() > 0 for p in self._state_pubs[1:]))
 
     def _wait_for_controller(self, executor) -> None:
         """In lockstep, give a controller up to sim.lockstep_timeout to connect before step 0.
@@ -266,10 +274,10 @@ class ZiplineSim(Node):
         since DDS discovers a participant's endpoints one by one and a controller that
         misses the first half of state 0 (say its pose) could not answer it.
         """
-        deadline = time.perf_counter() + self._params['sim.lockstep_timeout']
-        while time.perf_counter() < deadline and self.context.ok():
-            if (self.count_publishers(topics.BRAKE_COMMAND) > 0
-                    and any(p.get_subscription_count() > 0 for p in self._state_pubs[1:])):
+        deadline = time.perf_counter() + self.simulation.params['sim.lockstep_timeout']
+        while time.perf_counter() < deadline and self.context.ok() and not self.done:
+            if self._partner_connected():
+                self._partner_seen = True
                 settle = time.perf_counter() + CONNECT_SETTLE
                 while time.perf_counter() < settle and self.context.ok():
                     self._serve(executor, 0.01)
@@ -278,21 +286,29 @@ class ZiplineSim(Node):
 
     def _await_command(self, executor) -> bool:
         """Serve the executor until a command arrives or the lockstep timeout passes."""
-        deadline = time.perf_counter() + self._params['sim.lockstep_timeout']
+        timeout = self.simulation.params['sim.lockstep_timeout']
+        deadline = time.perf_counter() + timeout
         while not self._command_fresh:
-            remaining = deadline - time.perf_counter()
-            if remaining <= 0.0:
-                self._lockstep_timeouts += 1
+            if time.perf_counter() >= deadline:
+                self.lockstep_timeouts += 1
+                if self._partner_seen and self.count_publishers(topics.BRAKE_COMMAND) == 0:
+                    self._fail('lockstep: the controller that was answering brake/command is '
+                               f'gone (no publisher for {timeout:g} s at t = '
+                               f'{self.simulation.t:.3f} s); ending the run')
+                    return False
                 self.get_logger().warning(
-                    f'lockstep: no brake/command within {self._params["sim.lockstep_timeout"]:g}'
-                    f' s at t = {self._sim.t:.3f} s; stepping with {self._effective_command():g}'
-                    ' N', throttle_duration_sec=5.0)
+                    f'lockstep: no brake/command within {timeout:g} s at t = '
+                    f'{self.simulation.t:.3f} s; stepping with '
+                    f'{self.simulation.command():g} N', throttle_duration_sec=5.0)
                 break
             # A constant timeout keeps the executor's ready set between calls, so it serves
             # every ready entity in turn without an extra wait per step (see serve).
             executor.spin_once(timeout_sec=LOCKSTEP_POLL)
-            if self._paused or self.done or not self.context.ok() or self._mode != 'lockstep':
+            if (self._paused or self.done or not self.context.ok()
+                    or self.simulation.params['sim.time_mode'] != 'lockstep'):
                 return False
+        if not self._partner_seen and self.count_publishers(topics.BRAKE_COMMAND) > 0:
+            self._partner_seen = True
         return True
 
     def _serve(self, executor, timeout: float) -> None:
@@ -300,59 +316,57 @@ class ZiplineSim(Node):
 
     def _advance(self) -> None:
         """One step of 1/rate s under the current command, then publish."""
-        sim = self._sim
-        command = self._effective_command()
         self._command_fresh = False
         try:
-            sim.step((self._k + 1) * self._dt - sim.t, command)
+            self.simulation.step()
         except IntegrationError as exc:
             self._fail(str(exc))
             return
-        self._k += 1
         self._publish_state()
-        stop_at = self._params['sim.stop_at_position']
-        if ((self._duration > 0.0 and sim.t >= self._duration - 0.5 * self._dt)
-                or (self._params['sim.stop_on_arrival'] and sim.arrived)
-                or (stop_at > 0.0 and sim.y[0] >= stop_at)):
-            self.done = True
 
     def _fail(self, reason: str) -> None:
-        self._failed = True
+        sim = self.simulation
+        if sim.stop_reason != FAILED:
+            sim.stop_reason, sim.failure = FAILED, reason
         self.get_logger().error(reason)
         self._publish_diagnostics(DiagnosticStatus.ERROR, reason)
-        if self._duration > 0.0:
+        if sim.params['sim.duration'] > 0.0:
             self.exit_code = EXIT_FAILED
-            self.done = True
         else:
             self.get_logger().error('paused after the failure; call ~/reset to recover')
 
     def _publish_state(self) -> None:
-        ns = self._state.fill(self._sim)
-        markers = (self._markers.fill(self._state) if self._k % self._marker_every == 0
-                   else None)
+        sim = self.simulation
+        ns = self._state.fill(sim.sim)
+        every = max(1, int(round(sim.params['sim.rate'] / topics.MARKER_RATE)))
+        markers = self._markers.fill(self._state) if sim.k % every == 0 else None
         rec = self._recording
         if rec is None:
             for pub, msg in zip(self._state_pubs, self._state_msgs, strict=True):
                 pub.publish(msg)
         else:
             # Serialise once: the same bytes go to DDS and to the file.
-            datas, markers = rec.step(ns, self._sim.t, self._state_msgs, markers)
+            datas, markers = rec.step(ns, sim.t, self._state_msgs, markers)
             for pub, data in zip(self._state_pubs, datas, strict=True):
                 pub.publish(data)
         if markers is not None:
-            self._marker_pub.publish(markers)
+            self._pubs[topics.MARKERS].publish(markers)
+        if sim.t >= self._next_diagnostics:
+            self._next_diagnostics = sim.t + DIAGNOSTICS_PERIOD
+            self._publish_diagnostics(*self._status())
 
     # --- recording ----------------------------------------------------------------------
     def _start_recording(self) -> None:
-        if not self._params['record.enabled']:
+        p = self.simulation.params
+        if not p['record.enabled']:
             return
         self._run_index += 1
-        path = self._params['record.path']
+        path = p['record.path']
         if path and self._run_index > 1:
-            stem, ext = os.path.splitext(path)
-            path = f'{stem}-run{self._run_index}{ext or ".mcap"}'
+            stem, dot, ext = path.rpartition('.')
+            path = f'{stem}-run{self._run_index}.{ext}' if dot else f'{path}-run{self._run_index}'
         try:
-            self._recording = RunRecording(self._params, self._mode, 'zipline_sim', path or None,
+            self._recording = RunRecording(p, p['sim.time_mode'], 'zipline_sim', path or None,
                                            on_error=self._recording_failed)
         except RecordingError as exc:
             raise ParameterError('record.path', path, str(exc)) from None
@@ -372,65 +386,85 @@ class ZiplineSim(Node):
             self.get_logger().error(f'recording incomplete: {rec.error}')
 
     # --- reporting ----------------------------------------------------------------------
-    def diagnostics_callback(self) -> None:
-        now = time.perf_counter()
-        wall0, t0 = self._rtf_mark
-        if now > wall0:
-            self._rtf = (self._sim.t - t0) / (now - wall0)
-        self._rtf_mark = (now, self._sim.t)
-        level, message = DiagnosticStatus.OK, 'running'
-        if self._failed:
-            level, message = DiagnosticStatus.ERROR, 'integration failed; call ~/reset'
-        elif self._sim.tension == 0.0:
-            level, message = DiagnosticStatus.WARN, 'cable slack'
-        elif self._lockstep_timeouts:
-            level, message = DiagnosticStatus.WARN, 'lockstep timeouts'
-        self._publish_diagnostics(level, message)
+    def _status(self) -> tuple[int, str]:
+        sim = self.simulation
+        if sim.stop_reason == FAILED:
+            return DiagnosticStatus.ERROR, f'integration failed: {sim.failure}'
+        if self._recording is not None and self._recording.error:
+            return DiagnosticStatus.ERROR, 'recording failed'
+        if sim.sim.tension == 0.0:
+            return DiagnosticStatus.WARN, 'cable slack'
+        if self.lockstep_timeouts:
+            return DiagnosticStatus.WARN, 'lockstep timeouts'
+        return DiagnosticStatus.OK, 'running'
 
-    def _publish_diagnostics(self, level, message: str) -> None:
-        s = self._sim.summary()
-        late = self.lateness_percentiles()
+    def idle_diagnostics_callback(self) -> None:
+        """While no simulated time passes (paused, failed), keep /diagnostics alive."""
+        if self._paused or self.simulation.stop_reason == FAILED:
+            self._publish_diagnostics(*self._status())
+
+    def _publish_final_status(self) -> None:
+        level, message = self._status()
+        if message == 'running':
+            message = f'run ended: {self.simulation.stop_reason or "stopped"}'
+        s = self.summary()
+        self._publish_diagnostics(level, message, {
+            'stop_reason': str(s['stop_reason']),
+            'arrival_time_s': str(s['arrival_time_s']),
+            'arrival_speed_kmh': str(s['arrival_speed_kmh']),
+            'max_speed_kmh': f'{s["max_speed_kmh"]:.2f}',
+            'max_tension_n': f'{s["max_tension_n"]:.1f}',
+            'max_decel_g': f'{s["max_decel_g"]:.3f}'})
+
+    def _publish_diagnostics(self, level, message: str, extra: dict | None = None) -> None:
+        sim = self.simulation
+        s = sim.sim
+        p50, p99 = self._pacer.percentiles()
         values = {
-            'sim_time_s': f'{self._sim.t:.3f}',
-            'time_mode': self._mode,
-            'real_time_factor': f'{self._rtf:.2f}',
-            'energy_drift_rel': f'{s["energy_drift_rel"]:.3e}',
-            'cable_slack': str(self._sim.tension == 0.0),
-            'arrived': str(self._sim.arrived),
-            'tension_n': f'{self._sim.tension:.1f}',
-            'brake_force_n': f'{self._sim.brake_force:.1f}',
-            'lockstep_timeouts': str(self._lockstep_timeouts),
-            'rejected_commands': str(self._brake.rejected),
+            'sim_time_s': f'{sim.t:.3f}',
+            'time_mode': sim.params['sim.time_mode'],
+            'real_time_factor': f'{self._pacer.real_time_factor(sim.t):.2f}',
+            'energy_drift_rel': f'{s.summary()["energy_drift_rel"]:.3e}',
+            'cable_slack': str(s.tension == 0.0),
+            'arrived': str(s.arrived),
+            'tension_n': f'{s.tension:.1f}',
+            'brake_force_n': f'{s.brake_force:.1f}',
+            'lockstep_timeouts': str(self.lockstep_timeouts),
+            'rejected_commands': str(sim.brake.rejected),
             'recording': (self._recording.error or self._recording.path)
             if self._recording is not None else 'off',
-            'step_lateness_p50_ms': f'{late[0] * 1e3:.3f}',
-            'step_lateness_p99_ms': f'{late[1] * 1e3:.3f}',
+            'step_lateness_p50_ms': f'{p50 * 1e3:.3f}',
+            'step_lateness_p99_ms': f'{p99 * 1e3:.3f}',
+            **(extra or {}),
         }
         status = DiagnosticStatus(level=level, name=f'{self.get_name()}: simulation',
                                   message=message, hardware_id=self.get_fully_qualified_name(),
                                   values=[KeyValue(key=k, value=v) for k, v in values.items()])
         array = DiagnosticArray(status=[status])
-        array.header.stamp = self._state.trolley_pose.header.stamp
+        array.header.stamp.sec, array.header.stamp.nanosec = divmod(
+            topics.stamp_ns(sim.t), 1_000_000_000)
         rec = self._recording
-        if rec is not None and rec.error is None:
-            ns = topics.stamp_ns(self._sim.t)
-            self._diag_pub.publish(rec.write(rec.diagnostics_channel, ns, array))
+        pub = self._pubs[topics.DIAGNOSTICS]
+        if rec is not None and rec.error is None and rec.diagnostics_channel is not None:
+            pub.publish(rec.write(rec.diagnostics_channel, topics.stamp_ns(sim.t), array))
         else:
-            self._diag_pub.publish(array)
+            pub.publish(array)
+
+    @property
+    def lateness(self) -> list[float]:
+        """Lateness of every paced step of this run (realtime, accelerated), s."""
+        return list(self._pacer.lateness)
 
     def lateness_percentiles(self) -> tuple[float, float]:
         """Median and 99th percentile of step lateness in realtime/accelerated mode, s."""
-        if not self._lateness:
-            return (0.0, 0.0)
-        values = np.fromiter(self._lateness, float)
-        return float(np.percentile(values, 50)), float(np.percentile(values, 99))
+        return self._pacer.percentiles()
 
     def summary(self) -> dict:
-        s = self._sim.summary()
-        s['wall_time_s'] = time.perf_counter() - self._wall_start
-        s['time_mode'] = self._mode
-        s['lockstep_timeouts'] = self._lockstep_timeouts
-        s['step_lateness_p50_s'], s['step_lateness_p99_s'] = self.lateness_percentiles()
+        s = self.simulation.summary()
+        s['wall_time_s'] = self._pacer.wall_time()  # since the start (or reset) of this run
+        s['time_mode'] = self.simulation.params['sim.time_mode']
+        s['lockstep_timeouts'] = self.lockstep_timeouts
+        s['step_lateness_p50_s'], s['step_lateness_p99_s'] = self._pacer.percentiles()
         return s
 
     def close(self) -> None:
@@ -450,18 +484,34 @@ class ZiplineSim(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
+    argv = sys.argv if args is None else args
     node = None
     code = EXIT_OK
+    # Our own SIGINT/SIGTERM handling: rclpy's would invalidate the context at once, so the
+    # summary could not be logged and a second Ctrl-C (ros2 launch forwards one) would raise
+    # inside the recorder's close. Here a signal only ends the loop; the file is finished
+    # and the summary logged with the context still valid, and further signals change nothing.
+    stop = {'requested': False}
+
+    def on_signal(signum, frame):
+        stop['requested'] = True
+        if node is not None:
+            node.request_stop()
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, on_signal)
     try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
         node = ZiplineSim()
+        if stop['requested']:
+            node.request_stop()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         code = node.run(executor)
     except (ParameterError, InitialConditionError) as exc:
         rclpy.logging.get_logger(NODE_NAME).error(str(exc))
         code = EXIT_BAD_INPUT
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
         if node is not None:
@@ -469,6 +519,10 @@ def main(args=None) -> int:
             node.close()
             node.destroy_node()
         rclpy.try_shutdown()
+        # Everything is written; only the exit is left. Python's finalisation would put the
+        # default handlers back, and a late second Ctrl-C would then kill the process.
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
     return code
 
 

@@ -1,0 +1,231 @@
+"""The one run loop of slide_sim: a :class:`Run` owns a simulation from its start to its end.
+
+Every entry point drives this object: the ``zipline_sim`` node in all four time modes,
+``slide_sim simulate`` with or without ``--out``, ``--from-recording`` and the test harness.
+So a stop rule, a parameter change or a stale command means the same everywhere, and each is
+tested once, here, without DDS.
+
+A run holds
+
+* the :class:`Simulator` and the step index ``k`` (tick boundaries are ``k / sim.rate``
+  exactly, so no rounding accumulates);
+* the parameters in force and those pending for the next :meth:`reset` (live parameters
+  apply at once, the others on reset);
+* the brake input (validation, last valid value, ``brake.on_timeout`` policy);
+* the stop rules, checked after each step:
+
+  ====================  ==================================================================
+  rule                  the run ends ...
+  ====================  ==================================================================
+  ``sim.duration``      after ``round(sim.duration * sim.rate)`` steps (0 = never)
+  ``sim.stop_on_arrival`` at the arrival instant itself: the integrator locates ``a = span``
+                        inside the step, and that last step ends there
+  ``sim.stop_at_position`` after the step in which the trolley passes that position
+  ====================  ==================================================================
+
+* the scheduled events of a reproduction (commands and parameter changes at the simulated
+  time at which they took effect), applied before the step that starts at their stamp.
+"""
+
+from dataclasses import dataclass
+from typing import Any, Callable, Iterable, Mapping
+
+from slide_sim.core.brake_input import BrakeInput
+from slide_sim.core.params import LIVE_NAMES, Params, in_force
+from slide_sim.core.simulator import IntegrationError, Simulator
+from slide_sim.core.units import stamp_ns
+
+# Why a run ended (``Run.stop_reason``).
+DURATION, ARRIVAL, POSITION, FAILED = 'duration', 'arrival', 'position', 'failed'
+
+Controller = Callable[[float, Simulator], float]
+
+
+@dataclass(frozen=True)
+class Event:
+    """A recorded input to replay: ``kind`` 'command' (a float) or 'parameters' (a dict)."""
+
+    ns: int
+    kind: str
+    payload: Any
+
+
+class Run:
+    """One run: the simulator, its parameters, its brake input and its stop rules.
+
+    >>> run = Run(Params({'sim.duration': 0.05}))
+    >>> while not run.done:
+    ...     run.step()
+    >>> run.k, run.stop_reason
+    (5, 'duration')
+    """
+
+    def __init__(self, params: Params, controller: Controller | None = None):
+        self._controller = controller
+        self.on_event: Callable[[Event], None] | None = None
+        self.sim = Simulator(params)  # raises InitialConditionError
+        self._start(params)
+
+    def _start(self, params: Params) -> None:
+        self._params = self._pending = params
+        self.brake = BrakeInput()
+        self.k = 0
+        self.stop_reason: str | None = None
+        self.failure: str | None = None
+        self._events: list[Event] = []
+        self._next_event = 0
+
+    # --- parameters ---------------------------------------------------------------------
+    @property
+    def params(self) -> Params:
+        """The parameters in force now."""
+        return self._params
+
+    @property
+    def pending(self) -> Params:
+        """The parameters the next :meth:`reset` will use (every accepted change)."""
+        return self._pending
+
+    @property
+    def dt(self) -> float:
+        return 1.0 / self._params['sim.rate']
+
+    def validate(self, updates: Mapping[str, Any]) -> Params:
+        """Return the parameter set ``updates`` would make; raise ParameterError if refused."""
+        return self._pending.replace(updates)
+
+    def accept(self, candidate: Params) -> list[str]:
+        """Make a validated ``candidate`` the pending set and apply its live part now.
+
+        Returns the names whose value really changed but waits for the next reset.
+        """
+        deferred = [n for n in candidate if n not in LIVE_NAMES
+                    and candidate[n] != self._pending[n]]
+        self._pending = candidate
+        self._params = in_force(self._params, candidate)
+        self.sim.update(candidate)
+        if self.stop_reason in (DURATION, POSITION):
+            self.stop_reason = None   # a longer duration (or a further position) goes on
+            self._check_stop(arrived=False)
+        return deferred
+
+    def set_parameters(self, updates: Mapping[str, Any]) -> list[str]:
+        """Validate and accept ``updates``; see :meth:`accept`."""
+        return self.accept(self.validate(updates))
+
+    # --- input --------------------------------------------------------------------------
+    def offer_command(self, value: float) -> bool:
+        """Take a brake command at the current time; False (and counted) if refused."""
+        return self.brake.offer(value, self.sim.t)
+
+    def command(self) -> float:
+        """Return the command to hold over the next step (before the actuator's clamp)."""
+        return self.brake.effective(self.sim.t, self._params)
+
+    def schedule(self, events: Iterable[Event]) -> None:
+        """Replay ``events`` (time-ordered) before the steps that start at their stamps."""
+        self._events = sorted(events, key=lambda e: e.ns)  # stable: file order within a step
+        self._next_event = 0
+
+    def _apply_due_events(self) -> None:
+        now = stamp_ns(self.sim.t)
+        events = self._events
+        while self._next_event < len(events) and events[self._next_event].ns <= now:
+            event = events[self._next_event]
+            self._next_event += 1
+            if event.kind == 'command':
+                self.offer_command(event.payload)
+            else:
+                self.set_parameters(event.payload)
+            if self.on_event is not None:
+                self.on_event(event)
+
+    # --- stepping -------------------------------------------------------------------------
+    @property
+    def done(self) -> bool:
+        return self.stop_reason is not None
+
+    @property
+    def t(self) -> float:
+        return self.sim.t
+
+    @property
+    def state(self):
+        """The named state (:class:`slide_sim.core.state.State`)."""
+        return self.sim.state
+
+    def step(self) -> bool:
+        """Advance one tick of ``1 / sim.rate`` s under the current command; return ``done``.
+
+        Raises :class:`IntegrationError` when the tick cannot be completed; the state stays
+        at the start of the tick and the run is marked failed.
+        """
+        if self._events:
+            self._apply_due_events()
+        if self._controller is not None:
+            self.offer_command(self._controller(self.sim.t, self.sim))
+        p = self._params
+        try:
+            arrived = self.sim.step_to((self.k + 1) * self.dt, self.command(),
+                                       stop_at_arrival=p['sim.stop_on_arrival'])
+        except IntegrationError as exc:
+            self.stop_reason = FAILED
+            self.failure = str(exc)
+            raise
+        self.k += 1
+        self._check_stop(arrived)
+        return self.done
+
+    def _check_stop(self, arrived: bool) -> None:
+        p = self._params
+        duration = p['sim.duration']
+        position = p['sim.stop_at_position']
+        if arrived:
+            self.stop_reason = ARRIVAL
+        elif duration > 0.0 and self.k >= round(duration * p['sim.rate']):
+            self.stop_reason = DURATION
+        elif position > 0.0 and self.sim.state.a >= position:
+            self.stop_reason = POSITION
+
+    def run_to_end(self, on_step: Callable[['Run'], None] | None = None) -> 'Run':
+        """Step until a stop rule ends the run; ``on_step`` sees the start and every step."""
+        if not (self._params['sim.duration'] > 0.0 or self._params['sim.stop_on_arrival']
+                or self._params['sim.stop_at_position'] > 0.0):
+            raise ValueError('a run to the end needs sim.duration > 0, sim.stop_on_arrival or '
+                             'sim.stop_at_position > 0; otherwise it never ends')
+        if on_step is not None:
+            on_step(self)
+        while not self.done:
+            self.step()
+            if on_step is not None:
+                on_step(self)
+        return self
+
+    def reset(self) -> None:
+        """Start again at t = 0 with the pending parameters (raises before anything changes)."""
+        pending = self._pending
+        self.sim.reset(pending)
+        self._start(pending)
+
+    def summary(self) -> dict:
+        """Return the simulator's summary, with the steps taken and why the run ended."""
+        s = self.sim.summary()
+        s['steps'] = self.k
+        s['stop_reason'] = self.stop_reason
+        return s
+
+
+def run(params: Params, duration: float, rate: float, stop_on_arrival: bool = False,
+        brake: Controller | None = None, on_sample: Callable[[Simulator], None] | None = None
+        ) -> Simulator:
+    """Run headless for ``duration`` s at ``rate`` ticks per second; return the simulator.
+
+    A convenience over :class:`Run` for scripts and tests: ``brake(t, sim)`` gives the
+    command for each tick (default 0 N); ``on_sample(sim)`` sees the start and every tick.
+    """
+    params = params.replace({'sim.duration': duration, 'sim.rate': rate,
+                             'sim.stop_on_arrival': stop_on_arrival,
+                             'sim.stop_at_position': 0.0})
+    r = Run(params, controller=brake)
+    r.run_to_end(None if on_sample is None else lambda r: on_sample(r.sim))
+    return r.sim

@@ -1,0 +1,25 @@
+"""Compile (or load from the cache) every physics kernel before simulated time starts.
+
+The first use of the numba kernels after an install compiles them (about 4 s on this kind
+of machine); a realtime run that did that inside its first step would start seconds behind
+its schedule.  Every entry point that keeps a schedule calls :func:`compile_kernels` first.
+"""
+
+import time
+
+from slide_sim.core import _jit
+
+
+def compile_kernels() -> tuple[bool, float]:
+    """Run a short ride that reaches every kernel; return (whether it compiled, seconds)."""
+    from slide_sim.core.params import Params
+    from slide_sim.core.run import run
+
+    cached = _jit.is_cached()
+    start = time.perf_counter()
+    # A pendulum under a lagged brake, to the arrival: rhs, tick, the arrival search,
+    # the extremes and the energy are all used.
+    run(Params({'body.pendulum_length': 1.0, 'body.radius_of_gyration': 1.0,
+                'brake.time_constant': 0.1}),
+        0.05, 100.0, stop_on_arrival=True, brake=lambda t, sim: 10.0)
+    return (not cached), time.perf_counter() - start

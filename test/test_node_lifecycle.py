@@ -1,0 +1,141 @@
+"""The zipline_sim node's life cycle as a ROS user meets it: start, signals, reset, the end.
+
+Real rclpy and DDS throughout; the node runs in this process or as its own executable.
+"""
+
+import os
+import signal
+import time
+
+from conftest import REPO
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped
+from mcap.reader import make_reader
+from rosutil import executor_for, overrides, ros_context, spin_until, start, wait_subscribed
+from std_srvs.srv import SetBool, Trigger
+from test_node import client_node, collect, seconds
+
+from slide_sim.ros.zipline_sim import ZiplineSim
+
+CONFIG = os.path.join(REPO, 'config', 'zipline.yaml')
+PAPER = os.path.join(REPO, 'config', 'paper_long_mass.yaml')
+
+
+def call(executor, client, request):
+    assert client.wait_for_service(timeout_sec=10.0)
+    future = client.call_async(request)
+    spin_until(executor, future.done)
+    return future.result()
+
+
+def test_two_sigints_finish_the_file_and_the_summary_is_logged_first(tmp_path):
+    path = tmp_path / 'interrupted.mcap'
+    proc = start('zipline_sim', '--ros-args', '--params-file', CONFIG,
+                 '-p', 'sim.time_mode:=realtime', '-p', 'sim.duration:=0.0',
+                 '-p', f'record.path:={path}')
+    deadline = time.monotonic() + 60
+    while not (path.exists() and path.stat().st_size > 20_000):  # running and flushed once
+        assert time.monotonic() < deadline and proc.poll() is None
+        time.sleep(0.1)
+    # What a terminal's Ctrl-C under ros2 launch does: SIGINT to the group, and launch
+    # forwards another one while the node is shutting down.
+    proc.send_signal(signal.SIGINT)
+    time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    log = out + err
+    assert proc.returncode == 0, log
+    assert 'summary: t =' in log and 'recorded' in log
+    assert 'Traceback' not in log and 'KeyboardInterrupt' not in log
+    assert 'Failed to publish log message to rosout' not in log
+    with open(path, 'rb') as stream:
+        summary = make_reader(stream).get_summary()
+    assert summary is not None and summary.statistics.message_count > 100
+
+
+def test_a_reset_that_cannot_start_its_recording_says_so_and_the_node_goes_on(tmp_path):
+    path = tmp_path / 'run.mcap'
+    (tmp_path / 'run-run2.mcap').write_bytes(b'an earlier run; keep it')
+    with ros_context('--params-file', CONFIG) as ctx:
+        sim = ZiplineSim(context=ctx, parameter_overrides=overrides({
+            'record.path': str(path), 'sim.duration': 0.0}))
+        helper = client_node(ctx)
+        ex = executor_for(ctx, sim, helper)
+        response = call(ex, helper.reset, Trigger.Request())
+        assert not response.success
+        assert 'run-run2.mcap' in response.message and 'exists' in response.message
+        # Still alive and stepping: pause, then step.
+        assert call(ex, helper.pause, SetBool.Request(data=True)).success
+        assert call(ex, helper.step, Trigger.Request()).success
+        assert sim.simulation.k == 1
+        assert (tmp_path / 'run-run2.mcap').read_bytes() == b'an earlier run; keep it'
+        sim.close()
+        sim.destroy_node()
+        helper.destroy_node()
+
+
+def test_max_mode_publishes_diagnostics_on_simulated_time_and_a_final_status():
+    with ros_context('--params-file', CONFIG) as ctx:
+        sim = ZiplineSim(context=ctx, parameter_overrides=overrides({
+            'sim.time_mode': 'max', 'sim.duration': 5.0, 'record.enabled': False}))
+        listener = client_node(ctx)
+        arrays = collect(listener, DiagnosticArray, '/diagnostics')
+        ex = executor_for(ctx, sim, listener)
+        wait_subscribed(ex, sim, '/diagnostics')
+        assert sim.run(ex) == 0
+        spin_until(ex, lambda: arrays and arrays[-1].status[0].message.startswith('run ended'))
+    stamps = [seconds(a.header.stamp) for a in arrays]
+    # At least 1 Hz of simulated time, whatever the wall time (a max run lasts < 1 s).
+    assert stamps[:6] == [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
+    final = arrays[-1].status[0]
+    assert final.level == final.OK and final.message == 'run ended: duration'
+    values = {kv.key: kv.value for kv in final.values}
+    assert values['stop_reason'] == 'duration' and float(values['sim_time_s']) == 5.0
+    assert float(values['max_speed_kmh']) > 10.0
+
+
+def test_stop_on_arrival_in_the_node_ends_at_the_arrival_instant():
+    with ros_context('--params-file', PAPER) as ctx:
+        sim = ZiplineSim(context=ctx, parameter_overrides=overrides({
+            'sim.time_mode': 'max', 'sim.stop_on_arrival': True, 'record.enabled': False}))
+        listener = client_node(ctx)
+        poses = collect(listener, PoseStamped, '/trolley/pose')
+        ex = executor_for(ctx, sim, listener)
+        wait_subscribed(ex, sim, '/trolley/pose')
+        assert sim.run(ex) == 0
+        steps = sim.simulation.k
+        spin_until(ex, lambda: len(poses) == steps + 1)
+        arrival = sim.summary()['arrival_time_s']
+    last = poses[-1]
+    assert 25.0 < arrival < 25.5  # the paper's longer cable arrives at about 25.2 s
+    assert last.pose.position.x == 600.0 or abs(last.pose.position.x - 600.0) < 1e-9
+    assert abs(seconds(last.header.stamp) - arrival) < 1e-9
+
+
+def test_lockstep_gives_up_with_an_error_when_its_controller_is_gone():
+    controller = start('python', os.path.join(REPO, 'test', 'scripted_controller.py'), '30')
+    sim = start('zipline_sim', '--ros-args', '--params-file', CONFIG,
+                '-p', 'sim.time_mode:=lockstep', '-p', 'sim.duration:=600.0',
+                '-p', 'sim.lockstep_timeout:=2.0', '-p', 'record.enabled:=false')
+    try:
+        out, err = sim.communicate(timeout=120)  # the controller answers 30 states, then quits
+    finally:
+        for p in (sim, controller):
+            if p.poll() is None:
+                p.kill()
+        controller.communicate(timeout=30)
+    assert sim.returncode == 1, err
+    assert 'is gone' in out + err and 'Traceback' not in out + err
+
+
+def test_the_first_run_compiles_its_kernels_before_simulated_time_starts(tmp_path):
+    # An empty kernel cache stands in for a fresh install (the colcon route has no warm-up).
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / 'numba'))
+    proc = start('zipline_sim', '--ros-args', '--params-file', CONFIG,
+                 '-p', 'sim.time_mode:=realtime', '-p', 'sim.duration:=2.0',
+                 '-p', 'record.enabled:=false', env=env)
+    out, err = proc.communicate(timeout=300)
+    log = out + err
+    assert proc.returncode == 0, log
+    assert log.count('compiled the physics kernels') == 1
+    assert 'WARN' not in log  # on schedule from the first step: no re-anchoring
