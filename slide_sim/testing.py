@@ -27,11 +27,11 @@ import tempfile
 import numpy as np
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
 from slide_sim import analysis
 from slide_sim.core.params import SPEC_BY_NAME
+from slide_sim.ros.serve import make_executor
 from slide_sim.ros.zipline_sim import ZiplineSim
 
 UNTIL = ('arrival', 'position', 'time')
@@ -97,7 +97,7 @@ class ClosedLoop:
                   for k, v in values.items()}
         sim = ZiplineSim(context=self.context,
                          parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
-        executor = SingleThreadedExecutor(context=self.context)
+        executor = make_executor(self.context, sim.simulation.params['sim.executor'])
         executor.add_node(sim)
         process = None
         try:
@@ -121,6 +121,7 @@ class ClosedLoop:
                     process.kill()
             if not isinstance(controller, (list, tuple)):
                 executor.remove_node(controller)
+            executor.shutdown()
             sim.destroy_node()
         return ClosedLoopResult(analysis.load(path), path if self._keep else None)
 

@@ -183,6 +183,10 @@ SPECS: tuple[Spec, ...] = (
          'what a stale brake command becomes: hold the last, release (0 N) or full force',
          choices=('hold', 'release', 'full'), live=True, group='node'),
     Spec('frame_id', 'world', '', 'frame of every published pose (REP 103, z up)', group='node'),
+    Spec('sim.executor', 'events', '',
+         "the executor the node spins: rclpy's EventsExecutor (dispatch in C++; the fast "
+         'choice) or the SingleThreadedExecutor', choices=('events', 'single_threaded'),
+         group='node'),
     # Recording (each run, from start or ~/reset, to its own MCAP file).
     Spec('record.enabled', True, '', 'record the run to MCAP', group='node'),
     Spec('record.path', '', '',

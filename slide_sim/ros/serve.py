@@ -1,8 +1,35 @@
-"""Serve an rclpy executor between simulation steps, fairly and cheaply."""
+"""The executor slide_sim's nodes spin, and how the run loop serves it between steps."""
 
 import time
 
-from rclpy.executors import ConditionReachedException, ShutdownException, TimeoutException
+from rclpy.executors import (
+    ConditionReachedException,
+    ShutdownException,
+    SingleThreadedExecutor,
+    TimeoutException,
+)
+
+try:  # rclpy >= 7.1 (Jazzy) ships it as experimental; it dispatches in C++
+    from rclpy.experimental import EventsExecutor
+except ImportError:  # pragma: no cover - older rclpy
+    EventsExecutor = None
+
+EXECUTORS = ('events', 'single_threaded')
+
+
+def make_executor(context=None, kind: str = 'events'):
+    """Return the executor of ``kind`` ('events' falls back to single_threaded if missing).
+
+    rclpy's EventsExecutor takes each ready entity's callback from its C++ event queue, where
+    the SingleThreadedExecutor rebuilds a wait set in Python for every callback: in lockstep
+    (four callbacks and three waits a step) it is the difference between RTF 5 and 15-20 on
+    a loaded two-core machine (bench/RESULTS.md).
+    """
+    if kind not in EXECUTORS:
+        raise ValueError(f'executor {kind!r}: one of {EXECUTORS}')
+    if kind == 'events' and EventsExecutor is not None:
+        return EventsExecutor(context=context)
+    return SingleThreadedExecutor(context=context)
 
 SERVE_BUDGET = 0.002  # s of wall time one service may spend on callbacks that are ready
 
@@ -16,6 +43,10 @@ def serve(executor, timeout: float, budget: float = SERVE_BUDGET) -> None:
     whole ready set (within ``budget``); when nothing is ready it costs one wait, like
     ``spin_once``.
     """
+    if not hasattr(executor, 'wait_for_ready_callbacks'):
+        # rclpy's EventsExecutor (C++) serves whatever is ready in spin_once itself.
+        executor.spin_once(timeout_sec=timeout)
+        return
     end = None
     while True:
         try:

@@ -26,7 +26,7 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64
@@ -44,7 +44,7 @@ from slide_sim.recording.run_recording import RunRecording
 from slide_sim.ros import messages as topics
 from slide_sim.ros import ros_params
 from slide_sim.ros.messages import CableMarkers, StateMessages
-from slide_sim.ros.serve import serve
+from slide_sim.ros.serve import make_executor, serve
 
 SERVE_PERIOD = 0.005     # s of wall time between executor services in max mode
 LOCKSTEP_POLL = 0.05     # s; the lockstep wait checks its timeout this often
@@ -505,7 +505,7 @@ def main(args=None) -> int:
         node = ZiplineSim()
         if stop['requested']:
             node.request_stop()
-        executor = SingleThreadedExecutor()
+        executor = make_executor(kind=node.simulation.params['sim.executor'])
         executor.add_node(node)
         code = node.run(executor)
     except (ParameterError, InitialConditionError) as exc:
