@@ -12,16 +12,15 @@ import platform
 import statistics
 import subprocess
 import sys
-import time
 
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
 from slide_sim.core.params import SPEC_BY_NAME, load_params_file
 from slide_sim.core.scenarios import resolve
 from slide_sim.ros.brake_controller import BrakeController
+from slide_sim.ros.serve import EXECUTORS, make_executor
 from slide_sim.ros.zipline_sim import ZiplineSim
 
 CONTROLLER = {'rider.mass': 85.0, 'gravity': 10.0}
@@ -37,13 +36,13 @@ def scenario():
     return [Parameter(k, value=SPEC_BY_NAME[k].coerce(v)) for k, v in values.items()]
 
 
-def once(separate: bool) -> float:
+def once(separate: bool, kind: str) -> float:
     ctx = Context()
     rclpy.init(context=ctx, args=['bench'])
     process = None
     try:
         sim = ZiplineSim(context=ctx, parameter_overrides=scenario())
-        ex = SingleThreadedExecutor(context=ctx)
+        ex = make_executor(ctx, kind)
         ex.add_node(sim)
         if separate:
             args = [os.path.join(os.path.dirname(sys.executable), 'brake_controller'),
@@ -61,8 +60,9 @@ def once(separate: bool) -> float:
                 *[Parameter(k, value=v) for k, v in CONTROLLER.items()]])
             ex.add_node(ctl)
         sim.run(ex)
-        wall = time.perf_counter() - sim.loop_started  # from step 0, after the connect wait
+        wall = sim.summary()['wall_time_s']  # from step 0, after the connect wait
         assert sim.lockstep_timeouts == 0, 'the controller missed steps'
+        ex.shutdown()
         sim.destroy_node()
         return wall
     finally:
@@ -79,12 +79,17 @@ def main():
     print(f'machine: {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}, '
           f'Python {platform.python_version()}')
     for separate in (False, True):
-        walls = [once(separate) for _ in range(args.repeat)]
-        median = statistics.median(walls)
+        walls = {kind: [] for kind in EXECUTORS}
+        for _ in range(args.repeat):
+            for kind in EXECUTORS:  # alternated: the machine's load hits both alike
+                walls[kind].append(once(separate, kind))
         where = 'in another process' if separate else 'in-process'
-        runs = ', '.join(f'{w:.3f}' for w in walls)
-        print(f'lockstep 60 s at 100 Hz, controller {where}: median wall {median:.3f} s -> '
-              f'real-time factor {60.0 / median:.1f} (runs: {runs})')
+        for kind, values in walls.items():
+            median = statistics.median(values)
+            runs = ', '.join(f'{w:.3f}' for w in values)
+            print(f'lockstep 60 s at 100 Hz, controller {where}, simulator on the {kind} '
+                  f'executor: median wall {median:.3f} s -> real-time factor '
+                  f'{60.0 / median:.1f} (runs: {runs})')
 
 
 if __name__ == '__main__':

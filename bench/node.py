@@ -25,9 +25,9 @@ import time
 
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
+from slide_sim.ros.serve import EXECUTORS, make_executor
 from slide_sim.ros.zipline_sim import ZiplineSim
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -46,7 +46,7 @@ def run_node(mode, duration=60.0, extra=None, profile=False):
                   **(extra or {})}
         node = ZiplineSim(context=ctx, parameter_overrides=[
             Parameter(k, value=v) for k, v in values.items()])
-        ex = SingleThreadedExecutor(context=ctx)
+        ex = make_executor(ctx, node.simulation.params['sim.executor'])
         ex.add_node(node)
         profiler = cProfile.Profile() if profile else None
         start = time.perf_counter()
@@ -55,9 +55,11 @@ def run_node(mode, duration=60.0, extra=None, profile=False):
         node.run(ex)
         if profiler:
             profiler.disable()
-        wall = time.perf_counter() - start
         summary = node.summary()
+        # From step 0: after the kernel load and, in lockstep, the wait for the controller.
+        wall = summary['wall_time_s'] if mode == 'lockstep' else time.perf_counter() - start
         node.close()
+        ex.shutdown()
         node.destroy_node()
         return wall, summary, profiler
     finally:
@@ -111,15 +113,24 @@ def bench_realtime():
           f'{s["step_lateness_p99_s"] * 1e3:.3f} ms')
 
 
-def bench_lockstep():
-    controller = subprocess.Popen([sys.executable, CONTROLLER, '6001'],
-                                  stdout=subprocess.DEVNULL)
-    try:
-        wall, s, _ = run_node('lockstep', extra={'sim.lockstep_timeout': 10.0})
-    finally:
-        controller.wait(timeout=60)
-    print(f'lockstep, 100 Hz, 60 s, controller in another process: wall {wall:.3f} s -> '
-          f'real-time factor {60.0 / wall:.1f}, lockstep timeouts {s["lockstep_timeouts"]}')
+def bench_lockstep(repeat):
+    walls = {kind: [] for kind in EXECUTORS}
+    for _ in range(repeat):
+        for kind in EXECUTORS:  # alternated, so that the machine's load hits both alike
+            controller = subprocess.Popen([sys.executable, CONTROLLER, '6001'],
+                                          stdout=subprocess.DEVNULL)
+            try:
+                wall, s, _ = run_node('lockstep', extra={'sim.lockstep_timeout': 10.0,
+                                                         'sim.executor': kind})
+            finally:
+                controller.wait(timeout=60)
+            assert s['lockstep_timeouts'] == 0, 'the controller missed steps'
+            walls[kind].append(wall)
+    for kind, values in walls.items():
+        median = statistics.median(values)
+        print(f'lockstep, 100 Hz, 60 s, scripted controller in another process, {kind} '
+              f'executor: median wall {median:.3f} s -> real-time factor {60.0 / median:.1f} '
+              f'(runs: {", ".join(f"{w:.3f}" for w in values)})')
 
 
 def main():
@@ -134,7 +145,7 @@ def main():
     if args.what in ('record', 'all'):
         bench_record(args.repeat)
     if args.what in ('lockstep', 'all'):
-        bench_lockstep()
+        bench_lockstep(max(1, args.repeat // 2))
     if args.what in ('realtime', 'all'):
         bench_realtime()
 
