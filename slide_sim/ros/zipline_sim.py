@@ -269,18 +269,28 @@ class ZiplineSim(Node):
     def _wait_for_controller(self, executor) -> None:
         """In lockstep, give a controller up to sim.lockstep_timeout to connect before step 0.
 
-        Connected means a publisher on brake/command and a subscriber on a state topic; then
-        CONNECT_SETTLE more wall seconds let the controller's other subscriptions match too,
-        since DDS discovers a participant's endpoints one by one and a controller that
-        misses the first half of state 0 (say its pose) could not answer it.
+        Connected means a publisher on brake/command and a subscriber on a state topic. DDS
+        discovers a participant's endpoints one by one, and a controller that misses half of
+        state 0 (say its pose) could not answer it; so the wait goes on until the matched
+        subscriptions of the state topics have not changed for CONNECT_SETTLE wall seconds
+        (a loaded machine takes longer than an idle one).
         """
         deadline = time.perf_counter() + self.simulation.params['sim.lockstep_timeout']
         while time.perf_counter() < deadline and self.context.ok() and not self.done:
             if self._partner_connected():
                 self._partner_seen = True
-                settle = time.perf_counter() + CONNECT_SETTLE
-                while time.perf_counter() < settle and self.context.ok():
-                    self._serve(executor, 0.01)
+                break
+            self._serve(executor, 0.01)
+        if not self._partner_seen:
+            return
+        matched = None
+        stable_since = time.perf_counter()
+        while self.context.ok() and not self.done:
+            now = time.perf_counter()
+            counts = [p.get_subscription_count() for p in self._state_pubs]
+            if counts != matched:
+                matched, stable_since = counts, now
+            elif now - stable_since >= CONNECT_SETTLE or now >= deadline:
                 return
             self._serve(executor, 0.01)
 
