@@ -1,5 +1,6 @@
-# Default ride: the paper's 600 m line (L = 603.2 m), 80 kg rider on a 1 m pendulum, 5 kg trolley.
-# Rolling friction and air drag on; the brake is free until a controller commands it.
+# Default ride: the paper's 600 m line, 80 kg rider on a 1 m pendulum, arrest device and EAD.
+# Rolling friction and air drag on; the brake is free until a controller commands it. The ride
+# ends at rest in the landing zone, held by the arrest device (5 kg trolley).
 # This file feeds both the node (ros2 run slide_sim zipline_sim --ros-args --params-file ...)
 # and the headless CLI (slide_sim simulate config/zipline.yaml).
 zipline_sim:
@@ -26,6 +27,29 @@ zipline_sim:
     resistance.air_density: 1.2
     resistance.wind_speed: 0.0
     integrator.rtol: 1.0e-8
+    # End of the line (docs/model.md, "Braking devices and the end of the line"): a zipSTOP-like
+    # arrest device picks the rider up 50 m before the low point (a = 555 m), an EAD waits
+    # behind its stroke, the end stop 5 m before the lower support. No controller is needed.
+    cable.breaking_load: 64000.0
+    devices.engagement_distance: 0.5
+    arrest.enabled: true
+    arrest.engage_position: 505.0
+    arrest.ratio: 1.0
+    arrest.peak_force: 650.0
+    arrest.critical_speed: 8.0
+    arrest.stroke: 55.0
+    arrest.retraction_preload: 10.0
+    arrest.retraction_stiffness: 1.0
+    ead.enabled: true
+    ead.position: 565.0
+    ead.stiffness: 60.0
+    ead.preload: 200.0
+    ead.damping: 100.0
+    ead.stroke: 25.0
+    end_stop.enabled: true
+    end_stop.clearance: 5.0
+    end_stop.stiffness: 2.0e+5
+    end_stop.damping: 0.2
     # Run control
     sim.rate: 100.0
     sim.time_mode: accelerated

@@ -34,3 +34,35 @@ class BrakeInput:
             if policy == 'full':
                 return params['brake.max_force']
         return self.value
+
+
+class BrakeFault:
+    """The commanded brake failing from ``brake.fault_time`` on (issue 12, failure injection).
+
+    ``stuck_zero``: the actuator releases (its command becomes 0 N; the force decays through
+    the actuator lag); ``stuck_last``: the force freezes at the value it had when the fault
+    struck; ``lag``: the time constant is multiplied by ``brake.fault_lag_factor`` (with
+    ``brake.time_constant = 0`` there is no lag to multiply).  The fault takes effect at the
+    first tick that starts at or after the fault time: commands are held per tick.
+    """
+
+    def __init__(self, params):
+        self.kind = params['brake.fault']
+        self.time = params['brake.fault_time']
+        self.lag_factor = params['brake.fault_lag_factor']
+        self.active = False
+        self.frozen = 0.0
+
+    def apply(self, t: float, command: float, force_now: float, tau: float
+              ) -> tuple[float, float]:
+        """Return the ``(command, time constant)`` the actuator follows over the tick from t."""
+        if self.kind == 'none' or t < self.time:
+            return command, tau
+        if not self.active:
+            self.active = True
+            self.frozen = force_now
+        if self.kind == 'stuck_zero':
+            return 0.0, tau
+        if self.kind == 'stuck_last':
+            return self.frozen, 0.0
+        return command, tau * self.lag_factor

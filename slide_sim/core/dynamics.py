@@ -29,15 +29,11 @@ import math
 
 import numpy as np
 
+from slide_sim.core import devices as dev
 from slide_sim.core._jit import njit
-from slide_sim.core.params import PHYSICS_NAMES, SPEC_BY_NAME
+from slide_sim.core.slots import N_P, SLOT, pack  # noqa: F401 (re-exported)
 
-# The packed parameter array P: one slot per physics parameter of the declaration table, in
-# table order (``params.PHYSICS_NAMES``), so that a new parameter is one row there plus its
-# use here.  Numbers are stored as they are, booleans as 0/1, a string as its index in the
-# spec's choices.  Kernels read slots through these module constants (compile-time for numba).
-SLOT: dict[str, int] = {name: i for i, name in enumerate(PHYSICS_NAMES)}
-N_P = len(PHYSICS_NAMES)
+# The packed parameter array P and its slots (see ``slots``); re-exported here.
 P_SPAN = SLOT['cable.span']
 P_H = SLOT['cable.height_difference']
 P_LEN = SLOT['cable.length']
@@ -61,17 +57,6 @@ N_Y = 7
 # Indices into the brake input U.
 U_F0, U_CMD, U_TAU, U_T0 = range(4)
 N_U = 4
-
-
-def _slot_value(spec, value) -> float:
-    if spec.choices is not None:
-        return float(spec.choices.index(value))
-    return float(value)
-
-
-def pack(params) -> np.ndarray:
-    """Pack a :class:`slide_sim.core.params.Params` into the array the kernels read."""
-    return np.array([_slot_value(SPEC_BY_NAME[n], params[n]) for n in PHYSICS_NAMES])
 
 
 @njit
@@ -146,8 +131,11 @@ def rhs(t, y, P, U, dy):
     ga = -half_rho_cda * speed_rel * wa
     gf = -half_rho_cda * speed_rel * vb
 
-    q1 = fa + ra + ga + m * lp * om * om * s
-    q2 = mtot * g + ff + rf + gf + m * lp * om * om * c
+    # Braking devices and the end stop (devices.py): all off unless a scenario sets them.
+    da, df, dpow = dev.device_totals(a, u, v, P)
+
+    q1 = fa + ra + ga + da + m * lp * om * om * s
+    q2 = mtot * g + ff + rf + gf + df + m * lp * om * om * c
     if lp > 0.0:
         q3 = -m * g * lp * s + lp * (ga * c - gf * s)
         mc = m * lp * c
@@ -170,7 +158,7 @@ def rhs(t, y, P, U, dy):
     dy[Y_U] = add
     dy[Y_V] = fdd
     dy[Y_W] = thdd
-    dy[Y_WORK] = -(ra * u + rf * v + ga * ub + gf * vb)
+    dy[Y_WORK] = dpow - (ra * u + rf * v + ga * ub + gf * vb)
     return tension
 
 
@@ -192,11 +180,41 @@ def energy(y, P):
     potential = -mt * g * f - m * g * (f + lp * math.cos(y[Y_TH]))
     _, _, _, _, _, e = cable_force(y[Y_A], f, P)
     elastic = 0.5 * P[P_EA] / P[P_LEN] * e * e if e > 0.0 else 0.0
-    return kinetic_energy(y, P) + potential + elastic
+    return kinetic_energy(y, P) + potential + elastic + dev.device_potential(y[Y_A], P)
+
+
+@njit
+def body_acceleration(y, dy, P):
+    """Acceleration of the body's centre of mass in the world frame (x = a, z = -f), m/s^2.
+
+    ``r_p'' = r'' + Lp (cos th th'' - sin th th'^2, -sin th th'' - cos th th'^2)`` in (a, f),
+    from ``r_p = r + Lp (sin th, cos th)``; the kinematic acceleration, gravity not included.
+    """
+    lp, th, om = P[P_LP], y[Y_TH], y[Y_W]
+    s = math.sin(th)
+    c = math.cos(th)
+    acc_a = dy[Y_U] + lp * (c * dy[Y_W] - s * om * om)
+    acc_f = dy[Y_V] - lp * (s * dy[Y_W] + c * om * om)
+    return acc_a, -acc_f
+
+
+@njit
+def anchor_forces(a, f, P):
+    """Return the cable's forces on the supports A and B, world frame: ``(Ax, Az, Bx, Bz)``, N.
+
+    Each is the tension along the cable from the support toward the trolley,
+    ``T (r - A)/L1`` and ``T (r - B)/L2``, with ``z = -f``.
+    """
+    tension, _, _, l1, l2, _ = cable_force(a, f, P)
+    if tension == 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    inv1 = tension / l1 if l1 > 0.0 else 0.0
+    inv2 = tension / l2 if l2 > 0.0 else 0.0
+    return a * inv1, -f * inv1, (a - P[P_SPAN]) * inv2, -(f - P[P_H]) * inv2
 
 
 def dissipated_power(t: float, y: np.ndarray, P: np.ndarray, U: np.ndarray) -> float:
-    """Power drawn from the mechanical energy by brake, friction, damping and drag, in W."""
+    """Power drawn from the mechanical energy by brake, friction, damping, drag and devices, W."""
     dy = np.empty(N_Y)
     rhs(t, y, P, U, dy)
     return float(dy[Y_WORK])

@@ -15,6 +15,31 @@ import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _dop
 
 from slide_sim.core._jit import njit
+from slide_sim.core.devices import (
+    DEV_END_STOP,
+    N_DEV,
+    N_R,
+    P_AR_FAULT,
+    P_AR_ON,
+    P_AR_POS,
+    P_EAD_FAULT,
+    P_EAD_ON,
+    P_EAD_POS,
+    P_ES_CLEAR,
+    P_ES_ON,
+    P_MB_FAULT,
+    P_MB_ON,
+    P_MB_START,
+    P_SA_FAULT,
+    P_SA_ON,
+    P_SA_POS,
+    R_FA,
+    R_FF,
+    R_PD,
+    R_X,
+    device_readings,
+    fault,
+)
 from slide_sim.core.dynamics import (
     N_Y,
     P_G,
@@ -30,10 +55,16 @@ from slide_sim.core.dynamics import (
     Y_U,
     Y_V,
     Y_W,
+    anchor_forces,
+    body_acceleration,
     brake_force,
     kinetic_energy,
     rhs,
 )
+from slide_sim.core.slots import SLOT
+
+P_REST = SLOT['devices.rest_speed']
+P_LEVEL = SLOT['criteria.acceleration_level_g']
 
 N_STAGES = _dop.N_STAGES
 _A = np.ascontiguousarray(_dop.A[:N_STAGES, :N_STAGES])
@@ -55,7 +86,22 @@ STATUS_TEXT = {
 # Indices into the extremes array kept by advance().
 (X_SPEED, X_BODY_SPEED, X_TENSION, X_F, X_TH_MIN, X_TH_MAX, X_DECEL, X_T_ARR, X_V_ARR,
  X_SAG, X_KE, X_ACC_STEPS, X_REJ_STEPS) = range(13)
-N_X = 13
+# The end of the line (issue 12), kept by update_device_extremes(): per device (block of
+# XD_N from X_DEV + XD_N * device) the time and speed at engagement, the largest stroke and
+# force, and its dissipated work (trapezoid over accepted steps); then the run's furthest
+# point and the least position since (rollback), the last time the trolley moved, the rider's
+# acceleration peak (magnitude in g and its world x/z components in g), the time above
+# criteria.acceleration_level_g, the peak onset rate (g/s, the change of the rider's
+# acceleration over an accepted step), the previous step's rider acceleration and time, the
+# peak |x| and |z| anchor force components at A and B, and the previous dissipated power.
+XD_T_ARR, XD_V_ARR, XD_STROKE, XD_FORCE, XD_WORK = range(5)
+XD_N = 5
+X_DEV = 13
+(X_A_MAX, X_A_MIN_AFTER, X_T_MOVING, X_ACC, X_ACC_X, X_ACC_Z, X_T_ABOVE, X_JERK, X_PREV_AX,
+ X_PREV_AZ, X_PREV_T, X_AX, X_AZ, X_BX, X_BZ) = range(X_DEV + XD_N * N_DEV,
+                                                       X_DEV + XD_N * N_DEV + 15)
+X_PREV_PD = X_BZ + 1
+N_X = X_PREV_PD + N_DEV
 
 
 def new_extremes() -> np.ndarray:
@@ -66,6 +112,25 @@ def new_extremes() -> np.ndarray:
     ext[X_V_ARR] = np.nan
     ext[X_ACC_STEPS] = 0.0
     ext[X_REJ_STEPS] = 0.0
+    for d in range(N_DEV):
+        base = X_DEV + XD_N * d
+        ext[base + XD_T_ARR] = np.nan
+        ext[base + XD_V_ARR] = np.nan
+        ext[base + XD_STROKE] = 0.0
+        ext[base + XD_FORCE] = 0.0
+        ext[base + XD_WORK] = 0.0
+    ext[X_A_MIN_AFTER] = np.inf
+    ext[X_T_MOVING] = 0.0
+    ext[X_ACC] = 0.0
+    ext[X_ACC_X] = 0.0
+    ext[X_ACC_Z] = 0.0
+    ext[X_T_ABOVE] = 0.0
+    ext[X_JERK] = 0.0
+    ext[X_PREV_AX] = np.nan
+    ext[X_PREV_AZ] = np.nan
+    ext[X_PREV_T] = np.nan
+    ext[X_AX:X_BZ + 1] = 0.0
+    ext[X_PREV_PD:] = np.nan
     return ext
 
 
@@ -92,6 +157,79 @@ def update_extremes(ext, y, dy, tension, P):
         ext[X_DECEL] = max(ext[X_DECEL], -(u * dy[Y_U] + v * dy[Y_V]) / speed / P[P_G])
     ext[X_SAG] = max(ext[X_SAG], y[Y_F] - y[Y_A] * P[P_H] / P[P_SPAN])
     ext[X_KE] = max(ext[X_KE], kinetic_energy(y, P))
+
+
+@njit
+def update_device_extremes(ext, t0, y0, t, y, dy, P, R):
+    """Fold the accepted step from (t0, y0) to (t, y) into the end-of-line read-outs.
+
+    ``dy`` is the derivative at ``y``; ``R`` scratch for :func:`devices.device_readings`.
+    An engagement between the two states is timed, and its speed taken, by linear
+    interpolation within the step (the step is small against the devices' travel).
+    """
+    a0, a = y0[Y_A], y[Y_A]
+    u, v = y[Y_U], y[Y_V]
+    speed = math.sqrt(u * u + v * v)
+    speed0 = math.sqrt(y0[Y_U] ** 2 + y0[Y_V] ** 2)
+    h = t - t0
+    g = P[P_G]
+    device_readings(a, u, v, P, R)
+    starts = device_starts(P)
+    for d in range(N_DEV):
+        base = X_DEV + XD_N * d
+        pos = starts[d]
+        if a0 < pos <= a and not math.isfinite(ext[base + XD_T_ARR]) and math.isfinite(pos):
+            s = (pos - a0) / (a - a0)
+            ext[base + XD_T_ARR] = t0 + s * h
+            ext[base + XD_V_ARR] = speed0 + s * (speed - speed0)
+        ext[base + XD_STROKE] = max(ext[base + XD_STROKE], R[d, R_X])
+        ext[base + XD_FORCE] = max(ext[base + XD_FORCE], math.hypot(R[d, R_FA], R[d, R_FF]))
+        pd_prev = ext[X_PREV_PD + d]
+        if math.isfinite(pd_prev):
+            ext[base + XD_WORK] += 0.5 * h * (pd_prev + R[d, R_PD])
+        ext[X_PREV_PD + d] = R[d, R_PD]
+    if a > ext[X_A_MAX]:
+        ext[X_A_MAX] = a
+        ext[X_A_MIN_AFTER] = a
+    else:
+        ext[X_A_MIN_AFTER] = min(ext[X_A_MIN_AFTER], a)
+    if speed > P[P_REST]:
+        ext[X_T_MOVING] = t
+    ax, az = body_acceleration(y, dy, P)
+    acc = math.sqrt(ax * ax + az * az) / g
+    if acc > ext[X_ACC]:
+        ext[X_ACC] = acc
+        ext[X_ACC_X] = ax / g
+        ext[X_ACC_Z] = az / g
+    if acc > P[P_LEVEL]:
+        ext[X_T_ABOVE] += h
+    if math.isfinite(ext[X_PREV_T]) and t > ext[X_PREV_T]:
+        jerk = math.hypot(ax - ext[X_PREV_AX], az - ext[X_PREV_AZ]) / g / (t - ext[X_PREV_T])
+        ext[X_JERK] = max(ext[X_JERK], jerk)
+    ext[X_PREV_AX] = ax
+    ext[X_PREV_AZ] = az
+    ext[X_PREV_T] = t
+    fax, faz, fbx, fbz = anchor_forces(a, y[Y_F], P)
+    ext[X_AX] = max(ext[X_AX], abs(fax))
+    ext[X_AZ] = max(ext[X_AZ], abs(faz))
+    ext[X_BX] = max(ext[X_BX], abs(fbx))
+    ext[X_BZ] = max(ext[X_BZ], abs(fbz))
+
+
+@njit
+def device_starts(P):
+    """Engagement position of each device along a (inf when off or absent), m."""
+    out = np.full(N_DEV, np.inf)
+    groups = ((P_MB_ON, P_MB_START, P_MB_FAULT), (P_AR_ON, P_AR_POS, P_AR_FAULT),
+              (P_SA_ON, P_SA_POS, P_SA_FAULT), (P_EAD_ON, P_EAD_POS, P_EAD_FAULT))
+    for d in range(4):
+        on, pos, i_fault = groups[d]
+        present, _, shift = fault(P, i_fault)
+        if P[on] != 0.0 and present:
+            out[d] = P[pos] + shift
+    if P[P_ES_ON] != 0.0:
+        out[DEV_END_STOP] = P[P_SPAN] - P[P_ES_CLEAR]
+    return out
 
 
 @njit
@@ -180,6 +318,7 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
     y_new = np.empty(n)
     dy = np.empty(n)
     y_arr = np.empty(n)
+    readings = np.empty((N_DEV, N_R))
     span = P[P_SPAN]
     tension = rhs(t, y, P, U, K[0])
     for i in range(n):
@@ -222,8 +361,10 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
             if stop_at_arrival:
                 tension = rhs(t + s, y_arr, P, U, dy)
                 update_extremes(ext, y_arr, dy, tension, P)
+                update_device_extremes(ext, t, y, t + s, y_arr, dy, P, readings)
                 y[:] = y_arr
                 return ARRIVED, t + s, h
+        t_old = t
         if last:
             t = t_end
             # Keep the unclipped proposal so that the next call starts from a good step.
@@ -231,6 +372,7 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
         else:
             t += h_try
             h = h_try * factor
+        update_device_extremes(ext, t_old, y, t, y_new, K[N_STAGES], P, readings)
         y[:] = y_new
         K[0, :] = K[N_STAGES]
         update_extremes(ext, y, K[0], tension, P)

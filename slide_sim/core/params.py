@@ -150,6 +150,105 @@ SPECS: tuple[Spec, ...] = (
          'speed scale eps of the smooth v/sqrt(v^2 + eps^2) that regularises brake and rolling '
          'friction at v = 0',
          1e-6, 10.0, live=True),
+    # --- End of the line: braking devices, end stop, failure injection (issue 12) ---------
+    # Every device is off unless a scenario enables it, so the paper's runs are unchanged.
+    # Positions are horizontal distances a from the upper support (like initial.position).
+    # Each device has a fault: 'absent' (no force), 'weakened' (its brake and spring forces
+    # times fault_factor) or 'late' (it engages fault_distance further down the line).
+    # Equations and sources: docs/model.md, "Braking devices and the end of the line".
+    Spec('cable.breaking_load', 64000.0, 'N',
+         'minimum breaking load of the cable, for the safety factor (64 kN: a 10 mm 6x19 '
+         'steel wire rope)', 1e-3, 1e9),
+    Spec('devices.engagement_distance', 0.05, 'm',
+         'travel over which a device engages: its preload, damping and brake grow linearly '
+         'from 0 (the compliance of its bumper; keeps the force continuous)', 1e-4, 10.0),
+    Spec('devices.bottom_out_stiffness', 1.0e6, 'N/m',
+         'stiffness of the hard stop a device reaches beyond its stroke', 1.0, 1e9),
+    Spec('devices.rest_speed', 0.05, 'm/s',
+         'trolley speed below which the rider counts as at rest (time to rest, rollback)',
+         1e-6, 10.0),
+    Spec('magnetic_brake.enabled', False, '', 'passive eddy-current brake on a stretch of line'),
+    Spec('magnetic_brake.start', 450.0, 'm', 'where the brake stretch begins', 0.0, 1e5),
+    Spec('magnetic_brake.end', 530.0, 'm', 'where the brake stretch ends (> start)', 0.0, 1e5),
+    Spec('magnetic_brake.peak_force', 600.0, 'N',
+         'peak eddy-current force F_peak, reached at the critical speed', 0.0, 1e7),
+    Spec('magnetic_brake.critical_speed', 10.0, 'm/s',
+         'speed v_c of the peak force (linear below, falling as 1/v above)', 1e-3, 1e3),
+    Spec('magnetic_brake.fault', 'none', '', 'injected failure',
+         choices=('none', 'absent', 'weakened', 'late')),
+    Spec('magnetic_brake.fault_factor', 0.5, '1', 'force factor of a weakened device',
+         0.0, 1.0),
+    Spec('magnetic_brake.fault_distance', 5.0, 'm', 'how much later a late device engages',
+         0.0, 1e4),
+    Spec('arrest.enabled', False, '',
+         'trolley-line arrest device (zipSTOP-like): a braking line paid out against a '
+         'magnetic brake, with a retraction spring'),
+    Spec('arrest.engage_position', 530.0, 'm', 'where the trolley picks up the braking line',
+         0.0, 1e5),
+    Spec('arrest.ratio', 1.0, '1',
+         'line speed / trolley speed of the reduction line; the trolley feels '
+         'ratio * F(ratio * v)', 1e-3, 100.0),
+    Spec('arrest.peak_force', 1000.0, 'N', 'peak force F_peak of the device brake', 0.0, 1e7),
+    Spec('arrest.critical_speed', 8.0, 'm/s', 'line speed v_c of the device brake peak',
+         1e-3, 1e3),
+    Spec('arrest.stroke', 30.0, 'm', 'trolley travel the device allows before it bottoms out',
+         1e-3, 1e4),
+    Spec('arrest.retraction_preload', 150.0, 'N',
+         'retraction spring force at zero stroke (pulls the rider back up the line)',
+         0.0, 1e6),
+    Spec('arrest.retraction_stiffness', 5.0, 'N/m', 'retraction spring stiffness', 0.0, 1e7),
+    Spec('arrest.fault', 'none', '', 'injected failure',
+         choices=('none', 'absent', 'weakened', 'late')),
+    Spec('arrest.fault_factor', 0.5, '1', 'force factor of a weakened device', 0.0, 1.0),
+    Spec('arrest.fault_distance', 5.0, 'm', 'how much later a late device engages',
+         0.0, 1e4),
+    Spec('arrestor.enabled', False, '', 'spring or bungee arrestor near the lower support'),
+    Spec('arrestor.position', 570.0, 'm', 'where the trolley engages the arrestor', 0.0, 1e5),
+    Spec('arrestor.stiffness', 200.0, 'N/m', 'spring stiffness k at small stretch', 0.0, 1e8),
+    Spec('arrestor.preload', 0.0, 'N', 'spring force at engagement', 0.0, 1e6),
+    Spec('arrestor.damping', 100.0, 'N*s/m', 'viscous damping of the arrestor', 0.0, 1e7),
+    Spec('arrestor.stroke', 15.0, 'm', 'travel before the arrestor bottoms out', 1e-3, 1e4),
+    Spec('arrestor.stiffening', 0.0, '1',
+         'bungee stiffening s: force k x (1 + s (x/stroke)^2); 0 = linear spring', 0.0, 100.0),
+    Spec('arrestor.fault', 'none', '', 'injected failure',
+         choices=('none', 'absent', 'weakened', 'late')),
+    Spec('arrestor.fault_factor', 0.5, '1', 'force factor of a weakened device', 0.0, 1.0),
+    Spec('arrestor.fault_distance', 5.0, 'm', 'how much later a late device engages',
+         0.0, 1e4),
+    Spec('ead.enabled', False, '',
+         'emergency arrest device before the end stop: a damped spring that catches a rider '
+         'the primary brake did not stop'),
+    Spec('ead.position', 575.0, 'm', 'where the trolley engages the EAD', 0.0, 1e5),
+    Spec('ead.stiffness', 150.0, 'N/m', 'spring stiffness of the EAD', 0.0, 1e8),
+    Spec('ead.preload', 200.0, 'N', 'spring force at engagement', 0.0, 1e6),
+    Spec('ead.damping', 400.0, 'N*s/m', 'viscous damping of the EAD', 0.0, 1e7),
+    Spec('ead.stroke', 15.0, 'm', 'travel before the EAD bottoms out', 1e-3, 1e4),
+    Spec('ead.fault', 'none', '', 'injected failure',
+         choices=('none', 'absent', 'weakened', 'late')),
+    Spec('ead.fault_factor', 0.5, '1', 'force factor of a weakened device', 0.0, 1.0),
+    Spec('ead.fault_distance', 5.0, 'm', 'how much later a late device engages', 0.0, 1e4),
+    Spec('end_stop.enabled', False, '',
+         'end stop before the lower support: a stiff buffer the trolley cannot pass'),
+    Spec('end_stop.clearance', 3.0, 'm',
+         'distance of the buffer face from the lower support (its travel to the support)',
+         1e-3, 1e3),
+    Spec('end_stop.stiffness', 2.0e5, 'N/m',
+         'buffer stiffness at first contact; it grows without bound toward the support',
+         1.0, 1e10),
+    Spec('end_stop.damping', 0.2, 's/m',
+         "Hunt-Crossley damping alpha of the buffer: force K(d) (1 + alpha d')", 0.0, 100.0),
+    # The commanded brake failing (applied by Simulator.step at the first tick from fault_time).
+    Spec('brake.fault', 'none', '',
+         'commanded-brake failure: stuck_zero releases, stuck_last holds the force it had, '
+         'lag multiplies the actuator time constant',
+         choices=('none', 'stuck_zero', 'stuck_last', 'lag')),
+    Spec('brake.fault_time', 0.0, 's', 'simulated time from which the brake fault applies',
+         0.0, 1e7),
+    Spec('brake.fault_lag_factor', 10.0, '1', 'factor on brake.time_constant for the lag fault',
+         1.0, 1e4),
+    # Rider load criteria: the integrator keeps the level's time, the rest are checked after.
+    Spec('criteria.acceleration_level_g', 1.0, 'g',
+         'rider acceleration level whose time above is counted', 0.0, 100.0),
     # Integrator error control.
     Spec('integrator.rtol', 1e-8, '1', 'relative tolerance of the adaptive DOP853 integrator',
          1e-14, 1e-2),
@@ -158,6 +257,41 @@ SPECS: tuple[Spec, ...] = (
     Spec('integrator.max_steps', 100000, '',
          'most internal steps in one tick; a tick that needs more is an integration failure',
          10, 10**9),
+    # Design criteria checked in the summary (docs/model.md, "Designer read-outs").
+    Spec('criteria.max_acceleration_g', 2.0, 'g',
+         'largest rider (body centre of mass) acceleration allowed', 0.0, 100.0,
+         group='criteria'),
+    Spec('criteria.max_time_above_level_s', 1.0, 's',
+         'longest time the rider acceleration may stay above criteria.acceleration_level_g',
+         0.0, 1e6, group='criteria'),
+    Spec('criteria.max_onset_rate_gps', 15.0, 'g/s',
+         'largest rate of change of the rider acceleration (jerk)', 0.0, 1e6, group='criteria'),
+    Spec('criteria.max_end_stop_speed_kmh', 0.0, 'km/h',
+         'largest speed allowed into the end stop (0: the end stop must not be hit)',
+         0.0, 1000.0, group='criteria'),
+    Spec('criteria.min_safety_factor', 5.0, '1',
+         'smallest cable safety factor cable.breaking_load / peak anchor force', 0.0, 1e6,
+         group='criteria'),
+    # Faults a brake controller must survive (core/faults.py); never applied to the truth.
+    Spec('faults.seed', 0, '', 'seed of the fault random streams (runs repeat bit for bit)',
+         0, 2**31 - 1, group='faults'),
+    Spec('faults.position_noise', 0.0, 'm',
+         'standard deviation of the noise on positions the controller sees', 0.0, 1e3,
+         group='faults'),
+    Spec('faults.velocity_noise', 0.0, 'm/s',
+         'standard deviation of the noise on velocities the controller sees', 0.0, 1e3,
+         group='faults'),
+    Spec('faults.angle_noise', 0.0, 'rad',
+         'standard deviation of the noise on angles the controller sees', 0.0, 10.0,
+         group='faults'),
+    Spec('faults.state_delay_steps', 0, '',
+         'steps by which the state the controller sees lags the truth', 0, 10000,
+         group='faults'),
+    Spec('faults.command_delay_steps', 0, '',
+         'steps by which a received brake command takes effect late', 0, 10000,
+         group='faults'),
+    Spec('faults.command_drop_rate', 0.0, '1',
+         'probability that a brake command is lost', 0.0, 1.0, group='faults'),
     # Node and run control (used by the ROS node and the headless CLI, not by the physics).
     Spec('sim.rate', 100.0, 'Hz', 'step and publish rate; one step is 1/rate simulated seconds',
          0.001, 10000.0, group='node'),
@@ -330,6 +464,24 @@ def check_joint(v: Mapping[str, Any]) -> None:
             'a point mass (k = 0) on a pendulum needs a trolley with mass > 0: with '
             "trolley.mass = 0 and k = 0 the mass matrix is singular. The paper's pendulum "
             'case is k = body.pendulum_length with trolley.mass = 0')
+    check_devices(v)
+
+
+def check_devices(v: Mapping[str, Any]) -> None:
+    """Check that an enabled device lies on the line (issue 12); raise ParameterError."""
+    span = v['cable.span']
+    if v['magnetic_brake.enabled'] and not v['magnetic_brake.start'] < v['magnetic_brake.end']:
+        start = v['magnetic_brake.start']
+        raise ParameterError('magnetic_brake.end', v['magnetic_brake.end'],
+                             f'greater than magnetic_brake.start = {start!r} m')
+    for name in ('magnetic_brake.start', 'arrest.engage_position', 'arrestor.position',
+                 'ead.position'):
+        if v[name.split('.')[0] + '.enabled'] and not v[name] < span:
+            raise ParameterError(name, v[name], f'before the lower support, < cable.span = '
+                                 f'{span!r} m')
+    if v['end_stop.enabled'] and not v['end_stop.clearance'] < span:
+        raise ParameterError('end_stop.clearance', v['end_stop.clearance'],
+                             f'less than cable.span = {span!r} m')
 
 
 def flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:

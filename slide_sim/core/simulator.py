@@ -10,9 +10,12 @@ from typing import Callable
 
 import numpy as np
 
+from slide_sim.core import devices as dev
 from slide_sim.core import dynamics as dyn
 from slide_sim.core import integrator as itg
+from slide_sim.core.brake_input import BrakeFault
 from slide_sim.core.initial_conditions import solve_initial
+from slide_sim.core.loads import DeviceReading, end_of_line_summary
 from slide_sim.core.params import SPECS, Params
 
 KMH = 3.6
@@ -64,6 +67,8 @@ class Simulator:
         self._ctl[itg.C_TENSION] = tension
         itg.update_extremes(self._ext, self._y, self._dy, tension, self._P)
         self._e0 = float(dyn.energy(self._y, self._P))
+        self._brake_fault = BrakeFault(params)
+        self._readings = np.zeros((dev.N_DEV, dev.N_R))
 
     def update(self, params: Params) -> None:
         """Apply the live parameters of ``params`` now; keep the rest for the next reset."""
@@ -89,7 +94,9 @@ class Simulator:
                              '>= 0 N (larger than brake.max_force is clamped)')
         ctl = self._ctl
         ctl[itg.C_T_END] = self._t + dt
-        ctl[itg.C_CMD] = min(float(brake_command), self._params['brake.max_force'])
+        command = min(float(brake_command), self._params['brake.max_force'])
+        ctl[itg.C_CMD], self._U[dyn.U_TAU] = self._brake_fault.apply(
+            self._t, command, self._U[dyn.U_F0], self._params['brake.time_constant'])
         ctl[itg.C_STOP] = 1.0 if stop_at_arrival else 0.0
         status = itg.tick(self._y, self._P, self._U, ctl, self._K, self._ext, self._dy)
         if status != itg.OK and status != itg.ARRIVED:
@@ -179,7 +186,35 @@ class Simulator:
             'sim_time_s': self._t,
             'integrator_steps': int(x[itg.X_ACC_STEPS]),
             'rejected_steps': int(x[itg.X_REJ_STEPS]),
+            **end_of_line_summary(x, p, self._y, self._t, float(x[itg.X_TENSION])),
         }
+
+    # --- end-of-line read-outs (issue 12; published by the node) ---------------------------
+    def device_readings(self) -> dict[str, DeviceReading]:
+        """Each device's state now, by name (``devices.DEVICE_NAMES``), world frame."""
+        y = self._y
+        dev.device_readings(y[dyn.Y_A], y[dyn.Y_U], y[dyn.Y_V], self._P, self._readings)
+        places = dev.device_positions(self._params)
+        out = {}
+        for i, name in enumerate(dev.DEVICE_NAMES):
+            r = self._readings[i]
+            enabled = bool(self._params[name + '.enabled'])
+            out[name] = DeviceReading(
+                enabled=enabled, engaged=bool(r[dev.R_ENGAGED] != 0.0),
+                force_x=float(r[dev.R_FA]), force_z=-float(r[dev.R_FF]),
+                stroke=float(r[dev.R_X]), stroke_available=places[name][1],
+                energy=float(r[dev.R_V]), power=float(r[dev.R_PD]))
+        return out
+
+    def anchor_forces(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return the cable's forces on the upper (A) and lower (B) support now, (x, y, z) N."""
+        ax, az, bx, bz = dyn.anchor_forces(self._y[dyn.Y_A], self._y[dyn.Y_F], self._P)
+        return np.array([ax, 0.0, az]), np.array([bx, 0.0, bz])
+
+    def body_acceleration(self) -> np.ndarray:
+        """Acceleration of the rider's (body's) centre of mass now, world (x, y, z), m/s^2."""
+        ax, az = dyn.body_acceleration(self._y, self._dy, self._P)
+        return np.array([ax, 0.0, az])
 
 
 BrakeLaw = Callable[[float, Simulator], float]

@@ -1,0 +1,60 @@
+# The default installation with a 150 kg rider (the heavy end of the design envelope).
+# Same devices as zipline.yaml; only the rider's mass differs.
+# This file feeds both the node (ros2 run slide_sim zipline_sim --ros-args --params-file ...)
+# and the headless CLI (slide_sim simulate config/zipline.yaml).
+zipline_sim:
+  ros__parameters:
+    # Cable and supports
+    cable.span: 600.0
+    cable.height_difference: 60.0
+    cable.length: 603.2
+    cable.axial_stiffness: 6.0e+6
+    # Rider and trolley: a rider's radius of gyration about the own centre of mass is ~0.3 m
+    body.mass: 150.0
+    body.pendulum_length: 1.0
+    body.radius_of_gyration: 0.3
+    trolley.mass: 5.0
+    initial.position: 1.0
+    initial.angle: 0.0
+    gravity: 9.81
+    # Brake actuator and resistance
+    brake.max_force: 3000.0
+    brake.time_constant: 0.1
+    resistance.rolling: 0.005
+    resistance.viscous: 0.0
+    resistance.drag_area: 0.5
+    resistance.air_density: 1.2
+    resistance.wind_speed: 0.0
+    integrator.rtol: 1.0e-8
+    # End of the line (docs/model.md, "Braking devices and the end of the line"): a zipSTOP-like
+    # arrest device picks the rider up 50 m before the low point (a = 555 m), an EAD waits
+    # behind its stroke, the end stop 5 m before the lower support. No controller is needed.
+    cable.breaking_load: 64000.0
+    devices.engagement_distance: 0.5
+    arrest.enabled: true
+    arrest.engage_position: 505.0
+    arrest.ratio: 1.0
+    arrest.peak_force: 650.0
+    arrest.critical_speed: 8.0
+    arrest.stroke: 55.0
+    arrest.retraction_preload: 10.0
+    arrest.retraction_stiffness: 1.0
+    ead.enabled: true
+    ead.position: 565.0
+    ead.stiffness: 60.0
+    ead.preload: 200.0
+    ead.damping: 100.0
+    ead.stroke: 25.0
+    end_stop.enabled: true
+    end_stop.clearance: 5.0
+    end_stop.stiffness: 2.0e+5
+    end_stop.damping: 0.2
+    # Run control
+    sim.rate: 100.0
+    sim.time_mode: accelerated
+    sim.time_scale: 20.0
+    sim.duration: 60.0
+    sim.stop_on_arrival: false
+    brake.command_timeout: 0.5
+    brake.on_timeout: release
+    frame_id: world
