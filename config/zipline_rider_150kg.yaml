@@ -30,7 +30,7 @@ zipline_sim:
     # arrest device picks the rider up 50 m before the low point (a = 555 m), an EAD waits
     # behind its stroke, the end stop 5 m before the lower support. No controller is needed.
     cable.breaking_load: 64000.0
-    devices.engagement_distance: 0.5
+    devices.engagement_distance: 0.8
     arrest.enabled: true
     arrest.engage_position: 505.0
     arrest.ratio: 1.0

@@ -42,6 +42,9 @@ DEV_MAGNETIC, DEV_ARREST, DEV_ARRESTOR, DEV_EAD, DEV_END_STOP = range(N_DEV)
 R_FA, R_FF, R_V, R_PD, R_X, R_ENGAGED = range(6)
 N_R = 6
 
+# Half-width of the rounded corner where a push-only force lets go, N (see push_only).
+CLIP_BAND = 1.0
+
 # Indices of the fault choices ('none', 'absent', 'weakened', 'late') as packed in P.
 FAULT_NONE, FAULT_ABSENT, FAULT_WEAKENED, FAULT_LATE = range(4)
 
@@ -108,12 +111,32 @@ def eddy_coefficient(speed2, f_peak, v_c):
 
 @njit
 def ramp(x, d):
-    """Engagement ramp ``r(x) = clip(x/d, 0, 1)`` and its integral ``R(x)``."""
+    """Engagement ramp ``r(x)`` from 0 to 1 over ``0 <= x <= d``, and its integral ``R(x)``.
+
+    The smoothstep ``r = s^2 (3 - 2 s)``, ``s = x/d``, has a continuous slope at both ends,
+    so the forces it scales are C1 in position: the integrator's error estimate, which
+    assumes a smooth right-hand side, stays honest across an engagement.
+    """
     if x <= 0.0:
         return 0.0, 0.0
     if x < d:
-        return x / d, 0.5 * x * x / d
+        s = x / d
+        return s * s * (3.0 - 2.0 * s), d * s * s * s * (1.0 - 0.5 * s)
     return 1.0, x - 0.5 * d
+
+
+@njit
+def push_only(force):
+    """``max(force, 0)`` with its corner rounded over +-CLIP_BAND N (C1, and >= the force).
+
+    A line or a buffer cannot pull; the rounded corner keeps the force C1 where a
+    rebounding damper lets go.
+    """
+    if force >= CLIP_BAND:
+        return force
+    if force <= -CLIP_BAND:
+        return 0.0
+    return (force + CLIP_BAND) ** 2 / (4.0 * CLIP_BAND)
 
 
 @njit
@@ -178,9 +201,9 @@ def spring_arrestor(a, u, on, i_fault, position, k, preload, damping, stroke, st
                     d, k_bottom, P):
     """Damped spring or bungee on a line: ``k x (1 + s (x/stroke)^2)`` + preload + damping.
 
-    The line cannot push: the spring and damper force is clipped at 0 (a rider moving back
-    faster than the damper lets it follow slackens the line); that clipped part is counted
-    as dissipated, so the energy books stay exact.
+    The line cannot push: the spring and damper force is clipped at 0 (``push_only``: a rider
+    moving back faster than the damper lets it follow slackens the line); the clipped part is
+    counted as dissipated, so the energy books stay exact.
     """
     present, s, shift = fault(P, i_fault)
     if on == 0.0 or not present:
@@ -192,9 +215,7 @@ def spring_arrestor(a, u, on, i_fault, position, k, preload, damping, stroke, st
     q = x / stroke
     elastic = s * (preload * r + k * x * (1.0 + stiffening * q * q))
     energy = s * (preload * big_r + 0.5 * k * x * x + 0.25 * k * stiffening * x * x * q * q)
-    total = elastic + s * damping * r * u
-    if total < 0.0:
-        total = 0.0
+    total = push_only(elastic + s * damping * r * u)
     bottom = 0.0
     over = x - stroke
     if over > 0.0:
@@ -224,9 +245,9 @@ def end_stop(a, u, P):
 
     ``K`` derives from ``V = k c^2 (-ln(1 - d/c) - d/c)``, which is unbounded as the
     penetration ``d`` reaches the clearance ``c``: with finite energy the trolley can never
-    reach the lower support.  The damped force ``K(d) (1 + alpha d')`` is clipped at 0 (a
-    buffer does not pull).  Stages of a trial step beyond the support (rejected by the error
-    control) see a large finite force rather than a singular one.
+    reach the lower support.  The damped force ``K(d) (1 + alpha d')`` is clipped at 0 by
+    ``push_only`` (a buffer does not pull).  Stages of a trial step beyond the support
+    (rejected by the error control) see a large finite force rather than a singular one.
     """
     if P[P_ES_ON] == 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
@@ -238,9 +259,7 @@ def end_stop(a, u, P):
     k = P[P_ES_K]
     elastic = k * x / q
     energy = k * c * c * (-math.log(q) - x / c)
-    total = elastic * (1.0 + P[P_ES_ALPHA] * u)
-    if total < 0.0:
-        total = 0.0
+    total = push_only(elastic * (1.0 + P[P_ES_ALPHA] * u))
     return -total, 0.0, energy, (total - elastic) * u, x, 1.0
 
 

@@ -70,6 +70,19 @@ class Simulator:
         self._brake_fault = BrakeFault(params)
         self._readings = np.zeros((dev.N_DEV, dev.N_R))
 
+    def set_velocity(self, u: float, v: float) -> None:
+        """Give the trolley the velocity (u, v) now, m/s (an entry speed into the devices).
+
+        The energy balance and the run's extremes restart from this state.
+        """
+        self._y[dyn.Y_U] = u
+        self._y[dyn.Y_V] = v
+        self._ext = itg.new_extremes()
+        tension = dyn.rhs(self._t, self._y, self._P, self._U, self._dy)
+        self._ctl[itg.C_TENSION] = tension
+        itg.update_extremes(self._ext, self._y, self._dy, tension, self._P)
+        self._e0 = float(dyn.energy(self._y, self._P)) + self.dissipated_work()
+
     def update(self, params: Params) -> None:
         """Apply the live parameters of ``params`` now; keep the rest for the next reset."""
         self._next = params
