@@ -78,6 +78,12 @@ def core_one_call(params):
     return sim.y[:6].copy(), sim.summary()['max_speed_kmh']
 
 
+def device_ride(params):
+    """Step the default ride as the node does (arrest device, EAD, end stop when enabled)."""
+    sim = run(params, DURATION, 100.0)
+    return sim.y[:6].copy(), sim.summary()['max_speed_kmh']
+
+
 def timed(func, *args, repeat):
     times = []
     for _ in range(repeat):
@@ -105,6 +111,14 @@ def main():
     tight = params.replace({'integrator.rtol': RTOL / 10, 'integrator.atol': ATOL / 10})
     t_tight, (tight_y, tight_top) = timed(core_one_call, tight, repeat=args.repeat)
 
+    # Devices side by side: the default zipline ride with its devices, and the same ride with
+    # every device off (which runs past the lower support), and the massless paper case above.
+    ride = Params(load_params_file(resolve('zipline')))
+    bare = ride.replace({n + '.enabled': False for n in
+                         ('magnetic_brake', 'arrest', 'arrestor', 'ead', 'end_stop')})
+    t_dev, _ = timed(device_ride, ride, repeat=args.repeat)
+    t_bare, _ = timed(device_ride, bare, repeat=args.repeat)
+
     def err(y):
         return float(np.max(np.abs(y - ref_y)[:2]))
 
@@ -121,6 +135,9 @@ def main():
             ('core, one call, rtol 1e-9', t_tight, tight_top, err(tight_y))]
     for name, t, top, e in rows:
         print(f'{name:<34} {t:>9.4f} {top:>10.4f} {e:>20.3e} {t_base / t:>8.1f}x')
+    print(f'zipline ride, 6000 ticks: devices on {t_dev:.4f} s, devices off {t_bare:.4f} s '
+          f'(ratio {t_dev / t_bare:.2f}); against the massless paper ride {t_ticks:.4f} s '
+          f'(ratio {t_dev / t_ticks:.2f})')
     print(f'reference (baseline at rtol 1e-12): top speed {ref_top:.4f} km/h; '
           f'baseline rhs calls at rtol 1e-8: {nfev}')
 
