@@ -1,7 +1,7 @@
 # Paper 6.2, shorter cable (L = 602.8 m): 150 kg body on a 1 m pendulum, k = Lp, massless trolley.
 # Kozar & Toric Malic (2014). The paper states neither g nor a0; g = 10 m/s^2 and a0 = 0.1 m
 # reproduce its top speeds (127 vs 125 km/h), see docs/model.md "Reproduction conditions".
-zipline_sim:
+/**:
   ros__parameters:
     cable.span: 600.0
     cable.height_difference: 60.0

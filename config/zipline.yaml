@@ -2,7 +2,7 @@
 # Rolling friction and air drag on; the brake is free until a controller commands it.
 # This file feeds both the node (ros2 run slide_sim zipline_sim --ros-args --params-file ...)
 # and the headless CLI (slide_sim simulate config/zipline.yaml).
-zipline_sim:
+/**:
   ros__parameters:
     # Cable and supports
     cable.span: 600.0

@@ -11,6 +11,23 @@ from slide_sim.core.scenarios import resolve
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
+def bin_dir() -> str:
+    """Return the folder with the installed executables, ``<prefix>/lib/slide_sim``.
+
+    The ament index gives the package prefix on both routes: a colcon workspace
+    (``install/slide_sim``, where console scripts go to ``lib/slide_sim``) and the venv
+    (``make setup`` links them there, the ``ros2 run`` layout). ``sys.executable``'s folder
+    holds them only in the venv.
+    """
+    from ament_index_python.packages import get_package_prefix
+    return os.path.join(get_package_prefix('slide_sim'), 'lib', 'slide_sim')
+
+
+def executable(name: str) -> str:
+    """Return the path of the installed executable ``name`` (slide_sim, zipline_sim, ...)."""
+    return os.path.join(bin_dir(), name)
+
+
 def scenario(name: str, **overrides) -> Params:
     """Return the shipped scenario ``name`` with overrides given as ``body__mass=80``."""
     values = load_params_file(resolve(name))

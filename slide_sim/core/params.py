@@ -10,6 +10,7 @@ toward the lower support B, ``f`` is measured downward from A, B is at ``(a, f) 
 
 from dataclasses import dataclass
 import math
+import os
 from typing import Any, Iterable, Mapping
 
 import yaml
@@ -344,25 +345,56 @@ def flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
     return out
 
 
+def read_params_yaml(path: str) -> Any:
+    """Read a params file as YAML; raise ParameterError naming the path and what is wrong.
+
+    A missing file, a directory, a file that is not UTF-8 text (a binary given by mistake) and
+    one that is not YAML are each refused with the reason, before anything else reads them:
+    the headless loader here and, for the node, ``ros_params.check_params_files`` (rcl would
+    otherwise raise an RCLError traceback from ``rclpy.init``).
+    """
+    what = 'params file'
+    if not os.path.exists(path):
+        raise ParameterError(what, path, 'an existing file (there is no such file or folder; '
+                             f'relative paths are read from {os.getcwd()})')
+    if os.path.isdir(path):
+        raise ParameterError(what, path, 'a YAML file (this is a folder)')
+    try:
+        with open(path, 'rb') as stream:
+            raw = stream.read()
+    except OSError as exc:
+        raise ParameterError(what, path, f'a readable file ({exc.strerror})') from None
+    try:
+        text = raw.decode('utf-8')
+    except UnicodeDecodeError as exc:
+        raise ParameterError(what, path, 'a UTF-8 YAML text file (byte '
+                             f'{exc.start} is not UTF-8: a binary file?)') from None
+    if '\0' in text:
+        raise ParameterError(what, path, 'a UTF-8 YAML text file (it holds NUL bytes: a binary '
+                             'file?)')
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ParameterError(what, path, f'valid YAML ({exc})') from None
+
+
 def load_params_file(path: str, node_name: str = NODE_NAME) -> dict[str, Any]:
     """Read the ``ros__parameters`` for ``node_name`` from a ROS 2 params file.
 
-    Accepts ``zipline_sim:``, ``/zipline_sim:`` and the wildcard ``/**:`` sections (merged in
-    that order of precedence, like ROS), with dotted or nested parameter names.
+    Accepts the wildcard ``/**:`` (the shipped configs use it, so that they apply under any
+    namespace and node name), ``zipline_sim:`` and ``/zipline_sim:`` sections (the files
+    written before, merged in that order of precedence, like ROS), with dotted or nested
+    parameter names.
     """
-    with open(path, encoding='utf-8') as stream:
-        try:
-            doc = yaml.safe_load(stream)
-        except yaml.YAMLError as exc:
-            raise ParameterError('params file', path, f'valid YAML ({exc})') from None
+    doc = read_params_yaml(path)
     if not isinstance(doc, Mapping):
         raise ParameterError('params file', path,
-                             f'a mapping with a {node_name}: ros__parameters: section')
+                             'a mapping with a /**: (or zipline_sim:) ros__parameters: section')
     found: dict[str, Any] = {}
     sections = [key for key in ('/**', node_name, '/' + node_name) if key in doc]
     if not sections:
         raise ParameterError('params file', path,
-                             f'a {node_name}: (or /**:) section with ros__parameters')
+                             f'a /**: (or {node_name}:) section with ros__parameters')
     for key in sections:
         section = doc[key]
         if not isinstance(section, Mapping) or 'ros__parameters' not in section:
