@@ -12,20 +12,38 @@
   <maintainer email="dev@slide-sim.local">slide_sim developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- Every package the code imports. Keys: ROS package names (rosdistro jazzy), system keys
+       from rosdistro's rosdep/base.yaml and rosdep/python.yaml; "-pip" and mcap-ros2-support
+       resolve to pip installs there. -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-numba</exec_depend>
+  <!-- MCAP recording and reading: the pip key mcap-ros2-support installs mcap_ros2 and, as its
+       declared requirement, the mcap package (there is no separate rosdep key for mcap). -->
+  <exec_depend>mcap-ros2-support</exec_depend>
+  <!-- launch/*.launch.py import launch and launch_ros; ros2launch gives `ros2 launch`. -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>ros2launch</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <!-- the independent MCAP reader the recording tests decode with -->
+  <test_depend>python3-rosbags-pip</test_depend>
+  <test_depend>python3-matplotlib</test_depend>
+  <test_depend>python3-colcon-common-extensions</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

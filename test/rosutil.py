@@ -3,15 +3,15 @@
 from contextlib import contextmanager
 import os
 import subprocess
-import sys
 import time
 
+from conftest import bin_dir
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
-BIN = os.path.dirname(sys.executable)
+BIN = bin_dir()  # <prefix>/lib/slide_sim on the venv and the colcon route alike
 
 
 @contextmanager
@@ -50,6 +50,6 @@ def wait_matched(executor, publisher, timeout=10.0):
 
 
 def start(name, *args, **kwargs) -> subprocess.Popen:
-    """Start a console script of this venv."""
+    """Start an installed executable of slide_sim (``zipline_sim``, ``brake_controller``)."""
     return subprocess.Popen([os.path.join(BIN, name), *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, **kwargs)

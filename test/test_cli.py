@@ -3,11 +3,11 @@
 import json
 import os
 import subprocess
-import sys
 
+from conftest import bin_dir
 import pytest
 
-BIN = os.path.dirname(sys.executable)
+BIN = bin_dir()
 
 
 def slide_sim(*args, check=False):

@@ -10,8 +10,7 @@ The rider's deceleration is that of the body's centre of mass: the 5 kg trolley'
 acceleration is dominated by the pendulum's reaction on it, and is not what the rider feels.
 """
 
-import os
-
+from conftest import executable
 import numpy as np
 import pytest
 from rclpy.node import Node
@@ -106,7 +105,7 @@ def test_after_the_zone_the_rider_never_rolls_back_out_of_it():
 
 def test_a_controller_in_a_separate_process(tmp_path):
     keep = tmp_path / 'process.mcap'
-    command = [os.path.join(os.path.dirname(os.sys.executable), 'brake_controller'),
+    command = [executable('brake_controller'),
                '--ros-args', '-p', 'rider.mass:=85.0', '-p', 'gravity:=10.0',
                '-p', f'zone.start:={ZONE_START}', '-p', f'zone.stop:={ZONE_STOP}']
     with closed_loop(line(80.0), keep_mcap=str(keep)) as loop:

@@ -7,7 +7,7 @@ import signal
 import subprocess
 import time
 
-from conftest import REPO
+from conftest import REPO, executable
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import pytest
@@ -175,7 +175,7 @@ def test_a_controlled_run_reproduces_from_its_file_to_the_bit(tmp_path):
     events = [t for t, *_ in bag.messages(run, {'/parameter_events', 'brake/command'})]
     assert changes and changes[0][0].successful
     assert events.count('brake/command') >= 200 and '/parameter_events' in events
-    proc = subprocess.run([os.path.join(os.path.dirname(os.sys.executable), 'slide_sim'),
+    proc = subprocess.run([executable('slide_sim'),
                            'simulate', '--from-recording', str(path), '--out', str(out),
                            '--json'], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
@@ -183,7 +183,7 @@ def test_a_controlled_run_reproduces_from_its_file_to_the_bit(tmp_path):
     assert result['compared_states'] == 201
     assert result['identical_states'] == 201 and result['matches_recording']
     # The reproduction's own file reproduces again (it recorded the same events).
-    again = subprocess.run([os.path.join(os.path.dirname(os.sys.executable), 'slide_sim'),
+    again = subprocess.run([executable('slide_sim'),
                             'simulate', '--from-recording', str(out), '--json'],
                            capture_output=True, text=True, timeout=120)
     assert json.loads(again.stdout.strip().splitlines()[-1])['matches_recording']
@@ -193,7 +193,7 @@ def test_headless_out_writes_what_the_node_writes(tmp_path):
     node_file = tmp_path / 'node.mcap'
     node_run(node_file, {'sim.time_mode': 'max', 'sim.duration': 1.0})
     cli_file = tmp_path / 'cli.mcap'
-    proc = subprocess.run([os.path.join(os.path.dirname(os.sys.executable), 'slide_sim'),
+    proc = subprocess.run([executable('slide_sim'),
                            'simulate', CONFIG, '--duration', '1', '--out', str(cli_file)],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
