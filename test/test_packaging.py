@@ -10,16 +10,21 @@ from slide_sim.venv_setup import console_scripts
 BIN = os.path.dirname(sys.executable)
 
 
-def test_the_install_satisfies_the_ros2_run_layout():
+def test_the_install_satisfies_the_ros2_run_layout(repo):
     # The venv (prefix = sys.prefix, make setup links lib/slide_sim) and a colcon workspace
-    # (prefix = install/slide_sim) alike: the ament index finds the package that is imported.
+    # (prefix = install/slide_sim) alike: the ament index finds an install of these sources.
     from ament_index_python.packages import get_package_prefix, get_package_share_directory
 
     import slide_sim
     prefix = get_package_prefix('slide_sim')
-    assert os.path.realpath(slide_sim.__file__).startswith(os.path.realpath(prefix) + os.sep)
     share = get_package_share_directory('slide_sim')
-    assert os.path.isfile(os.path.join(share, 'package.xml'))
+    with open(os.path.join(share, 'package.xml'), 'rb') as a, \
+            open(os.path.join(repo, 'package.xml'), 'rb') as b:
+        assert a.read() == b.read(), f'{share} holds another version: rebuild'
+    # pytest from the venv imports the installed package; colcon test runs `python -m pytest`
+    # in the source folder, which puts the sources first on sys.path.
+    module = os.path.realpath(slide_sim.__file__)
+    assert any(module.startswith(os.path.realpath(p) + os.sep) for p in (prefix, repo)), module
     assert os.path.isfile(os.path.join(share, 'config', 'zipline.yaml'))
     names = console_scripts()
     assert 'slide_sim' in names
