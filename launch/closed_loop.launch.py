@@ -1,11 +1,18 @@
-"""Launch zipline_sim in lockstep with the example brake_controller on simulated time."""
+"""Launch zipline_sim in lockstep with the example brake_controller on simulated time.
+
+The launch ends when the simulator ends (its duration, the arrival, or an error): the
+controller has nothing left to control, and launch would otherwise wait for Ctrl-C.
+"""
 
 import os
 
 from ament_index_python.packages import get_package_share_directory
-from launch.actions import DeclareLaunchArgument
+from launch.actions import DeclareLaunchArgument, EmitEvent, RegisterEventHandler
+from launch.event_handlers import OnProcessExit
+from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
 
 from launch import LaunchDescription
 
@@ -13,16 +20,26 @@ from launch import LaunchDescription
 def generate_launch_description():
     default = os.path.join(get_package_share_directory('slide_sim'), 'config', 'zipline.yaml')
     params_file = LaunchConfiguration('params_file')
+    sim = Node(package='slide_sim', executable='zipline_sim', name='zipline_sim',
+               output='screen',
+               parameters=[params_file, {'sim.time_mode': 'lockstep',
+                                         'sim.lockstep_timeout': 10.0}])
+    controller = Node(
+        package='slide_sim', executable='brake_controller', name='brake_controller',
+        output='screen',
+        # A launch argument is text, which launch_ros would read as YAML: `rider_mass:=90`
+        # became the integer 90, which rclpy refuses for the double rider.mass.
+        parameters=[{'use_sim_time': True,
+                     'rider.mass': ParameterValue(LaunchConfiguration('rider_mass'),
+                                                  value_type=float)}])
     return LaunchDescription([
         DeclareLaunchArgument('params_file', default_value=default,
                               description='zipline_sim params file'),
         DeclareLaunchArgument('rider_mass', default_value='85.0',
                               description='moving mass the controller is told, kg'),
-        Node(package='slide_sim', executable='zipline_sim', name='zipline_sim', output='screen',
-             parameters=[params_file, {'sim.time_mode': 'lockstep',
-                                       'sim.lockstep_timeout': 10.0}]),
-        Node(package='slide_sim', executable='brake_controller', name='brake_controller',
-             output='screen',
-             parameters=[{'use_sim_time': True,
-                          'rider.mass': LaunchConfiguration('rider_mass')}]),
+        sim,
+        controller,
+        RegisterEventHandler(OnProcessExit(
+            target_action=sim,
+            on_exit=[EmitEvent(event=Shutdown(reason='zipline_sim ended'))])),
     ])

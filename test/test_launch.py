@@ -2,6 +2,9 @@
 
 import ast
 import os
+import signal
+import subprocess
+import sys
 
 from conftest import REPO
 import pytest
@@ -36,10 +39,59 @@ def test_launch_files_name_real_executables_and_are_installed():
         assert os.path.isfile(os.path.join(share, 'launch', name))
 
 
+# launch_ros is on no package registry this machine reaches (PyPI's `launch` 0.1.3 is an
+# unrelated project, Debian's python3-roslaunch is ROS 1); every ROS 2 install has it.
+NO_LAUNCH_ROS = ('launch_ros is not installed (not on PyPI or Debian here; every ROS 2 '
+                 'install and the colcon route have it)')
+
+
 def test_launch_files_load_with_launch_ros():
-    pytest.importorskip('launch_ros', reason='launch_ros is not on PyPI, so not on this '
-                        'machine; on a ROS install this loads both launch files')
+    pytest.importorskip('launch_ros', reason=NO_LAUNCH_ROS)
+    from launch.actions import RegisterEventHandler
+    from launch.event_handlers import OnProcessExit
     from launch.launch_description_sources import PythonLaunchDescriptionSource
+    from launch_ros.actions import Node
+
+    from launch import LaunchContext
     for name in ('zipline.launch.py', 'closed_loop.launch.py'):
         source = PythonLaunchDescriptionSource(os.path.join(LAUNCH, name))
-        assert source.get_launch_description(None).entities
+        # A context is needed: the source's path is a substitution performed on it.
+        entities = source.get_launch_description(LaunchContext()).entities
+        assert any(isinstance(e, Node) for e in entities)
+    handlers = [e.event_handler for e in entities if isinstance(e, RegisterEventHandler)]
+    assert any(isinstance(h, OnProcessExit) for h in handlers), 'closed_loop must end'
+
+
+def test_closed_loop_launch_ends_with_the_simulator_and_takes_an_int_mass(tmp_path):
+    # Real launch, real processes: rider_mass:=90 (an int) once killed the controller and left
+    # the lockstep simulator waiting, and the launch never ended after the simulator did.
+    pytest.importorskip('launch_ros', reason=NO_LAUNCH_ROS)
+    params = tmp_path / 'short.yaml'
+    params.write_text('/**:\n  ros__parameters:\n    sim.duration: 2.0\n'
+                      '    record.enabled: false\n')
+    code = (
+        'import sys\n'
+        'from launch import LaunchDescription, LaunchService\n'
+        'from launch.actions import IncludeLaunchDescription\n'
+        'from launch.launch_description_sources import PythonLaunchDescriptionSource\n'
+        'ls = LaunchService()\n'
+        'ls.include_launch_description(LaunchDescription([IncludeLaunchDescription(\n'
+        '    PythonLaunchDescriptionSource(sys.argv[1]),\n'
+        '    launch_arguments={"params_file": sys.argv[2], "rider_mass": "90"}.items())]))\n'
+        'sys.exit(ls.run())\n')
+    launch_file = os.path.join(LAUNCH, 'closed_loop.launch.py')
+    # Its own process group, so that a launch that hangs is ended with its nodes.
+    proc = subprocess.Popen([sys.executable, '-c', code, launch_file, str(params)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
+    try:
+        log, _ = proc.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        log, _ = proc.communicate()
+        pytest.fail('the launch did not end by itself within 120 s:\n' + log)
+    assert proc.returncode == 0, log
+    assert 'process has died' not in log and 'InvalidParameterTypeException' not in log, log
+    assert 'summary: t = 2.000 s' in log, log   # the simulator ran its duration in lockstep
+    # ... and then launch ended the controller by itself (no Ctrl-C was sent).
+    assert "sending signal 'SIGINT' to process[brake_controller" in log, log
