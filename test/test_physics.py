@@ -8,7 +8,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from slide_sim.core import dynamics as dyn
-from slide_sim.core.initial_conditions import solve_initial
+from slide_sim.core.initial_conditions import InitialConditionError, solve_initial
 from slide_sim.core.params import Params
 from slide_sim.core.simulator import Simulator, run
 
@@ -178,10 +178,14 @@ def test_brake_slows_and_follows_its_lag():
     sim = Simulator(params)
     sim.step(0.5, 1000.0)
     assert sim.brake_force == pytest.approx(1000.0 * (1.0 - math.exp(-1.0)), rel=1e-12)
-    sim.step(0.01, 1e9)  # clamped to brake.max_force
+    before = sim.brake_force
+    sim.step(0.01, 1e9)  # clamped to brake.max_force: the lag runs toward 3000 N, not 1e9 N
     target = params['brake.max_force']
-    expected = target + (sim.brake_force - target)  # identity: stays below the limit
-    assert sim.brake_force <= target and expected <= target
+    assert target == 3000.0
+    expected = target + (before - target) * math.exp(-0.01 / 0.5)  # first-order lag, exact
+    assert sim.brake_force == pytest.approx(expected, rel=1e-12)
+    unclamped = 1e9 + (before - 1e9) * math.exp(-0.01 / 0.5)
+    assert abs(sim.brake_force - unclamped) > 1e6
 
 
 @pytest.mark.parametrize('bad', [math.nan, math.inf, -1.0])
@@ -201,3 +205,21 @@ def test_the_body_hangs_where_the_cable_points():
     dyn.rhs(0.0, sim.y, sim.packed, sim._U, dy)
     assert abs(dy[dyn.Y_V]) < 1e-9  # (13b): no vertical acceleration at the start
     assert dy[dyn.Y_U] > 0.0         # and it starts downhill
+
+
+def test_a_valid_parameter_set_without_a_static_start_is_refused_with_the_reason():
+    # The default line with a near-weightless body (W = 1e-12 N, every value inside its
+    # range): the cable's elongation at the root, W L / (EA S) ~ 1e-16 m, is below the
+    # resolution of a 603 m length (~1e-13 m), so T0 = EA e / L rounds to 0 N. A cable cannot
+    # push: the solver refuses instead of starting from a zero-tension state.
+    params = scenario('zipline', body__mass=1e-6, gravity=1e-6, trolley__mass=0.0)
+    with pytest.raises(InitialConditionError) as info:
+        solve_initial(params)
+    text = str(info.value)
+    assert 'the initial tension is not positive' in text and 'T0 = 0.0 N' in text
+    assert 'a0 = 1.0 m' in text and 'a cable cannot push' in text
+    with pytest.raises(InitialConditionError):
+        Simulator(params)
+    # With the shipped 5 kg trolley (W = 5e-6 N, e ~ 1e-9 m) the same body has a root again.
+    f0, t0 = solve_initial(scenario('zipline', body__mass=1e-6, gravity=1e-6))
+    assert t0 > 0.0 and math.isfinite(f0)
