@@ -10,6 +10,8 @@ The rider's deceleration is that of the body's centre of mass: the 5 kg trolley'
 acceleration is dominated by the pendulum's reaction on it, and is not what the rider feels.
 """
 
+from types import SimpleNamespace
+
 from conftest import executable
 import numpy as np
 import pytest
@@ -26,6 +28,7 @@ from slide_sim.testing import closed_loop
 ZONE_START, ZONE_STOP = 300.0, 560.0
 LIMIT_G = 0.6
 MAX_ARRIVAL_KMH = 10.0
+STOP_SPEED = 0.5  # m/s: slower than this inside the zone is standing
 
 
 def line(mass, wind=None):
@@ -61,9 +64,39 @@ def failures(result) -> list[str]:
     if decel > LIMIT_G:
         found.append(f'rider deceleration {decel:.3f} g (limit {LIMIT_G})')
     zone = slice(np.nonzero(x >= ZONE_START)[0][0], i + 1)
-    if np.min(d['speed'][zone]) <= 0.0 or np.any(np.diff(x[zone]) < 0.0):
+    # The speed is a hypot (>= 0) and never exactly 0 between samples, so "stopped" is a
+    # floor: below STOP_SPEED the rider is standing in the zone. The velocity along the span
+    # from the recorded positions gives the sign: <= 0 is a stop or a roll back.
+    crawl = np.min(speed[zone])
+    if crawl < STOP_SPEED:
+        found.append(f'stopped: {crawl:.3f} m/s inside the zone (floor {STOP_SPEED} m/s)')
+    forward = np.gradient(x, d['t'])[zone]
+    if np.min(forward) <= 0.0 or np.any(np.diff(x[zone]) < 0.0):
         found.append('reversal: the rider stopped or rolled back inside the zone')
     return found
+
+
+def test_the_criteria_catch_a_stop_and_a_roll_back_in_the_zone():
+    t = np.linspace(0.0, 150.0, 15001)
+    x = np.minimum(10.0 * t, 600.0)
+    speed = np.full_like(t, 10.0)
+    fine = SimpleNamespace(run=SimpleNamespace(derived=dict(
+        t=t, a=x, speed=speed, body_decel_g=np.zeros_like(t))))
+    assert failures(fine) == ['36.0 km/h at zone.stop (limit 10.0)']
+    # Standing at 400 m for 5 s (0.05 m/s: a hypot never reaches 0 on real data) ...
+    stand = (t > 40.0) & (t < 45.0)
+    slow_x = np.where(t <= 40.0, x, np.where(stand, 400.0 + 0.05 * (t - 40.0),
+                                          400.25 + 2.0 * (t - 45.0)))
+    slow = np.where(t <= 40.0, 10.0, np.where(stand, 0.05, 2.0))
+    stopped = SimpleNamespace(run=SimpleNamespace(derived=dict(
+        t=t, a=slow_x, speed=slow, body_decel_g=np.zeros_like(t))))
+    assert failures(stopped) == ['stopped: 0.050 m/s inside the zone (floor 0.5 m/s)']
+    # ... and rolling back 1 m at 1 m/s (the hypot says 1 m/s: only the sign shows it).
+    back = slow_x.copy()
+    back[stand] = 400.0 - 1.0 * (t[stand] - 40.0) / 5.0
+    rolled = SimpleNamespace(run=SimpleNamespace(derived=dict(
+        t=t, a=back, speed=np.where(stand, 1.0, slow), body_decel_g=np.zeros_like(t))))
+    assert failures(rolled) == ['reversal: the rider stopped or rolled back inside the zone']
 
 
 @pytest.mark.parametrize('mass, wind', [(40.0, None), (80.0, None), (150.0, None),
