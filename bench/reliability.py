@@ -5,7 +5,10 @@
     reliability.py long-max [--minutes 60]          # simulated minutes, max mode, recording
     reliability.py long-realtime [--minutes 10]     # wall minutes, with the example controller
 
-test/test_reliability_long.py runs short versions of each in CI. Results: docs/RELIABILITY.md.
+test/test_reliability_long.py runs short versions of each in CI and checks behaviour there
+(every step taken, the command applied, nothing lost); the machine-speed targets (lateness,
+memory, real-time factor) are checked here only, by ``verdicts``. Results: docs/RELIABILITY.md
+and bench/RESULTS.md.
 """
 
 import argparse
@@ -31,7 +34,31 @@ from slide_sim.ros.brake_controller import BrakeController
 from slide_sim.ros.zipline_sim import ZiplineSim
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-BIN = os.path.dirname(sys.executable)
+
+
+def _bin() -> str:
+    """``<prefix>/lib/slide_sim``: the installed executables on the venv and colcon routes."""
+    from ament_index_python.packages import get_package_prefix
+    return os.path.join(get_package_prefix('slide_sim'), 'lib', 'slide_sim')
+
+
+BIN = _bin()
+# Machine-speed targets: met or missed on this shared machine, never asserted in CI.
+TARGETS = {
+    'flood': [('p99_ms', '<=', 2.0), ('rss_growth_mb', '<', 20.0)],
+    'long-max': [('rss_growth_mb', '<', 10.0), ('rtf_ratio_last_first', '>', 0.5)],
+    'long-realtime': [('p99_ms', '<=', 2.0), ('later_than_10ms', '<=', 0)],
+}
+
+
+def verdicts(what: str, result: dict) -> list[str]:
+    """Say for each target of ``what`` whether ``result`` meets it, with the figure."""
+    lines = []
+    for key, op, bound in TARGETS.get(what, []):
+        value = result[key]
+        ok = value <= bound if op == '<=' else value < bound if op == '<' else value > bound
+        lines.append(f'{"met   " if ok else "MISSED"} {key} = {value:.4g} (target {op} {bound})')
+    return lines
 CONFIG = os.path.join(os.path.dirname(HERE), 'config', 'zipline.yaml')
 
 
@@ -69,9 +96,11 @@ def flood(seconds=10.0, rate=10000.0) -> dict:
         p50, p99 = sim.lateness_percentiles()
         return {'sent': out, 'p50_ms': p50 * 1e3, 'p99_ms': p99 * 1e3,
                 'max_ms': max(sim._lateness) * 1e3, 'rss_before_mb': rss_before,
-                'rss_after_mb': rss_mb(), 'held_command': sim._brake.value, 'final': final,
+                'rss_after_mb': rss_mb(), 'rss_growth_mb': rss_mb() - rss_before,
+                'held_command': sim._brake.value, 'final': final,
                 'applied_force': sim._sim.brake_force, 'refused': sim._brake.rejected,
-                'sim_time': sim._sim.t}
+                'sim_time': sim._sim.t, 'steps': len(sim._lateness),
+                'rate': sim._params['sim.rate']}
     finally:
         rclpy.try_shutdown(context=ctx)
 
@@ -160,7 +189,9 @@ def long_max(minutes=60.0) -> dict:
                 'rtf_first_minute': rtf(0.0, 60.0), 'rtf_last_minute': rtf(end - 60.0, end),
                 'rss_after_first_minute_mb': after_first, 'rss_end_mb': marks[-1][2],
                 'rss_growth_mb': marks[-1][2] - after_first, 'file_mb': size / 1e6,
-                'finite': bool(all(map(lambda v: v == v, sim._sim.y)))}
+                'rtf_ratio_last_first': rtf(end - 60.0, end) / rtf(0.0, 60.0),
+                'finite': bool(all(map(lambda v: v == v, sim._sim.y))),
+                'rate': sim._params['sim.rate'], 'path': os.path.join(folder, 'long.mcap')}
     finally:
         rclpy.try_shutdown(context=ctx)
 
@@ -184,8 +215,9 @@ def long_realtime(minutes=10.0) -> dict:
         ex.add_node(ctl)
         sim.run(ex)
         p50, p99 = sim.lateness_percentiles()
-        return {'steps': len(sim._lateness), 'p50_ms': p50 * 1e3, 'p99_ms': p99 * 1e3,
-                'max_ms': max(sim._lateness) * 1e3,
+        return {'steps': len(sim._lateness), 'sim_s': sim._sim.t, 'rate': sim._params['sim.rate'],
+                'last_command_s': sim._brake.time,
+                'p50_ms': p50 * 1e3, 'p99_ms': p99 * 1e3, 'max_ms': max(sim._lateness) * 1e3,
                 'later_than_10ms': sum(1 for v in sim._lateness if v > 0.010)}
     finally:
         rclpy.try_shutdown(context=ctx)
@@ -202,7 +234,7 @@ def main():
     import platform
     print(f'machine: {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}')
     if args.what == 'flood':
-        print(flood(args.seconds, args.rate))
+        result = flood(args.seconds, args.rate)
     elif args.what == 'kill':
         rows = kill(args.times)
         for row in rows:
@@ -211,10 +243,14 @@ def main():
         print(f'max lost: {max(r["lost_s"] for r in rows):.3f} s simulated (realtime: = wall); '
               f'{len(rows)} of {len(rows)} files read without error; {empty} killed before '
               'their first flush (header and metadata only)')
+        return
     elif args.what == 'long-max':
-        print(long_max(args.minutes or 60.0))
+        result = long_max(args.minutes or 60.0)
     else:
-        print(long_realtime(args.minutes or 10.0))
+        result = long_realtime(args.minutes or 10.0)
+    print(result)
+    for line in verdicts(args.what, result):
+        print(line)
 
 
 if __name__ == '__main__':
