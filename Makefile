@@ -22,7 +22,9 @@ $(PY):
 $(STAMP): $(PY) $(SOURCES)
 	$(PIP) install -r requirements-dev.txt
 	$(PIP) install --no-deps --no-build-isolation --force-reinstall .
-	$(PY) -m slide_sim.venv_setup --link-executables --warm-up
+	@# From the venv folder: run from here, python -m would import (and compile into) the
+	@# checkout's slide_sim/ instead of the installed package.
+	cd $(VENV) && $(abspath $(PY)) -m slide_sim.venv_setup --link-executables --warm-up
 	touch $@
 
 setup: $(STAMP)

@@ -5,6 +5,12 @@ package's ament prefix.  colcon puts console scripts there (setup.cfg ``install_
 pip install puts them in ``<venv>/bin`` only.  ``--link-executables`` links each of this
 distribution's console scripts into ``<venv>/lib/slide_sim/``.  ``--warm-up`` compiles the
 numba kernels once, so that the first run (and parallel test processes) load them from cache.
+
+numba caches a kernel next to the module it compiled, so the warm-up must import the
+*installed* package: run from the repository root, ``python -m`` puts the current folder
+first on ``sys.path`` and the checkout's ``slide_sim/`` would be compiled and cached instead
+(the first real run then compiles again). ``--warm-up`` refuses that; the Makefile runs it
+from the venv folder.
 """
 
 import argparse
@@ -38,12 +44,34 @@ def link_executables(prefix: str = sys.prefix) -> list[str]:
     return made
 
 
-def warm_up() -> None:
-    """Compile (or load from cache) every numba kernel by running a short simulation."""
+def package_dir() -> str:
+    """Return the folder of the ``slide_sim`` package this interpreter imports."""
+    import slide_sim
+    return os.path.dirname(os.path.abspath(slide_sim.__file__))
+
+
+def is_source_checkout(folder: str) -> bool:
+    """Tell whether ``folder`` is the package inside a source tree (setup.py beside it)."""
+    return os.path.isfile(os.path.join(os.path.dirname(folder), 'setup.py'))
+
+
+def warm_up() -> str:
+    """Compile (or load from cache) every numba kernel of the installed package; return it.
+
+    Raises RuntimeError when the imported package is a source checkout.
+    """
+    folder = package_dir()
+    if is_source_checkout(folder):
+        raise RuntimeError(
+            f'the warm-up imported slide_sim from the source tree {folder}, not the installed '
+            'package (the current folder comes first on sys.path): its kernels would be '
+            'cached there. Run it from another folder, e.g. cd .venv && bin/python -m '
+            'slide_sim.venv_setup --warm-up')
     from slide_sim.core.params import Params
     from slide_sim.core.simulator import run
     run(Params({'body.pendulum_length': 1.0, 'body.radius_of_gyration': 1.0}), 0.05, 100.0,
         stop_on_arrival=True)
+    return folder
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -55,7 +83,11 @@ def main(argv: list[str] | None = None) -> int:
         for link in link_executables():
             print(f'linked {link}')
     if args.warm_up:
-        warm_up()
+        try:
+            print(f'compiled the kernels of {warm_up()}')
+        except RuntimeError as exc:
+            print(f'venv_setup: error: {exc}', file=sys.stderr)
+            return 2
     return 0
 
 
