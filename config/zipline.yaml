@@ -3,7 +3,7 @@
 # ends at rest in the landing zone, held by the arrest device (5 kg trolley).
 # This file feeds both the node (ros2 run slide_sim zipline_sim --ros-args --params-file ...)
 # and the headless CLI (slide_sim simulate config/zipline.yaml).
-zipline_sim:
+/**:
   ros__parameters:
     # Cable and supports
     cable.span: 600.0

@@ -2,7 +2,7 @@
 # Same installation as zipline.yaml; the rider is thrown back and rolls to the low point.
 # This file feeds both the node (ros2 run slide_sim zipline_sim --ros-args --params-file ...)
 # and the headless CLI (slide_sim simulate config/zipline.yaml).
-zipline_sim:
+/**:
   ros__parameters:
     # Cable and supports
     cable.span: 600.0

@@ -2,7 +2,7 @@
 # No arrest device: the rider slows in the stretch and settles at the low point (no holding force).
 # This file feeds both the node (ros2 run slide_sim zipline_sim --ros-args --params-file ...)
 # and the headless CLI (slide_sim simulate config/zipline.yaml).
-zipline_sim:
+/**:
   ros__parameters:
     # Cable and supports
     cable.span: 600.0

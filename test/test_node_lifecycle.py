@@ -11,6 +11,7 @@ from conftest import REPO
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from mcap.reader import make_reader
+import pytest
 from rosutil import executor_for, overrides, ros_context, spin_until, start, wait_subscribed
 from std_srvs.srv import SetBool, Trigger
 from test_node import client_node, collect, seconds
@@ -139,3 +140,26 @@ def test_the_first_run_compiles_its_kernels_before_simulated_time_starts(tmp_pat
     assert proc.returncode == 0, log
     assert log.count('compiled the physics kernels') == 1
     assert 'WARN' not in log  # on schedule from the first step: no re-anchoring
+
+
+def test_a_typo_in_a_params_file_is_refused_with_the_closest_names(tmp_path):
+    typo = tmp_path / 'typo.yaml'
+    typo.write_text('/**:\n  ros__parameters:\n    body.mas: 90.0\n    sim.duration: 1.0\n')
+    proc = start('zipline_sim', '--ros-args', '--params-file', str(typo))
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2, out + err
+    assert "'body.mas'" in out + err and "'body.mass'" in out + err
+    assert 'Traceback' not in out + err
+
+
+@pytest.mark.parametrize('content', [None, b'\xff\xfe\x00binary', 'folder'])
+def test_a_missing_binary_or_folder_params_file_is_named_and_exits_2(tmp_path, content):
+    path = tmp_path / 'params.yaml'
+    if content == 'folder':
+        path.mkdir()
+    elif content is not None:
+        path.write_bytes(content)
+    proc = start('zipline_sim', '--ros-args', '--params-file', str(path))
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2, out + err
+    assert str(path) in out + err and 'Traceback' not in out + err

@@ -67,6 +67,7 @@ class ZiplineSim(Node):
             self.get_logger().info(f'compiled the physics kernels in {seconds:.1f} s '
                                    '(first run after an install; cached from now on)')
         values = ros_params.declare_all(self, SPECS)
+        ros_params.refuse_unknown(self, SPECS)  # a typo in a params file is not a default
         self.simulation = Run(Params(values))  # raises ParameterError, InitialConditionError
         self._accepted = None                  # the batch the on-set callback just validated
         self.exit_code = EXIT_OK
@@ -511,6 +512,7 @@ def main(args=None) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, on_signal)
     try:
+        ros_params.check_params_files(argv)  # rclpy would answer a bad file with a traceback
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
         node = ZiplineSim()
         if stop['requested']:
