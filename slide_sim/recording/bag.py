@@ -4,10 +4,16 @@ The file is read record by record (no summary needed), so a recording cut short 
 a full disk or a crash yields every message up to its last complete chunk; ``complete`` then
 stays False and ``problem`` says what ended the read.  Messages decode with mcap-ros2-support's
 pure-Python CDR decoder, so nothing here needs rclpy or DDS.
+
+Topic names: files record the fully qualified names the topics were published on
+(``/line2/trolley/pose``); files written before that have the names as the code has them
+(``trolley/pose``).  :func:`messages` yields the name as the code has it either way, through
+the ``slide_sim.topics`` map of the file's metadata, so every reader asks for ``trolley/pose``.
 """
 
 from dataclasses import dataclass, field
 import json
+import os
 from typing import Any, Iterator
 
 from mcap.exceptions import McapError
@@ -32,6 +38,39 @@ class RunFile:
     schemas: dict[int, Schema] = field(default_factory=dict)
     complete: bool = False
     problem: str | None = None
+    _local: dict[int, str] = field(default_factory=dict, repr=False)
+
+    @property
+    def namespace(self) -> str:
+        """The namespace the run was recorded in (``/`` for files that do not say)."""
+        return self.metadata.get(METADATA, {}).get('slide_sim.namespace', '/')
+
+    def local_name(self, topic: str) -> str:
+        """Return the name the code gives the recorded ``topic`` (``trolley/pose``, ``/clock``).
+
+        New files carry the map; old ones recorded the code's names.  A file without the
+        map that has absolute names (``ros2 bag record``) is read as recorded in ``/``.
+        """
+        meta = self.metadata.get(METADATA, {})
+        mapping = meta.get('slide_sim.topics')
+        if mapping:
+            for local, recorded in json.loads(mapping).items():
+                if recorded == topic:
+                    return local
+        if topic.startswith('/') and '/' in topic[1:]:
+            return topic[1:]
+        return topic
+
+    def topic_of(self, channel: Channel) -> str:
+        """Return the code's name of a channel (cached)."""
+        name = self._local.get(channel.id)
+        if name is None:
+            name = self._local[channel.id] = self.local_name(channel.topic)
+        return name
+
+    def topic_list(self) -> str:
+        """Return the recorded topics, for messages that say what a file holds."""
+        return ', '.join(sorted(c.topic for c in self.channels.values())) or 'no channels'
 
     def parameters(self) -> dict[str, Any]:
         """Return the run's parameter values from the ``slide_sim`` metadata record."""
@@ -42,12 +81,13 @@ class RunFile:
         return {k: json.loads(v) for k, v in meta.items() if not k.startswith('slide_sim.')}
 
 
-def messages(run: RunFile, topics: set[str] | None = None
+def messages(run: RunFile, topics: set[str] | None = None, recorded: bool = False
              ) -> Iterator[tuple[str, int, bytes, Any]]:
     """Yield ``(topic, log_time_ns, data, decode)`` in file order; ``decode()`` gives the message.
 
-    Raises BagError for a file that is not MCAP at all; a file that breaks off later ends the
-    iteration with ``run.problem`` set.
+    ``topic`` is the code's name (``trolley/pose``), or with ``recorded`` the name in the
+    file.  ``topics`` selects by either name.  Raises BagError for a file that is not MCAP at
+    all; a file that breaks off later ends the iteration with ``run.problem`` set.
     """
     factory = DecoderFactory()
     decoders: dict[int, Any] = {}
@@ -70,22 +110,41 @@ def messages(run: RunFile, topics: set[str] | None = None
                     run.metadata[record.name] = dict(record.metadata)
                 elif isinstance(record, Message):
                     channel = run.channels.get(record.channel_id)
-                    if channel is None or (topics is not None and channel.topic not in topics):
+                    if channel is None:
                         continue
-                    yield channel.topic, record.log_time, record.data, _decoder(
-                        run, factory, decoders, channel, record.data)
+                    local = run.topic_of(channel)
+                    if topics is not None and local not in topics and channel.topic not in topics:
+                        continue
+                    yield (channel.topic if recorded else local), record.log_time, record.data, \
+                        _decoder(run, factory, decoders, channel, record.data)
                 elif isinstance(record, Footer):
                     run.complete = True
-        except McapError as exc:
-            if first:
-                raise BagError(f'{run.path} is not an MCAP file ({exc})') from None
-            run.problem = f'the file breaks off: {exc}'
         except Exception as exc:  # truncated or corrupt bytes surface as many error types
             if first:
-                raise BagError(f'{run.path} is not an MCAP file ({exc})') from None
-            run.problem = f'the file breaks off or is corrupt: {type(exc).__name__}: {exc}'
+                raise BagError(f'{run.path} is not an MCAP file ({_describe(exc)})') from None
+            # A footer without the closing magic is still a broken file.
+            run.complete = False
+            where = _position(stream, run.path)
+            kind = 'breaks off' if isinstance(exc, McapError) else 'breaks off or is corrupt'
+            run.problem = f'the file {kind} {where}: {_describe(exc)}'
         if not run.complete and run.problem is None:
             run.problem = 'the file has no summary: its writer did not finish'
+
+
+def _describe(exc: Exception) -> str:
+    """Name an exception, also one without a message (mcap's EndOfFile has none)."""
+    text = str(exc)
+    name = type(exc).__name__
+    if name == 'EndOfFile':
+        return 'it ends in the middle of a record (EndOfFile)'
+    return f'{name}: {text}' if text else name
+
+
+def _position(stream, path: str) -> str:
+    try:
+        return f'near byte {stream.tell()} of {os.path.getsize(path)}'
+    except (OSError, ValueError):
+        return ''
 
 
 def _decoder(run, factory, cache, channel, data):

@@ -8,6 +8,7 @@ since some installed files lack a final one.  Nothing is typed by hand: the file
 through the ament index (``<share>/<pkg>/msg/<Type>.msg``).
 """
 
+import json
 import os
 import re
 import sys
@@ -17,6 +18,10 @@ PRIMITIVES = frozenset((
     'uint32', 'int64', 'uint64', 'string', 'wstring'))
 SEPARATOR = '=' * 80
 _BOUND = re.compile(r'(\[[^\]]*\]|<=\d+)')
+# Types recorded where their package may not be installed: the .msg text as the package ships
+# it (ros2/geometry2, tf2_msgs/msg/TFMessage.msg, Jazzy).  Its dependencies are read from the
+# installed files as usual.
+EMBEDDED = {('tf2_msgs', 'TFMessage'): 'geometry_msgs/TransformStamped[] transforms\n'}
 
 
 def type_name(msg_class) -> str:
@@ -38,8 +43,14 @@ def _share_dir(package: str) -> str:
 
 
 def msg_text(package: str, name: str) -> str:
-    """Return the text of ``<share>/<package>/msg/<name>.msg``."""
-    path = os.path.join(_share_dir(package), 'msg', name + '.msg')
+    """Return the text of ``<share>/<package>/msg/<name>.msg`` (or the embedded text)."""
+    try:
+        share = _share_dir(package)
+    except LookupError:
+        if (package, name) in EMBEDDED:
+            return EMBEDDED[(package, name)]
+        raise
+    path = os.path.join(share, 'msg', name + '.msg')
     with open(path, encoding='utf-8') as stream:
         return stream.read()
 
@@ -77,3 +88,20 @@ def full_definition(name: str) -> str:
 
     add(package, type_)
     return ''.join(out)
+
+
+def type_hash(name: str) -> str | None:
+    """Return the ``RIHS01_...`` type hash of ``pkg/msg/Type``, or None.
+
+    Read from the installed type description (``<share>/<pkg>/msg/<Type>.json``, generated
+    with the type support); None where the package or the file is not installed.
+    """
+    package, type_ = name.split('/')[0], name.split('/')[-1]
+    try:
+        path = os.path.join(_share_dir(package), 'msg', type_ + '.json')
+        with open(path, encoding='utf-8') as stream:
+            hashes = json.load(stream)['type_hashes']
+    except (LookupError, OSError, ValueError, KeyError):
+        return None
+    full = f'{package}/msg/{type_}'
+    return next((h['hash_string'] for h in hashes if h.get('type_name') == full), None)

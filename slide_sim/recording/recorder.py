@@ -1,16 +1,20 @@
-"""Record a run to an MCAP file laid out as rosbag2's MCAP storage writes it.
+"""Record a run to an MCAP file laid out as rosbag2's MCAP storage writes it (Jazzy).
 
 * Header profile ``ros2``; schemas ``pkg/msg/Type`` with encoding ``ros2msg`` and the full
-  definition text (:mod:`slide_sim.recording.message_definitions`); messages ``cdr``, the bytes of
-  ``rclpy.serialization.serialize_message``; log and publish time = simulated time in ns.
-* Channel metadata ``offered_qos_profiles`` in rosbag2's YAML (every field).  The enums are
-  written as integers, the format rosbag2 reads when the file's ``rosbag2`` metadata record
-  carries no ``serialized_metadata`` (it then assumes bag version 8); that record holds
-  ``ROS_DISTRO: jazzy``.
+  definition text (:mod:`slide_sim.recording.message_definitions`); messages ``cdr``, the
+  deterministic bytes of :mod:`slide_sim.recording.cdr`; log and publish time = simulated
+  time in ns.  Topics are recorded under their fully qualified names, as rosbag2 does.
+* Channel metadata ``offered_qos_profiles`` in rosbag2's YAML (every field; enums as
+  integers, which rosbag2 reads in every bag version) and ``topic_type_hash`` (``RIHS01_...``)
+  where the installed type description gives one, as rosbag2_storage_mcap writes them.
+* On close, the ``rosbag2`` metadata record that Jazzy's ``MCAPStorage::update_metadata``
+  writes: ``serialized_metadata``, the YAML of rosbag2_storage's BagMetadata (version 9:
+  topics with message counts and QoS, files, duration, starting time, ros_distro), and
+  ``ROS_DISTRO``.  Without it Jazzy warns on every open.
 * Chunked (zstd, lz4 or none); a chunk is closed and flushed to the file at least every
   ``flush_wall`` seconds of wall time and every ``flush_interval`` of simulated time, so a
-  killed process leaves a file readable up to its last flushed chunk.  ``close`` writes the
-  summary and the indexes.
+  killed process leaves a file readable up to its last flushed chunk
+  (``slide_sim recover`` makes it whole again).  ``close`` writes the summary and indexes.
 * A failed write (disk full, file size limit) ends the recording: the file is cut back to
   the end of the last complete flush, so what was written stays readable, and the error is
   kept in ``error`` for the caller to report.  The simulation is not disturbed.
@@ -24,8 +28,9 @@ import time
 from typing import Callable
 
 from mcap.writer import CompressionType, Writer
+import yaml
 
-from slide_sim.recording.message_definitions import full_definition, type_name
+from slide_sim.recording.message_definitions import full_definition, type_hash, type_name
 
 COMPRESSION = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
                'none': CompressionType.NONE}
@@ -54,6 +59,59 @@ def qos_yaml(profile) -> str:
             f'  liveliness_lease_duration:\n    sec: {lease[0]}\n    nsec: {lease[1]}\n'
             f'  avoid_ros_namespace_conventions: '
             f'{"true" if profile.avoid_ros_namespace_conventions else "false"}\n')
+
+
+def _qos_v9(profile) -> dict:
+    """One offered QoS profile as BagMetadata version 9 writes it (enum names, lower case)."""
+    def duration(d):
+        sec, nsec = _duration_yaml(d)
+        return {'sec': sec, 'nsec': nsec}
+    liveliness = profile.liveliness.name.lower()
+    return {'history': profile.history.name.lower(), 'depth': profile.depth,
+            'reliability': profile.reliability.name.lower(),
+            'durability': profile.durability.name.lower(),
+            'deadline': duration(profile.deadline), 'lifespan': duration(profile.lifespan),
+            'liveliness': 'automatic' if liveliness == 'system_default' else liveliness,
+            'liveliness_lease_duration': duration(profile.liveliness_lease_duration),
+            'avoid_ros_namespace_conventions': bool(profile.avoid_ros_namespace_conventions)}
+
+
+def bag_metadata(path: str, topics: list[dict], start_ns: int, end_ns: int,
+                 distro: str) -> str:
+    """Return the ``serialized_metadata`` YAML of one file (rosbag2_storage yaml.hpp, v9).
+
+    ``topics``: dicts with ``name``, ``type``, ``qos`` (a QoSProfile or None), ``hash`` and
+    ``count``.
+    """
+    count = sum(t['count'] for t in topics)
+    duration = {'nanoseconds': max(0, end_ns - start_ns)}
+    starting = {'nanoseconds_since_epoch': start_ns}
+    name = os.path.basename(path)
+    node = {
+        'version': 9,
+        'storage_identifier': 'mcap',
+        'duration': duration,
+        'starting_time': starting,
+        'message_count': count,
+        'topics_with_message_count': [{
+            'topic_metadata': {
+                'name': t['name'], 'type': t['type'], 'serialization_format': 'cdr',
+                'offered_qos_profiles': [_qos_v9(t['qos'])] if t['qos'] is not None else [],
+                'type_description_hash': t['hash'] or ''},
+            'message_count': t['count']} for t in topics],
+        'compression_format': '',  # chunk compression is the storage's, not rosbag2's
+        'compression_mode': '',
+        'relative_file_paths': [name],
+        'files': [{'path': name, 'starting_time': starting, 'duration': duration,
+                   'message_count': count}],
+        'custom_data': {},
+        'ros_distro': distro,
+    }
+    return yaml.safe_dump(node, sort_keys=False)
+
+
+def ros_distro() -> str:
+    return os.environ.get('ROS_DISTRO') or 'jazzy'
 
 
 def default_path(stem: str = 'zipline_sim') -> str:
@@ -141,17 +199,28 @@ class Recorder:
         self._last_flush_wall = time.monotonic()
         self._closed = False
         self._guard(lambda: self._writer.start(profile='ros2', library=library))
-        self._guard(lambda: self._writer.add_metadata('rosbag2', {'ROS_DISTRO': 'jazzy'}))
+        self._topics: dict[int, dict] = {}  # channel id -> what serialized_metadata lists
+        self._start_ns: int | None = None
+        self._end_ns = 0
 
     # --- set-up ---------------------------------------------------------------------
     def add_channel(self, topic: str, msg_class, qos_profile) -> int:
-        """Register ``topic`` with its type and offered QoS; return the channel id."""
-        name = type_name(msg_class)
+        """Register ``topic`` with its type and offered QoS; return the channel id.
+
+        The type is a message class or a ``pkg/msg/Type`` name.
+        """
+        name = msg_class if isinstance(msg_class, str) else type_name(msg_class)
         if name not in self._schemas:
             text = full_definition(name).encode('utf-8')
             self._schemas[name] = self._writer.register_schema(name, 'ros2msg', text)
         metadata = {'offered_qos_profiles': qos_yaml(qos_profile)} if qos_profile else {}
-        return self._writer.register_channel(topic, 'cdr', self._schemas[name], metadata)
+        digest = type_hash(name)
+        if digest:
+            metadata['topic_type_hash'] = digest
+        channel = self._writer.register_channel(topic, 'cdr', self._schemas[name], metadata)
+        self._topics[channel] = {'name': topic, 'type': name, 'qos': qos_profile,
+                                 'hash': digest, 'count': 0}
+        return channel
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         self._guard(lambda: self._writer.add_metadata(name, data))
@@ -167,6 +236,10 @@ class Recorder:
             self._fail(exc)
             return
         self.messages += 1
+        self._topics[channel]['count'] += 1
+        if self._start_ns is None or log_time_ns < self._start_ns:
+            self._start_ns = log_time_ns
+        self._end_ns = max(self._end_ns, log_time_ns)
 
     def tick(self, sim_time: float) -> None:
         """Flush a chunk if flush_interval of simulated or flush_wall of wall time passed."""
@@ -189,6 +262,11 @@ class Recorder:
             return self.error is None
         self._closed = True
         if self.error is None:
+            start = self._start_ns if self._start_ns is not None else 0
+            text = bag_metadata(self.path, list(self._topics.values()), start,
+                                max(start, self._end_ns), ros_distro())
+            self._guard(lambda: self._writer.add_metadata(
+                'rosbag2', {'serialized_metadata': text, 'ROS_DISTRO': ros_distro()}))
             self._guard(self._writer.finish)
         try:
             self._file.close()

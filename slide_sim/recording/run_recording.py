@@ -1,14 +1,20 @@
 """What a slide_sim run writes to its MCAP file; shared by the node and the headless CLI.
 
 Channels: every state topic the node publishes (``/clock`` optional), ``markers``,
-``/diagnostics`` (node only), every ``brake/command`` received, and ``/parameter_events`` for
-each accepted parameter change.  A command or a parameter change is stamped with the
+``/diagnostics`` (node only), ``/tf`` (``<frame_id> -> trolley -> rider``, each step, see
+:mod:`slide_sim.recording.tf`), every ``brake/command`` received, and ``/parameter_events``
+for each accepted parameter change.  A command or a parameter change is stamped with the
 simulated time at which it took effect: the start of the step it was applied to.
+
+Each topic is recorded under the fully qualified name it was published on (namespace and
+remaps applied), as rosbag2 records, so ``ros2 bag play --topics /line2/trolley/pose``
+finds it.  Readers map the names back through :mod:`slide_sim.recording.bag`.
 
 The metadata record ``slide_sim`` holds every parameter value (JSON text, by dotted name) and
 ``slide_sim.version``, ``slide_sim.time_mode``, ``slide_sim.start_wall_time`` (UTC, ISO 8601),
-``slide_sim.writer`` and ``slide_sim.sim_epoch_ns``.  With the commands and the parameter
-events this is enough to re-run the trajectory (:mod:`slide_sim.reproduce`).
+``slide_sim.writer``, ``slide_sim.sim_epoch_ns``, ``slide_sim.namespace`` and
+``slide_sim.topics`` (JSON: the name in the code -> the recorded name).  With the commands and
+the parameter events this is enough to re-run the trajectory (:mod:`slide_sim.reproduce`).
 """
 
 import datetime
@@ -17,17 +23,35 @@ import re
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import ParameterEvent
-from rclpy.serialization import serialize_message
+from rclpy.qos import QoSProfile
 from std_msgs.msg import Float64
 from visualization_msgs.msg import MarkerArray
 
 from slide_sim import __version__
+from slide_sim.recording import cdr
 from slide_sim.recording.recorder import Recorder, default_path
+from slide_sim.recording.tf import TF_TOPIC, TfState
 from slide_sim.ros import messages as topics
 from slide_sim.ros import qos
 
 PARAMETER_EVENTS = '/parameter_events'
 METADATA = 'slide_sim'
+TF_QOS_DEPTH = 100  # tf2_ros's broadcaster QoS: reliable, volatile, keep last 100
+
+
+def qualified_name(name: str, namespace: str = '/') -> str:
+    """Return the fully qualified name of topic ``name`` in ``namespace`` (no remaps)."""
+    if name.startswith('/'):
+        return name
+    return namespace.rstrip('/') + '/' + name
+
+
+def _namespace_of(topic_names: dict[str, str]) -> str:
+    """Return the namespace the relative names were resolved in (a remapped name does not tell)."""
+    for name, full in topic_names.items():
+        if not name.startswith('/') and full.endswith('/' + name):
+            return full[:-len(name) - 1] or '/'
+    return '/'
 
 
 def _qos_for(topic: str):
@@ -37,11 +61,16 @@ def _qos_for(topic: str):
         return qos.latched_qos()
     if topic == topics.BRAKE_COMMAND:
         return qos.command_qos()
+    if topic == TF_TOPIC:
+        return QoSProfile(depth=TF_QOS_DEPTH)
     return qos.state_qos()
 
 
 def selected(params) -> set[str] | None:
-    """Return the topics ``record.topics`` asks for (None = all), as published."""
+    """Return the topics ``record.topics`` asks for (None = all), without leading slashes.
+
+    A name matches a topic by its name in the code or by its fully qualified name.
+    """
     names = [n for n in re.split(r'[\s,]+', params['record.topics']) if n]
     return {n.lstrip('/') for n in names} or None
 
@@ -50,20 +79,37 @@ class RunRecording:
     """One run's MCAP file: open it, write the state of each step, close it."""
 
     def __init__(self, params, time_mode: str, writer: str, path: str | None = None,
-                 on_error=None, include_diagnostics: bool = True):
+                 on_error=None, include_diagnostics: bool = True,
+                 topic_names: dict[str, str] | None = None, namespace: str | None = None,
+                 relative_names: bool = False):
+        """Open the file and write its channels and the ``slide_sim`` metadata.
+
+        ``topic_names`` maps each topic as the code names it to the name it
+        is published on (the node passes ``publisher.topic_name``); missing names are
+        resolved in ``namespace`` (default: the one ``topic_names`` shows, else ``/``).
+
+        ``relative_names`` writes the names as the code has them, as files before fully
+        qualified names did: only for the tests of the readers.
+        """
         self.recorder = Recorder(
             path or params['record.path'] or default_path(), params['record.compression'],
             overwrite=params['record.overwrite'], flush_interval=params['record.flush_interval'],
             library=f'slide_sim {__version__}', on_error=on_error)
         self.path = self.recorder.path
         wanted = selected(params)
+        topic_names = dict(topic_names or {})
+        self.namespace = namespace or _namespace_of(topic_names)
+        self.topic_names: dict[str, str] = {}  # the recorded channels: code name -> recorded
 
         def channel(topic, kind):
             if topic == topics.CLOCK and not params['record.clock']:
                 return None
-            if wanted is not None and topic.lstrip('/') not in wanted:
+            full = topic_names.get(topic) or qualified_name(topic, self.namespace)
+            if wanted is not None and not {topic.lstrip('/'), full.lstrip('/')} & wanted:
                 return None
-            return self.recorder.add_channel(topic, kind, _qos_for(topic))
+            recorded = topic if relative_names else full
+            self.topic_names[topic] = recorded
+            return self.recorder.add_channel(recorded, kind, _qos_for(topic))
 
         self.state_channels = [channel(name, kind) for name, kind in topics.STATE_TOPICS]
         self.markers_channel = channel(topics.MARKERS, MarkerArray)
@@ -71,6 +117,14 @@ class RunRecording:
         self.parameters_channel = channel(PARAMETER_EVENTS, ParameterEvent)
         self.diagnostics_channel = (channel(topics.DIAGNOSTICS, DiagnosticArray)
                                     if include_diagnostics else None)
+        # Files written before /tf existed are what relative_names imitates: no /tf there.
+        self.tf = None if relative_names else TfState(params['frame_id'])
+        self.tf_channel = None if relative_names else channel(TF_TOPIC, cdr.TF_TYPE)
+        self.tf_data: bytes | None = None  # the /tf message of the last step, to publish
+        names = [name for name, _ in topics.STATE_TOPICS]
+        self._trolley = names.index(topics.TROLLEY_POSE)
+        self._payload = names.index(topics.PAYLOAD_POSE)
+        self._encoder: cdr.StateEncoder | None = None
         meta = {name: json.dumps(value) for name, value in params.items()}
         meta.update({
             'slide_sim.version': __version__,
@@ -79,6 +133,9 @@ class RunRecording:
             'slide_sim.writer': writer,
             'slide_sim.sim_epoch_ns': str(topics.SIM_EPOCH_NS),
         })
+        if not relative_names:
+            meta['slide_sim.namespace'] = self.namespace
+            meta['slide_sim.topics'] = json.dumps(self.topic_names, sort_keys=True)
         self.recorder.add_metadata(METADATA, meta)
         self.recorder.flush()
 
@@ -90,15 +147,20 @@ class RunRecording:
              ) -> tuple[list[bytes], bytes | None]:
         """Serialise and record the state messages (and markers, if given) of one step.
 
-        Returns the bytes, so that the node publishes exactly what it recorded.
+        Returns the bytes, so that the node publishes exactly what it recorded.  The
+        ``/tf`` bytes of the step are left in ``tf_data`` (None when /tf is not recorded).
         """
-        out = []
+        if self._encoder is None:
+            self._encoder = cdr.StateEncoder(messages)
+        out = self._encoder.encode(messages)
         write = self.recorder.write
-        for channel, msg in zip(self.state_channels, messages, strict=True):
-            data = serialize_message(msg)
+        for channel, data in zip(self.state_channels, out, strict=True):
             if channel is not None:
                 write(channel, ns, data)
-            out.append(data)
+        if self.tf is not None:
+            self.tf_data = self.tf.encode_state(messages[self._trolley], messages[self._payload])
+            if self.tf_channel is not None:
+                write(self.tf_channel, ns, self.tf_data)
         marker_data = self.write(self.markers_channel, ns, markers) if markers else None
         self.recorder.tick(sim_time)
         return out, marker_data
@@ -112,7 +174,7 @@ class RunRecording:
 
     def write(self, channel: int | None, ns: int, msg) -> bytes:
         """Serialise and record one message on ``channel`` (None: not recorded)."""
-        data = serialize_message(msg)
+        data = cdr.encode(msg)
         if channel is not None:
             self.recorder.write(channel, ns, data)
         return data

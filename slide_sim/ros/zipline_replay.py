@@ -12,15 +12,21 @@ after ``ros2 bag play --loop`` (rclcpp and tf2 clear their buffers on it).  Serv
 ``~/pause`` (SetBool) and ``~/step`` (Trigger: the next message, while paused).  A file whose
 writer died is read as a stream and played up to its last complete chunk, with a warning.
 The options are also ROS parameters (``file``, ``rate``, ``loop``, ...) for launch files.
+``rate`` and ``loop`` apply live (``ros2 param set``); the others are fixed at start and a set
+is refused with the reason.  A value out of range is refused with the allowed range (exit 2
+at start).  Topic names: a file records fully qualified names (older files the relative names
+as the code has them); ``--topics`` and ``--remap`` take either.
 """
 
 import argparse
 import importlib
+import os
 import re
 import sys
 import time
 
 import rclpy
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -37,6 +43,8 @@ from slide_sim.ros.serve import serve
 CLOCK = '/clock'
 SLIDE_SIM_TOPIC = 'trolley/pose'
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
+SPEC = {spec.name: spec for spec in REPLAY_SPECS}
+LIVE = frozenset(('rate', 'loop'))  # applied by the playing loop at once
 
 
 def message_class(schema_name: str):
@@ -64,7 +72,14 @@ class ZiplineReplay(Node):
 
     def __init__(self, **kwargs):
         super().__init__('zipline_replay', **kwargs)
-        p = ros_params.declare_all(self, REPLAY_SPECS)
+        try:
+            p = ros_params.declare_all(self, REPLAY_SPECS)
+        except InvalidParameterValueException as exc:  # a closed range rclpy enforces
+            name = exc.args[-1] if exc.args else '?'
+            value = self.get_parameter_or(name).value if isinstance(name, str) else None
+            raise ParameterError(str(name), value, _allowed(name)) from None
+        for name, value in p.items():  # the open ends and non-finite values rclpy lets by
+            SPEC[name].coerce(value)
         self._p = p
         if not p['file']:
             raise ParameterError('file', '', 'the path of an MCAP recording to play')
@@ -77,23 +92,39 @@ class ZiplineReplay(Node):
                                      'trolley/pose:=replay/trolley/pose')
             self._remap[source.strip('/')] = target
         # A first pass finds the channels (and whether the file is whole) before any publish.
-        self._run = bag.RunFile(p['file'])
-        self.messages = sum(1 for _ in bag.messages(self._run))
-        topics = {c.topic for c in self._run.channels.values()}
-        if SLIDE_SIM_TOPIC not in topics:
+        run = self._run = bag.RunFile(p['file'])
+        first = last = None
+        self.messages = 0
+        for _, ns, _, _ in bag.messages(run):
+            self.messages += 1
+            first = ns if first is None else first
+            last = ns if last is None else max(last, ns)
+        local = {run.topic_of(c): c for c in run.channels.values()}
+        if SLIDE_SIM_TOPIC not in local:
             raise bag.BagError(f'{p["file"]} has no slide_sim topics (no {SLIDE_SIM_TOPIC}); '
-                               f'it has: {", ".join(sorted(topics)) or "no channels"}')
-        if self._run.problem:
-            self.get_logger().warning(f'{p["file"]} is incomplete: {self._run.problem}; '
+                               f'it has: {run.topic_list()}')
+        if first is not None and p['start'] * 1e9 > last - first:
+            raise ParameterError('start', p['start'], f'at most the length of {p["file"]}, '
+                                 f'{(last - first) * 1e-9:.3f} s')
+        if run.problem:
+            self.get_logger().warning(f'{p["file"]} is incomplete: {run.problem}; '
                                       'playing what it holds')
+        if self._wanted is not None:
+            unknown = sorted(t for t in self._wanted if not any(
+                t in _names(run, c) for c in run.channels.values()))
+            if unknown:
+                raise ParameterError('topics', ' '.join(unknown), f'topics of {p["file"]}: '
+                                     f'{run.topic_list()}')
         self._publishers_by_topic = {}
-        for channel in self._run.channels.values():
+        for channel in run.channels.values():
             if channel.topic == CLOCK and p['clock']:
                 continue
-            if self._wanted is not None and channel.topic.strip('/') not in self._wanted:
+            names = _names(run, channel)
+            if self._wanted is not None and not names & self._wanted:
                 continue
-            schema = self._run.schemas[channel.schema_id]
-            name = self._remap.get(channel.topic.strip('/'), channel.topic)
+            schema = run.schemas[channel.schema_id]
+            name = next((self._remap[n] for n in sorted(names) if n in self._remap),
+                        channel.topic)
             self._publishers_by_topic[channel.topic] = self.create_publisher(
                 message_class(schema.name), name, recorded_qos(channel))
         self._clock_pub = (self.create_publisher(Clock, CLOCK, QoSProfile(depth=10))
@@ -102,11 +133,46 @@ class ZiplineReplay(Node):
         self._step_requested = False
         self.passes = 0
         self.published = 0
+        self._origin = None
         self.create_service(SetBool, '~/pause', self.pause_callback)
         self.create_service(Trigger, '~/step', self.step_callback)
+        # After the declarations: rclpy calls these for the declarations too.
+        self.add_on_set_parameters_callback(self.parameters_callback)
+        self.add_post_set_parameters_callback(self.parameters_applied_callback)
         self.get_logger().info(
             f'playing {p["file"]} ({self.messages} messages, {len(self._publishers_by_topic)} '
             f'topics) at x{p["rate"]:g}' + (', looping' if p['loop'] else ''))
+
+    def parameters_callback(self, changes):
+        """Accept ``rate`` and ``loop`` (in range); refuse what only applies at start."""
+        for param in changes:
+            spec = SPEC.get(param.name)
+            if spec is None:
+                continue  # not ours (use_sim_time): rclpy handles it
+            if param.name not in LIVE:
+                return ros_params.result(False, f'{param.name!r} is fixed once playing '
+                                         f'started; restart zipline_replay to change it '
+                                         f'(live: {", ".join(sorted(LIVE))})')
+            try:
+                spec.coerce(param.value)
+            except ParameterError as exc:
+                return ros_params.result(False, str(exc))
+        return ros_params.result(True)
+
+    def parameters_applied_callback(self, changes):
+        for param in changes:
+            if param.name == 'rate' and param.value != self._p['rate']:
+                self._rebase(float(param.value))
+            if param.name in LIVE:
+                self._p[param.name] = param.value
+                self.get_logger().info(f'{param.name} = {param.value} (applied)')
+
+    def _rebase(self, rate: float) -> None:
+        """Keep the playback position continuous across a change of rate."""
+        if self._origin is not None:
+            wall, log = self._origin
+            now = time.perf_counter()
+            self._origin = (now, log + int((now - wall) * self._p['rate'] * 1e9))
 
     def pause_callback(self, request, response):
         self._paused = bool(request.data)
@@ -129,7 +195,7 @@ class ZiplineReplay(Node):
             self.passes += 1
             self._origin = None  # (wall time, log time) the schedule counts from
             last_clock = None
-            for topic, ns, data, _ in bag.messages(bag.RunFile(p['file'])):
+            for topic, ns, data, _ in bag.messages(bag.RunFile(p['file']), recorded=True):
                 if bag_epoch is None:
                     bag_epoch = ns
                     start_ns = bag_epoch + int(p['start'] * 1e9)
@@ -137,7 +203,7 @@ class ZiplineReplay(Node):
                     continue
                 if self._origin is None:
                     self._origin = (time.perf_counter(), ns)
-                if not self._wait_until(executor, ns, p['rate']):
+                if not self._wait_until(executor, ns):
                     return EXIT_OK
                 if self._clock_pub is not None and (last_clock is None or ns > last_clock):
                     clock = Clock()
@@ -150,7 +216,7 @@ class ZiplineReplay(Node):
                 return EXIT_OK
         return EXIT_OK
 
-    def _wait_until(self, executor, ns, rate) -> bool:
+    def _wait_until(self, executor, ns) -> bool:
         """Serve the executor until message time ``ns`` is due (or a step is asked for)."""
         while self.context.ok():
             if self._paused:
@@ -166,7 +232,7 @@ class ZiplineReplay(Node):
                 self._origin = (wall + time.perf_counter() - started, log)
                 continue
             wall, log = self._origin
-            due = wall + (ns - log) * 1e-9 / rate
+            due = wall + (ns - log) * 1e-9 / self._p['rate']  # read each time: it is live
             remaining = due - time.perf_counter()
             if remaining <= 0.0:
                 return True
@@ -174,8 +240,45 @@ class ZiplineReplay(Node):
         return False
 
 
+def _names(run, channel) -> set[str]:
+    """Every name a user may give a channel: as recorded, without the slash, the code's."""
+    return {channel.topic, channel.topic.strip('/'), run.topic_of(channel).strip('/')}
+
+
+def _allowed(name) -> str:
+    spec = SPEC.get(name)
+    return spec.allowed() if spec is not None else 'see zipline_replay --help'
+
+
+def params_file_problem(argv: list[str]) -> str | None:
+    """Say what is wrong with a ``--params-file`` of the ROS arguments (None: nothing).
+
+    rcl would raise an RCLError traceback for a missing or unreadable file.
+    """
+    in_ros_args = False
+    for i, arg in enumerate(argv):
+        if arg == '--ros-args':
+            in_ros_args = True
+        elif arg == '--':
+            in_ros_args = False
+        elif in_ros_args and arg == '--params-file':
+            path = argv[i + 1] if i + 1 < len(argv) else ''
+            if not path:
+                return '--params-file needs a path'
+            if not os.path.exists(path):
+                return f'--params-file {path}: no such file (from {os.getcwd()})'
+            if not os.path.isfile(path):
+                return f'--params-file {path}: not a file'
+            try:
+                with open(path, encoding='utf-8') as stream:
+                    yaml.safe_load(stream)
+            except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+                return f'--params-file {path}: not a readable YAML params file ({exc})'
+    return None
+
+
 def parse_args(argv: list[str]) -> list:
-    """Map the command line onto the node's parameters."""
+    """Map the command line onto the node's parameters; refuse values out of range."""
     parser = argparse.ArgumentParser(prog='zipline_replay', description=__doc__.splitlines()[0])
     parser.add_argument('file', nargs='?', help='the MCAP recording (or the file parameter)')
     parser.add_argument('--rate', type=float)
@@ -192,12 +295,28 @@ def parse_args(argv: list[str]) -> list:
               'topics': ' '.join(args.topics) if args.topics else None,
               'remap': ' '.join(args.remap) if args.remap else None, 'clock': args.clock,
               'start_paused': args.start_paused}
+    for name, value in values.items():
+        if value is not None:
+            try:
+                SPEC[name].coerce(value)
+            except ParameterError as exc:
+                flag = 'FILE' if name == 'file' else f'--{name.replace("_", "-")}'
+                raise ParameterError(flag, value, exc.allowed) from None
     return [Parameter(k, value=v) for k, v in values.items() if v is not None]
 
 
 def main(args=None) -> int:
     argv = sys.argv if args is None else args
-    overrides = parse_args(remove_ros_args(argv)[1:])
+    logger = rclpy.logging.get_logger('zipline_replay')
+    problem = params_file_problem(argv)
+    if problem:
+        print(f'[ERROR] [zipline_replay]: {problem}', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        overrides = parse_args(remove_ros_args(argv)[1:])
+    except ParameterError as exc:
+        print(f'[ERROR] [zipline_replay]: {exc}', file=sys.stderr)
+        return EXIT_BAD_INPUT
     rclpy.init(args=argv)
     node = None
     code = EXIT_OK
@@ -208,7 +327,7 @@ def main(args=None) -> int:
         code = node.run(executor)
         node.get_logger().info(f'played {node.published} messages in {node.passes} pass(es)')
     except (ParameterError, bag.BagError) as exc:
-        rclpy.logging.get_logger('zipline_replay').error(str(exc))
+        logger.error(str(exc))
         code = EXIT_BAD_INPUT
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -1,0 +1,222 @@
+"""Deterministic CDR (XCDR1, little endian) for every message type slide_sim publishes.
+
+Why not ``rclpy.serialization.serialize_message``: it leaves alignment padding uninitialised
+(leftover process memory ends up in MarkerArray payloads, so two runs of one scenario differ
+in bytes) and it may append bytes beyond the message (8 on ``/parameter_events``), which
+rosbags refuses ("CDR message size mismatch").  Here every byte is defined: padding is zero
+and a payload ends at its last field.
+
+* The fixed-layout state messages (Clock, PoseStamped, TwistStamped, Float64, and a TFMessage
+  of a fixed set of frames) are packed with one precompiled :class:`struct.Struct` each: the
+  4-byte encapsulation header, then the fields at their CDR alignment (relative to the end of
+  the header, as CDR counts), padding written as zeros (``x``).  A frame id is part of the
+  layout, so a struct is built once per frame id.  This is also the cheap way to publish
+  (``bench/cdr.py``).
+* Every other type goes through mcap-ros2-support's schema-driven encoder, built from the
+  same full ``.msg`` text the file carries (:mod:`slide_sim.recording.message_definitions`);
+  it writes zero padding.  It accepts message objects and plain dicts alike, which is how
+  tf2_msgs/TFMessage is encoded where tf2_msgs is not installed.
+
+Checked against rclpy's ``deserialize_message`` and rosbags' ``deserialize_cdr`` per type in
+``test/test_recording_format.py``.
+"""
+
+import struct
+from typing import Any, Callable
+
+from slide_sim.recording.message_definitions import full_definition, type_name
+
+HEADER = b'\x00\x01\x00\x00'  # CDR_LE, options 0
+_FORMAT = {'int32': 'i', 'uint32': 'I', 'float64': 'd', 'string': None}
+
+
+class _Layout:
+    """Builds the struct format of a fixed layout, tracking the CDR alignment."""
+
+    def __init__(self):
+        self.fmt = ['<4s']
+        self.offset = 0  # relative to the end of the encapsulation header
+
+    def _align(self, size: int) -> None:
+        pad = -self.offset % size
+        if pad:
+            self.fmt.append(f'{pad}x')
+            self.offset += pad
+
+    def prim(self, code: str, count: int = 1) -> None:
+        size = struct.calcsize('<' + code)
+        self._align(size)
+        self.fmt.append(f'{count}{code}')
+        self.offset += size * count
+
+    def string(self, text: str) -> bytes:
+        """Add a constant string field; return its bytes (with the NUL) for pack()."""
+        data = text.encode('utf-8') + b'\0'
+        self.prim('I')
+        self.fmt.append(f'{len(data)}s')
+        self.offset += len(data)
+        return data
+
+    def build(self) -> struct.Struct:
+        return struct.Struct(''.join(self.fmt))
+
+
+def _header_layout(frame_id: str) -> tuple[_Layout, bytes]:
+    layout = _Layout()
+    layout.prim('i')
+    layout.prim('I')
+    return layout, layout.string(frame_id)
+
+
+class _Stamped:
+    """Packer of a ``std_msgs/Header`` followed by ``n`` float64 fields (pose, twist)."""
+
+    def __init__(self, n: int, values: Callable[[Any], tuple]):
+        self._n = n
+        self._values = values
+        self._by_frame: dict[str, tuple[Callable, int, bytes]] = {}
+
+    def _compile(self, frame_id: str):
+        layout, frame = _header_layout(frame_id)
+        layout.prim('d', self._n)
+        packer = (layout.build().pack, len(frame), frame)
+        self._by_frame[frame_id] = packer
+        return packer
+
+    def __call__(self, msg) -> bytes:
+        header = msg.header
+        pack, n, frame = self._by_frame.get(header.frame_id) or self._compile(header.frame_id)
+        stamp = header.stamp
+        return pack(HEADER, stamp.sec, stamp.nanosec, n, frame, *self._values(msg))
+
+
+def _pose_values(msg) -> tuple:
+    pose = msg.pose
+    p, q = pose.position, pose.orientation
+    return p.x, p.y, p.z, q.x, q.y, q.z, q.w
+
+
+def _twist_values(msg) -> tuple:
+    twist = msg.twist
+    v, w = twist.linear, twist.angular
+    return v.x, v.y, v.z, w.x, w.y, w.z
+
+
+_CLOCK = struct.Struct('<4siI')
+_FLOAT64 = struct.Struct('<4sd')
+
+
+def _clock(msg) -> bytes:
+    clock = msg.clock
+    return _CLOCK.pack(HEADER, clock.sec, clock.nanosec)
+
+
+def _float64(msg) -> bytes:
+    return _FLOAT64.pack(HEADER, msg.data)
+
+
+# Packers by type name, so that this module needs no message import to be loaded.
+_FIXED: dict[str, Callable[[Any], bytes]] = {
+    'rosgraph_msgs/msg/Clock': _clock,
+    'geometry_msgs/msg/PoseStamped': _Stamped(7, _pose_values),
+    'geometry_msgs/msg/TwistStamped': _Stamped(6, _twist_values),
+    'std_msgs/msg/Float64': _float64,
+}
+_BY_CLASS: dict[type, Callable[[Any], bytes]] = {}
+_DYNAMIC: dict[str, Callable[[Any], bytes]] = {}
+
+
+def dynamic_encoder(name: str) -> Callable[[Any], bytes]:
+    """Return the schema-driven encoder of ``pkg/msg/Type`` (objects or dicts)."""
+    fn = _DYNAMIC.get(name)
+    if fn is None:
+        from mcap_ros2._dynamic import serialize_dynamic
+        fn = serialize_dynamic(name, full_definition(name))[name]
+        _DYNAMIC[name] = fn
+    return fn
+
+
+def plain(value):
+    """Return a message object as nested dicts and lists, ``byte`` fields as ints.
+
+    mcap-ros2-support reads a ``byte`` field as an integer, where rclpy holds a 1-byte
+    ``bytes`` (DiagnosticStatus.level); everything else passes through.
+    """
+    fields = getattr(value, '_fields_and_field_types', None)
+    if fields is not None:
+        out = {}
+        for name, kind in fields.items():
+            item = getattr(value, name)
+            if kind == 'octet':
+                item = item[0]
+            elif kind.startswith('sequence<octet') or kind.startswith('octet['):
+                item = b''.join(item)
+            out[name] = plain(item)
+        return out
+    if isinstance(value, list):
+        return [plain(item) for item in value]
+    return value
+
+
+def _encoder_for(cls) -> Callable[[Any], bytes]:
+    name = type_name(cls)
+    fn = _FIXED.get(name)
+    if fn is None:
+        dynamic = dynamic_encoder(name)
+
+        def fn(msg):
+            return dynamic(plain(msg))
+    _BY_CLASS[cls] = fn
+    return fn
+
+
+def encode(msg) -> bytes:
+    """Return the CDR bytes of a ROS message object, deterministic to the last byte."""
+    fn = _BY_CLASS.get(type(msg)) or _encoder_for(type(msg))
+    return fn(msg)
+
+
+class StateEncoder:
+    """Encode the state messages of one step, in a fixed order, with the packers looked up once.
+
+    ``encode(messages)`` takes the message objects in the order given at construction (the
+    node passes ``[msg for _, msg in StateMessages.items]``) and returns their bytes.
+    """
+
+    def __init__(self, messages):
+        self._packers = [_BY_CLASS.get(type(m)) or _encoder_for(type(m)) for m in messages]
+
+    def encode(self, messages) -> list[bytes]:
+        return [pack(msg) for pack, msg in zip(self._packers, messages, strict=True)]
+
+
+# --- tf2_msgs/TFMessage without the Python type -----------------------------------------
+TF_TYPE = 'tf2_msgs/msg/TFMessage'
+
+
+class TransformPacker:
+    """Pack a TFMessage of a fixed list of (parent, child) frame pairs.
+
+    ``pack(sec, nanosec, values)`` takes one stamp for all transforms and, per transform,
+    the 7 floats translation x, y, z and rotation x, y, z, w.
+    """
+
+    def __init__(self, frames: list[tuple[str, str]]):
+        layout = _Layout()
+        layout.prim('I')  # sequence length
+        self._frames = []
+        for parent, child in frames:
+            layout.prim('i')
+            layout.prim('I')
+            parent_bytes = layout.string(parent)
+            child_bytes = layout.string(child)
+            layout.prim('d', 7)
+            self._frames.append((parent_bytes, child_bytes))
+        self._struct = layout.build()
+        self._count = len(frames)
+
+    def pack(self, sec: int, nanosec: int, values) -> bytes:
+        args = [HEADER, self._count]
+        for (parent, child), floats in zip(self._frames, values, strict=True):
+            args += (sec, nanosec, len(parent), parent, len(child), child, *floats)
+        return self._struct.pack(*args)

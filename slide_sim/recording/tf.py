@@ -1,0 +1,87 @@
+"""The transforms ``<frame_id> -> trolley -> rider`` of one state, for ``/tf``.
+
+Foxglove's 3D panel (and RViz) follow a frame, not a pose topic: with these transforms a
+viewer can follow the rider down a 600 m line.  ``trolley`` is the attachment point, with
+the orientation of ``trolley/pose`` (x along the path tangent); ``rider`` is the body's
+centre of mass with the pendulum rotation of ``payload/pose``, expressed relative to the
+trolley frame.  Both come from the poses the node has just filled, so the frames agree with
+the pose topics to rounding.
+
+The recorder encodes the message without tf2_msgs (:class:`slide_sim.recording.cdr.
+TransformPacker`); :meth:`TfState.message` builds the tf2_msgs object for a live publisher
+where tf2_msgs is importable (every ROS install).
+"""
+
+TROLLEY_FRAME = 'trolley'
+RIDER_FRAME = 'rider'
+TF_TOPIC = '/tf'
+
+
+def _conjugate(q):
+    x, y, z, w = q
+    return (-x, -y, -z, w)
+
+
+def _multiply(a, b):
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return (aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz)
+
+
+def _rotate(q, v):
+    """Rotate vector ``v`` by the unit quaternion ``q``."""
+    x, y, z, _ = _multiply(_multiply(q, (v[0], v[1], v[2], 0.0)), _conjugate(q))
+    return (x, y, z)
+
+
+def _pose(pose):
+    p, q = pose.position, pose.orientation
+    return (p.x, p.y, p.z), (q.x, q.y, q.z, q.w)
+
+
+def transform_values(trolley_pose, payload_pose) -> tuple[tuple[float, ...], ...]:
+    """Return the 7 floats (translation xyz, rotation xyzw) of both transforms.
+
+    ``trolley_pose`` and ``payload_pose`` are geometry_msgs/Pose in the parent frame.
+    """
+    pt, qt = _pose(trolley_pose)
+    pb, qb = _pose(payload_pose)
+    inverse = _conjugate(qt)
+    local = _rotate(inverse, (pb[0] - pt[0], pb[1] - pt[1], pb[2] - pt[2]))
+    return (pt + qt, local + _multiply(inverse, qb))
+
+
+class TfState:
+    """The ``/tf`` message of a state, for a given parent frame."""
+
+    def __init__(self, frame_id: str):
+        self.frames = [(frame_id, TROLLEY_FRAME), (TROLLEY_FRAME, RIDER_FRAME)]
+        from slide_sim.recording.cdr import TransformPacker
+        self._packer = TransformPacker(self.frames)
+
+    def encode(self, stamp, trolley_pose, payload_pose) -> bytes:
+        """CDR bytes of the tf2_msgs/TFMessage (``stamp``: builtin_interfaces/Time)."""
+        return self._packer.pack(stamp.sec, stamp.nanosec,
+                                 transform_values(trolley_pose, payload_pose))
+
+    def encode_state(self, trolley, payload) -> bytes:
+        """Return :meth:`encode`, from the stamped poses (the stamp of ``trolley``)."""
+        return self.encode(trolley.header.stamp, trolley.pose, payload.pose)
+
+    def message(self, trolley, payload):
+        """Return the tf2_msgs/TFMessage object of the stamped poses (needs tf2_msgs)."""
+        from geometry_msgs.msg import TransformStamped
+        from tf2_msgs.msg import TFMessage
+        msg = TFMessage()
+        values = transform_values(trolley.pose, payload.pose)
+        for (parent, child), floats in zip(self.frames, values, strict=True):
+            t = TransformStamped()
+            t.header.stamp = trolley.header.stamp
+            t.header.frame_id, t.child_frame_id = parent, child
+            tr, rot = t.transform.translation, t.transform.rotation
+            tr.x, tr.y, tr.z, rot.x, rot.y, rot.z, rot.w = floats
+            msg.transforms.append(t)
+        return msg
