@@ -1,4 +1,4 @@
-"""The headless ``slide_sim`` command: ``simulate`` a scenario at full speed, list ``scenarios``.
+"""The headless ``slide_sim`` command: ``simulate``, ``report``, ``recover``, ``scenarios``.
 
 No ROS is needed: this drives the physics core directly.
 """
@@ -175,6 +175,13 @@ def _report(args) -> int:
     return 0
 
 
+def _recover(args) -> int:
+    from slide_sim.recording.recover import recover
+    result = recover(args.broken, args.out)
+    print('\n'.join(result.lines()))
+    return 0
+
+
 def _scenarios(args) -> int:
     for name, path in scenarios.list_scenarios():
         print(f'{name:<24} {scenarios.first_line(path)}')
@@ -210,6 +217,12 @@ def build_parser() -> argparse.ArgumentParser:
     rpt.add_argument('--breaking-load', type=float, metavar='N',
                      help='cable breaking load, for the safety factor')
     rpt.set_defaults(handler=_report)
+    rec = sub.add_parser('recover', help='rewrite a recording cut short (kill -9) into a '
+                         'complete, indexed MCAP file')
+    rec.add_argument('broken', metavar='BROKEN.mcap')
+    rec.add_argument('out', nargs='?', metavar='OUT.mcap',
+                     help='the new file (default BROKEN.recovered.mcap; never overwritten)')
+    rec.set_defaults(handler=_recover)
     scn = sub.add_parser('scenarios', help='list the shipped scenario configs')
     scn.add_argument('--paths', action='store_true', help='also print each file path')
     scn.set_defaults(handler=_scenarios)

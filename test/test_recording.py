@@ -26,6 +26,8 @@ from slide_sim.ros.zipline_sim import ZiplineSim
 CONFIG = os.path.join(REPO, 'config', 'zipline.yaml')
 STATE = ('/clock', 'trolley/pose', 'trolley/twist', 'payload/pose', 'payload/twist',
          'cable/tension', 'pendulum/angle', 'brake/force')
+# As recorded: fully qualified, the node in the root namespace.
+RECORDED = tuple(t if t.startswith('/') else '/' + t for t in STATE)
 
 
 def node_run(path, values, controller=None):
@@ -61,7 +63,7 @@ def test_round_trip_with_the_mcap_and_the_rosbags_readers(tmp_path):
         assert summary is not None and summary.chunk_indexes
         assert all(c.compression == 'zstd' for c in summary.chunk_indexes)
         channels = {c.topic: c for c in summary.channels.values()}
-        for topic in STATE:
+        for topic in RECORDED:
             assert summary.statistics.channel_message_counts[channels[topic].id] == 201
             assert channels[topic].message_encoding == 'cdr'
             schema = summary.schemas[channels[topic].schema_id]
@@ -74,7 +76,7 @@ def test_round_trip_with_the_mcap_and_the_rosbags_readers(tmp_path):
         assert summary.statistics.message_start_time == SIM_EPOCH_NS
         assert summary.statistics.message_end_time == SIM_EPOCH_NS + 2_000_000_000
         decoded = [(m.log_time, m.publish_time, d.pose.position.x, d.pose.position.z)
-                   for _, _, m, d in reader.iter_decoded_messages(topics=['trolley/pose'])]
+                   for _, _, m, d in reader.iter_decoded_messages(topics=['/trolley/pose'])]
         metadata = {m.name: m.metadata for m in reader.iter_metadata()}
     expected = [(p.header.stamp.sec * 10**9 + p.header.stamp.nanosec,) * 2
                 + (p.pose.position.x, p.pose.position.z) for p in published]
@@ -89,12 +91,12 @@ def test_round_trip_with_the_mcap_and_the_rosbags_readers(tmp_path):
     store = get_typestore(Stores.ROS2_JAZZY)
     with RosbagsReader(path) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
-        assert all(counts[t] == 201 for t in STATE)
+        assert all(counts[t] == 201 for t in RECORDED)
         assert reader.start_time == SIM_EPOCH_NS
-        conn = [c for c in reader.connections if c.topic == 'cable/tension']
+        conn = [c for c in reader.connections if c.topic == '/cable/tension']
         tensions = [store.deserialize_cdr(raw, c.msgtype).data
                     for c, _, raw in reader.messages(connections=conn)]
-        qos = [c for c in reader.connections if c.topic == 'trolley/pose'][0].ext
+        qos = [c for c in reader.connections if c.topic == '/trolley/pose'][0].ext
         assert qos.offered_qos_profiles[0].reliability.name == 'RELIABLE'
     assert len(tensions) == 201 and all(t > 0 for t in tensions)
 
@@ -107,7 +109,8 @@ def test_schema_texts_are_the_installed_definitions(tmp_path):
     assert {s.name for s in summary.schemas.values()} == {
         'rosgraph_msgs/msg/Clock', 'geometry_msgs/msg/PoseStamped', 'std_msgs/msg/Float64',
         'geometry_msgs/msg/TwistStamped', 'visualization_msgs/msg/MarkerArray',
-        'rcl_interfaces/msg/ParameterEvent', 'diagnostic_msgs/msg/DiagnosticArray'}
+        'rcl_interfaces/msg/ParameterEvent', 'diagnostic_msgs/msg/DiagnosticArray',
+        'tf2_msgs/msg/TFMessage'}
     for schema in summary.schemas.values():
         text = schema.data.decode()
         package, _, name = schema.name.split('/')
@@ -305,6 +308,6 @@ def test_other_compressions_and_a_topic_selection(tmp_path, compression):
         summary = make_reader(stream).get_summary()
     counted = {c.topic: summary.statistics.channel_message_counts.get(i, 0)
                for i, c in summary.channels.items()}
-    assert counted == {'trolley/pose': 51, 'cable/tension': 51}
+    assert counted == {'/trolley/pose': 51, '/cable/tension': 51}
     assert {c.compression for c in summary.chunk_indexes} == {
         '' if compression == 'none' else compression}

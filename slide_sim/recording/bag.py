@@ -38,6 +38,8 @@ class RunFile:
     schemas: dict[int, Schema] = field(default_factory=dict)
     complete: bool = False
     problem: str | None = None
+    good_bytes: int = 0  # where the last complete record ends
+    size: int = 0  # of the file
     _local: dict[int, str] = field(default_factory=dict, repr=False)
 
     @property
@@ -91,40 +93,51 @@ def messages(run: RunFile, topics: set[str] | None = None, recorded: bool = Fals
     """
     factory = DecoderFactory()
     decoders: dict[int, Any] = {}
+    for record in records(run):
+        if isinstance(record, Message):
+            channel = run.channels.get(record.channel_id)
+            if channel is None:
+                continue
+            local = run.topic_of(channel)
+            if topics is not None and local not in topics and channel.topic not in topics:
+                continue
+            yield (channel.topic if recorded else local), record.log_time, record.data, \
+                _decoder(run, factory, decoders, channel, record.data)
+
+
+def records(run: RunFile) -> Iterator[Any]:
+    """Yield every record of the file in order (mcap.records), filling in ``run`` as it goes.
+
+    Schemas, channels, metadata, ``complete`` and ``problem`` as in :func:`messages`;
+    ``good_bytes`` is where the last complete record ends.
+    """
     try:
         stream = open(run.path, 'rb')
+        run.size = os.fstat(stream.fileno()).st_size
     except OSError as exc:
         raise BagError(f'cannot open {run.path}: {exc}') from None
     with stream:
         reader = StreamReader(stream, record_size_limit=1 << 30)
-        records = reader.records
         try:
             first = True
-            for record in records:
+            for record in reader.records:
                 first = False
+                run.good_bytes = stream.tell()
                 if isinstance(record, Schema):
                     run.schemas[record.id] = record
                 elif isinstance(record, Channel):
                     run.channels[record.id] = record
                 elif isinstance(record, Metadata):
                     run.metadata[record.name] = dict(record.metadata)
-                elif isinstance(record, Message):
-                    channel = run.channels.get(record.channel_id)
-                    if channel is None:
-                        continue
-                    local = run.topic_of(channel)
-                    if topics is not None and local not in topics and channel.topic not in topics:
-                        continue
-                    yield (channel.topic if recorded else local), record.log_time, record.data, \
-                        _decoder(run, factory, decoders, channel, record.data)
                 elif isinstance(record, Footer):
                     run.complete = True
+                yield record
         except Exception as exc:  # truncated or corrupt bytes surface as many error types
             if first:
                 raise BagError(f'{run.path} is not an MCAP file ({_describe(exc)})') from None
             # A footer without the closing magic is still a broken file.
             run.complete = False
-            where = _position(stream, run.path)
+            where = f'after byte {run.good_bytes} of {run.size}'
             kind = 'breaks off' if isinstance(exc, McapError) else 'breaks off or is corrupt'
             run.problem = f'the file {kind} {where}: {_describe(exc)}'
         if not run.complete and run.problem is None:
@@ -138,13 +151,6 @@ def _describe(exc: Exception) -> str:
     if name == 'EndOfFile':
         return 'it ends in the middle of a record (EndOfFile)'
     return f'{name}: {text}' if text else name
-
-
-def _position(stream, path: str) -> str:
-    try:
-        return f'near byte {stream.tell()} of {os.path.getsize(path)}'
-    except (OSError, ValueError):
-        return ''
 
 
 def _decoder(run, factory, cache, channel, data):

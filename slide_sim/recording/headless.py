@@ -19,7 +19,7 @@ from slide_sim.core.brake_input import BrakeInput
 from slide_sim.core.params import NODE_NAME, Params, in_force
 from slide_sim.core.simulator import Simulator
 from slide_sim.recording import bag
-from slide_sim.recording.run_recording import PARAMETER_EVENTS, RunRecording
+from slide_sim.recording.run_recording import PARAMETER_EVENTS, RunRecording, qualified_name
 from slide_sim.ros import messages as topics
 from slide_sim.ros.messages import CableMarkers, StateMessages
 
@@ -38,8 +38,8 @@ class HeadlessResult:
 def pose_values(pose) -> tuple[float, ...]:
     """Position and orientation of a geometry_msgs/Pose, for exact comparison.
 
-    Compared by value, not by serialised bytes: rclpy's CDR serialisation leaves the alignment
-    padding uninitialised, so two serialisations of one message can differ in those bytes.
+    Compared by value: the recorded bytes are deterministic (:mod:`slide_sim.recording.cdr`),
+    but files written with rclpy's serialisation have uninitialised padding bytes.
     """
     p, q = pose.position, pose.orientation
     return (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
@@ -53,13 +53,15 @@ def _parameter_value(value) -> object:
 
 def record_run(params: Params, duration: float | None, out: str | None,
                stop_on_arrival: bool = False, events=(), expected=None,
-               writer: str = 'slide_sim simulate', time_mode: str = 'headless'
-               ) -> HeadlessResult:
+               writer: str = 'slide_sim simulate', time_mode: str = 'headless',
+               namespace: str = '/', relative_names: bool = False) -> HeadlessResult:
     """Step ``params`` for ``duration`` s (or until the events' end), recording to ``out``.
 
     ``events`` is a time-ordered iterable of ``(ns, kind, payload)`` with kind ``command``
     (a float) or ``parameters`` (a dict), applied before the step that starts at ``ns``.
     ``expected`` maps ns to recorded ``trolley/pose`` values (:func:`pose_values`).
+    ``namespace`` names the topics as a node in that namespace would publish them;
+    ``relative_names`` writes a file as slide_sim did before fully qualified names (tests).
     """
     rate = params['sim.rate']
     dt = 1.0 / rate
@@ -72,7 +74,8 @@ def record_run(params: Params, duration: float | None, out: str | None,
     state = StateMessages(params['frame_id'])
     markers = CableMarkers(params['frame_id'], sim.packed)
     marker_every = max(1, int(round(rate / topics.MARKER_RATE)))
-    recording = (RunRecording(params, time_mode, writer, out, include_diagnostics=False)
+    recording = (RunRecording(params, time_mode, writer, out, include_diagnostics=False,
+                              namespace=namespace, relative_names=relative_names)
                  if out else None)
     result = HeadlessResult(sim, 0, recording.path if recording else None)
     state_msgs = [msg for _, msg in state.items]
@@ -101,7 +104,7 @@ def record_run(params: Params, duration: float | None, out: str | None,
                 active = in_force(active, pending)
                 sim.update(pending)
                 if recording is not None:
-                    recording.parameters(now, '/' + NODE_NAME, [
+                    recording.parameters(now, qualified_name(NODE_NAME, namespace), [
                         Parameter(n, value=v) for n, v in payload.items()])
         sim.step((k + 1) * dt - sim.t, brake.effective(sim.t, active))
         emit(k + 1)
@@ -136,6 +139,7 @@ def reproduce(path: str, out: str | None = None) -> HeadlessResult:
     duration = topics.sim_time(last_ns)
     events.sort(key=lambda e: e[0])  # stable: the file order stays within one step
     result = record_run(params, duration, out, events=events, expected=expected,
-                        writer='slide_sim simulate --from-recording', time_mode='reproduced')
+                        writer='slide_sim simulate --from-recording', time_mode='reproduced',
+                        namespace=run.namespace)
     result.problem = run.problem
     return result

@@ -34,6 +34,7 @@ from slide_sim.recording.message_definitions import full_definition, type_hash, 
 
 COMPRESSION = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
                'none': CompressionType.NONE}
+ROSBAG2_METADATA = 'rosbag2'  # the metadata record rosbag2_storage_mcap reads
 # What Fast DDS reports for "unspecified" durations and liveliness in Jazzy, as rosbag2 records.
 _INFINITE = (9223372036, 854775807)
 
@@ -61,27 +62,35 @@ def qos_yaml(profile) -> str:
             f'{"true" if profile.avoid_ros_namespace_conventions else "false"}\n')
 
 
-def _qos_v9(profile) -> dict:
-    """One offered QoS profile as BagMetadata version 9 writes it (enum names, lower case)."""
-    def duration(d):
-        sec, nsec = _duration_yaml(d)
-        return {'sec': sec, 'nsec': nsec}
-    liveliness = profile.liveliness.name.lower()
-    return {'history': profile.history.name.lower(), 'depth': profile.depth,
-            'reliability': profile.reliability.name.lower(),
-            'durability': profile.durability.name.lower(),
-            'deadline': duration(profile.deadline), 'lifespan': duration(profile.lifespan),
-            'liveliness': 'automatic' if liveliness == 'system_default' else liveliness,
-            'liveliness_lease_duration': duration(profile.liveliness_lease_duration),
-            'avoid_ros_namespace_conventions': bool(profile.avoid_ros_namespace_conventions)}
+# rmw's enum values (rmw/types.h) and their names (rmw/qos_string_conversions.c), lower case
+# as BagMetadata version 9 writes them.
+_QOS_NAMES = {
+    'history': {0: 'system_default', 1: 'keep_last', 2: 'keep_all', 3: 'unknown'},
+    'reliability': {0: 'system_default', 1: 'reliable', 2: 'best_effort', 3: 'unknown',
+                    4: 'best_available'},
+    'durability': {0: 'system_default', 1: 'transient_local', 2: 'volatile', 3: 'unknown',
+                   4: 'best_available'},
+    'liveliness': {0: 'system_default', 1: 'automatic', 3: 'manual_by_topic', 4: 'unknown',
+                   5: 'best_available'},
+}
+
+
+def qos_v9(text: str) -> list[dict]:
+    """Return an ``offered_qos_profiles`` YAML (enums as integers) as version 9 nodes."""
+    profiles = yaml.safe_load(text) or []
+    for profile in profiles:
+        for key, names in _QOS_NAMES.items():
+            if isinstance(profile.get(key), int):
+                profile[key] = names.get(profile[key], 'unknown')
+    return profiles
 
 
 def bag_metadata(path: str, topics: list[dict], start_ns: int, end_ns: int,
                  distro: str) -> str:
     """Return the ``serialized_metadata`` YAML of one file (rosbag2_storage yaml.hpp, v9).
 
-    ``topics``: dicts with ``name``, ``type``, ``qos`` (a QoSProfile or None), ``hash`` and
-    ``count``.
+    ``topics``: dicts with ``name``, ``type``, ``qos`` (the channel's
+    ``offered_qos_profiles`` text, or ''), ``hash`` and ``count``.
     """
     count = sum(t['count'] for t in topics)
     duration = {'nanoseconds': max(0, end_ns - start_ns)}
@@ -96,13 +105,14 @@ def bag_metadata(path: str, topics: list[dict], start_ns: int, end_ns: int,
         'topics_with_message_count': [{
             'topic_metadata': {
                 'name': t['name'], 'type': t['type'], 'serialization_format': 'cdr',
-                'offered_qos_profiles': [_qos_v9(t['qos'])] if t['qos'] is not None else [],
+                'offered_qos_profiles': qos_v9(t['qos']) if t['qos'] else [],
                 'type_description_hash': t['hash'] or ''},
             'message_count': t['count']} for t in topics],
         'compression_format': '',  # chunk compression is the storage's, not rosbag2's
         'compression_mode': '',
         'relative_file_paths': [name],
-        'files': [{'path': name, 'starting_time': starting, 'duration': duration,
+        # Copies: PyYAML would write a shared dict as an anchor and an alias.
+        'files': [{'path': name, 'starting_time': dict(starting), 'duration': dict(duration),
                    'message_count': count}],
         'custom_data': {},
         'ros_distro': distro,
@@ -218,7 +228,8 @@ class Recorder:
         if digest:
             metadata['topic_type_hash'] = digest
         channel = self._writer.register_channel(topic, 'cdr', self._schemas[name], metadata)
-        self._topics[channel] = {'name': topic, 'type': name, 'qos': qos_profile,
+        self._topics[channel] = {'name': topic, 'type': name,
+                                 'qos': metadata.get('offered_qos_profiles', ''),
                                  'hash': digest, 'count': 0}
         return channel
 
@@ -266,7 +277,7 @@ class Recorder:
             text = bag_metadata(self.path, list(self._topics.values()), start,
                                 max(start, self._end_ns), ros_distro())
             self._guard(lambda: self._writer.add_metadata(
-                'rosbag2', {'serialized_metadata': text, 'ROS_DISTRO': ros_distro()}))
+                ROSBAG2_METADATA, {'serialized_metadata': text, 'ROS_DISTRO': ros_distro()}))
             self._guard(self._writer.finish)
         try:
             self._file.close()

@@ -125,8 +125,15 @@ class ZiplineReplay(Node):
             schema = run.schemas[channel.schema_id]
             name = next((self._remap[n] for n in sorted(names) if n in self._remap),
                         channel.topic)
+            try:
+                kind = message_class(schema.name)
+            except (ImportError, AttributeError):
+                # e.g. /tf where tf2_msgs is not installed: play the rest.
+                self.get_logger().warning(f'{channel.topic} is not played: its type '
+                                          f'{schema.name} is not installed here')
+                continue
             self._publishers_by_topic[channel.topic] = self.create_publisher(
-                message_class(schema.name), name, recorded_qos(channel))
+                kind, name, recorded_qos(channel))
         self._clock_pub = (self.create_publisher(Clock, CLOCK, QoSProfile(depth=10))
                            if p['clock'] else None)
         self._paused = p['start_paused']
