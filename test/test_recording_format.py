@@ -1,0 +1,230 @@
+"""The bytes and records of a recording, checked with readers that are not ours.
+
+rosbags (its own CDR and .msg parser), mcap-ros2-support's decoder and rclpy's
+deserialize_message; rosbag2's metadata layout as the Jazzy source writes it.
+"""
+
+import os
+import subprocess
+
+from conftest import REPO
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+import pytest
+from rcl_interfaces.msg import ParameterEvent
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.serialization import deserialize_message, serialize_message
+from rosbags.typesys import Stores, get_typestore
+from rosutil import BIN
+from test_node import DEEP, LockstepBrake
+from test_recording import node_run
+import yaml
+
+from slide_sim.core.params import Params
+from slide_sim.core.simulator import Simulator
+from slide_sim.recording import cdr
+from slide_sim.recording.message_definitions import type_hash, type_name
+from slide_sim.recording.tf import TfState
+from slide_sim.ros.messages import CableMarkers, StateMessages
+
+CONFIG = os.path.join(REPO, 'config', 'zipline.yaml')
+STORE = get_typestore(Stores.ROS2_JAZZY)
+
+
+def every_message(path):
+    """Yield (topic, schema name, data) of every message, through mcap's indexed reader."""
+    with open(path, 'rb') as stream:
+        reader = make_reader(stream)
+        for schema, channel, message in reader.iter_messages():
+            yield channel.topic, schema.name, message.data
+
+
+def assert_exact_cdr(name, data):
+    """Check that rosbags decodes ``data`` (checking its size) and encodes the same bytes."""
+    msg = STORE.deserialize_cdr(data, name)
+    assert STORE.serialize_cdr(msg, name) == data, name
+    return msg
+
+
+def state_and_markers():
+    sim = Simulator(Params({}))
+    sim.step(0.37, 150.0)
+    state = StateMessages('world')
+    state.fill(sim)
+    return state, CableMarkers('world', sim.packed).fill(state)
+
+
+def variable_messages():
+    event = ParameterEvent(node='/line2/zipline_sim', changed_parameters=[
+        Parameter('resistance.viscous', value=12.5).to_parameter_msg(),
+        Parameter('frame_id', value='odom').to_parameter_msg(),
+        Parameter('sim.rate', value=200).to_parameter_msg(),
+        Parameter('record.clock', value=False).to_parameter_msg()])
+    event.stamp.sec, event.stamp.nanosec = 3, 250_000_000
+    diag = DiagnosticArray(status=[DiagnosticStatus(
+        level=DiagnosticStatus.WARN, name='zipline_sim: run', message='behind',
+        hardware_id='sim', values=[KeyValue(key='t', value='1.23'),
+                                   KeyValue(key='odd', value='')])])
+    return [event, diag]
+
+
+def test_each_type_encodes_as_rclpy_and_rosbags_read_it_with_no_byte_left_over():
+    state, markers = state_and_markers()
+    messages = [msg for _, msg in state.items] + [markers] + variable_messages()
+    for msg in messages:
+        name = type_name(type(msg))
+        data = cdr.encode(msg)
+        reference = serialize_message(msg)
+        # The same message as rclpy's own type support reads it ...
+        assert deserialize_message(data, type(msg)) == deserialize_message(reference, type(msg))
+        # ... and as rosbags and mcap-ros2-support read it, with nothing left over.
+        assert_exact_cdr(name, data)
+        assert len(data) <= len(reference), name  # rclpy's may be longer, never shorter
+        # Deterministic: encoding twice gives the same bytes, padding included.
+        assert cdr.encode(msg) == data
+    # rclpy's own serialisation of a ParameterEvent carries extra bytes rosbags refuses:
+    # what this encoder exists to avoid.
+    event = variable_messages()[0]
+    assert len(serialize_message(event)) > len(cdr.encode(event))
+    with pytest.raises(Exception, match='size mismatch'):
+        STORE.deserialize_cdr(serialize_message(event), 'rcl_interfaces/msg/ParameterEvent')
+
+
+def test_tf_message_encodes_without_tf2_msgs_and_its_frames_compose_to_the_body_pose():
+    state, _ = state_and_markers()
+    tf = TfState('world')
+    data = tf.encode_state(state.trolley_pose, state.payload_pose)
+    msg = assert_exact_cdr(cdr.TF_TYPE, data)
+    # The schema-driven encoder (dicts, no Python type) writes the same bytes.
+    plain = {'transforms': [{
+        'header': {'stamp': {'sec': t.header.stamp.sec, 'nanosec': t.header.stamp.nanosec},
+                   'frame_id': t.header.frame_id},
+        'child_frame_id': t.child_frame_id,
+        'transform': {'translation': {k: getattr(t.transform.translation, k) for k in 'xyz'},
+                      'rotation': {k: getattr(t.transform.rotation, k) for k in 'xyzw'}}}
+        for t in msg.transforms]}
+    assert cdr.dynamic_encoder(cdr.TF_TYPE)(plain) == data
+    world, rider = msg.transforms
+    assert (world.header.frame_id, world.child_frame_id) == ('world', 'trolley')
+    assert (rider.header.frame_id, rider.child_frame_id) == ('trolley', 'rider')
+    assert world.header.stamp.sec == state.trolley_pose.header.stamp.sec
+    # world -> trolley is the trolley pose; composing trolley -> rider gives the body pose.
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+
+    def rot(q):
+        return Rotation.from_quat([q.x, q.y, q.z, q.w])
+    t0, t1 = world.transform, rider.transform
+    p = state.trolley_pose.pose
+    assert (t0.translation.x, t0.translation.z) == (p.position.x, p.position.z)
+    body = state.payload_pose.pose
+    composed = rot(t0.rotation).apply([t1.translation.x, t1.translation.y, t1.translation.z])
+    composed += [t0.translation.x, t0.translation.y, t0.translation.z]
+    assert np.allclose(composed, [body.position.x, body.position.y, body.position.z],
+                       atol=1e-9)
+    assert (rot(t0.rotation) * rot(t1.rotation)).approx_equal(rot(body.orientation), 1e-12)
+    # The hanger length is the pendulum length: the rider hangs below the trolley.
+    assert np.hypot(t1.translation.x, t1.translation.z) == pytest.approx(
+        Params({})['body.pendulum_length'], rel=1e-12)
+
+
+def test_a_node_run_with_live_parameter_sets_decodes_message_by_message(tmp_path):
+    """Every message of a node run, /parameter_events from `ros2 param set`s included."""
+    path = tmp_path / 'live.mcap'
+    results = []
+
+    def controller(node, sim):
+        brake = LockstepBrake(node, lambda k: [min(20.0 * k, 600.0)])
+        client = AsyncParameterClient(node, 'zipline_sim')
+
+        def set_live(msg):
+            # Through the node's parameter services, as `ros2 param set` calls them.
+            if brake.step in (40, 120) and len(results) < (1 if brake.step == 40 else 2):
+                results.append(client.set_parameters([
+                    Parameter('resistance.viscous', value=5.0 + brake.step)]))
+        from geometry_msgs.msg import TwistStamped
+        node.create_subscription(TwistStamped, '/trolley/twist', set_live, DEEP)
+
+    node_run(path, {'sim.time_mode': 'lockstep', 'sim.duration': 2.0,
+                    'sim.lockstep_timeout': 5.0}, controller)
+    assert len(results) == 2 and all(f.done() and f.result().results[0].successful
+                                     for f in results)
+    decoders = DecoderFactory()
+    seen = {}
+    with open(path, 'rb') as stream:
+        reader = make_reader(stream)
+        summary = reader.get_summary()
+        for schema, channel, message in reader.iter_messages():
+            msg = assert_exact_cdr(schema.name, message.data)
+            decoders.decoder_for('cdr', schema)(message.data)
+            seen[channel.topic] = seen.get(channel.topic, 0) + 1
+            if channel.topic == '/parameter_events':
+                values = [p.value.double_value for p in msg.changed_parameters]
+                assert values in ([45.0], [125.0])
+    assert sum(seen.values()) == summary.statistics.message_count
+    # (/diagnostics is on wall time and this run is shorter than its period: the type is
+    # checked in the first test.)
+    assert seen['/parameter_events'] == 2
+    assert seen['/tf'] == seen['/trolley/pose'] == 201 and seen['/brake/command'] >= 200
+
+
+def _headless(path, *extra):
+    proc = subprocess.run([os.path.join(BIN, 'slide_sim'), 'simulate', CONFIG, '--duration',
+                           '3', '--out', str(path), *extra], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_two_runs_of_a_scenario_give_byte_identical_payloads(tmp_path):
+    first, second = tmp_path / 'a.mcap', tmp_path / 'b.mcap'
+    _headless(first)
+    _headless(second)
+    a, b = list(every_message(first)), list(every_message(second))
+    assert len(a) == len(b) == 9 * 301 + 31  # 9 topics each step, markers at 10 Hz
+    assert {t for t, _, _ in a} >= {'/markers', '/tf', '/trolley/pose'}
+    assert a == b
+    # And every payload is exactly what rosbags writes for the decoded message.
+    for _, name, data in a[:400]:
+        assert_exact_cdr(name, data)
+
+
+def test_rosbag2_metadata_record_as_jazzy_writes_it(tmp_path):
+    path = tmp_path / 'run.mcap'
+    _headless(path)
+    with open(path, 'rb') as stream:
+        reader = make_reader(stream)
+        summary = reader.get_summary()
+        records = [m for m in reader.iter_metadata() if m.name == 'rosbag2']
+    assert len(records) == 1  # rosbag2 reads every one; one without it warns
+    record = records[0].metadata
+    assert record['ROS_DISTRO'] == os.environ.get('ROS_DISTRO', 'jazzy')
+    meta = yaml.safe_load(record['serialized_metadata'])
+    assert '&id' not in record['serialized_metadata']  # no YAML anchors
+    assert meta['version'] == 9 and meta['storage_identifier'] == 'mcap'
+    assert meta['message_count'] == summary.statistics.message_count
+    assert meta['starting_time']['nanoseconds_since_epoch'] == (
+        summary.statistics.message_start_time)
+    assert meta['duration']['nanoseconds'] == (summary.statistics.message_end_time
+                                               - summary.statistics.message_start_time)
+    assert meta['relative_file_paths'] == ['run.mcap']
+    assert meta['files'][0]['message_count'] == meta['message_count']
+    assert meta['ros_distro'] == record['ROS_DISTRO']
+    by_topic = {t['topic_metadata']['name']: t for t in meta['topics_with_message_count']}
+    channels = {c.topic: (i, c) for i, c in summary.channels.items()}
+    assert set(by_topic) == set(channels)
+    for topic, (cid, channel) in channels.items():
+        entry = by_topic[topic]
+        schema = summary.schemas[channel.schema_id]
+        assert entry['message_count'] == summary.statistics.channel_message_counts.get(cid, 0)
+        assert entry['topic_metadata']['type'] == schema.name
+        profile = entry['topic_metadata']['offered_qos_profiles'][0]
+        assert profile['reliability'] == 'reliable' and profile['history'] == 'keep_last'
+        assert profile['durability'] in ('volatile', 'transient_local')
+        # topic_type_hash: the installed type description's hash; none for tf2_msgs here.
+        expected = type_hash(schema.name)
+        assert channel.metadata.get('topic_type_hash') == expected
+        assert entry['topic_metadata']['type_description_hash'] == (expected or '')
+        if schema.name != cdr.TF_TYPE:
+            assert expected.startswith('RIHS01_') and len(expected) == 7 + 64
