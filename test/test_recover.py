@@ -36,7 +36,17 @@ def killed(tmp_path_factory):
     proc = start('zipline_sim', '--ros-args', '--params-file', CONFIG,
                  '-p', f'record.path:={path}', '-p', 'sim.time_mode:=realtime',
                  '-p', 'sim.duration:=0.0', '-p', 'record.flush_interval:=0.5')
-    time.sleep(4.0)
+    # Kill once a few chunks are on disk (start-up time varies with the machine's load).
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.5)
+        if os.path.exists(path):
+            try:
+                poses = sum(1 for _ in bag.messages(bag.RunFile(str(path)), {'trolley/pose'}))
+            except bag.BagError:
+                continue
+            if poses > 150:
+                break
     proc.send_signal(signal.SIGKILL)
     proc.communicate(timeout=30)
     return path
