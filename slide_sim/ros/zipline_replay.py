@@ -75,9 +75,11 @@ class ZiplineReplay(Node):
         try:
             p = ros_params.declare_all(self, REPLAY_SPECS)
         except InvalidParameterValueException as exc:  # a closed range rclpy enforces
-            name = exc.args[-1] if exc.args else '?'
-            value = self.get_parameter_or(name).value if isinstance(name, str) else None
-            raise ParameterError(str(name), value, _allowed(name)) from None
+            # Its message ends in ': <name>'; the value given is the override's.
+            name = str(exc).rsplit(': ', 1)[-1]
+            given = getattr(self, '_parameter_overrides', {}).get(name)
+            raise ParameterError(name, given.value if given is not None else '?',
+                                 _allowed(name)) from None
         for name, value in p.items():  # the open ends and non-finite values rclpy lets by
             SPEC[name].coerce(value)
         self._p = p
