@@ -4,6 +4,7 @@ rosbags (its own CDR and .msg parser), mcap-ros2-support's decoder and rclpy's
 deserialize_message; rosbag2's metadata layout as the Jazzy source writes it.
 """
 
+import json
 import os
 import subprocess
 
@@ -22,7 +23,7 @@ from test_node import DEEP, LockstepBrake
 from test_recording import node_run
 import yaml
 
-from slide_sim.core.params import Params
+from slide_sim.core.params import Params, load_params_file
 from slide_sim.core.simulator import Simulator
 from slide_sim.recording import cdr
 from slide_sim.recording.message_definitions import type_hash, type_name
@@ -228,3 +229,44 @@ def test_rosbag2_metadata_record_as_jazzy_writes_it(tmp_path):
         assert entry['topic_metadata']['type_description_hash'] == (expected or '')
         if schema.name != cdr.TF_TYPE:
             assert expected.startswith('RIHS01_') and len(expected) == 7 + 64
+
+
+def test_the_shipped_foxglove_layout_follows_the_rider_and_plots_recorded_fields(tmp_path):
+    from ament_index_python.packages import get_package_share_directory
+
+    from slide_sim.recording import bag
+    from slide_sim.recording.tf import RIDER_FRAME
+    layout_path = os.path.join(get_package_share_directory('slide_sim'), 'config', 'foxglove',
+                               'slide_sim.json')
+    with open(layout_path, encoding='utf-8') as stream:
+        layout = json.load(stream)
+    panels = layout['configById']
+    three_d = panels['3D!slidesim']
+    assert three_d['followTf'] == RIDER_FRAME and three_d['followMode'] != 'follow-none'
+    assert panels['DiagnosticSummary!slidesim']['topicToRender'] == '/diagnostics'
+    # Every panel in the tree is configured, and every configured panel is in the tree.
+    def leaves(node):
+        return [node] if isinstance(node, str) else leaves(node['first']) + leaves(
+            node['second'])
+    assert sorted(leaves(layout['layout'])) == sorted(panels)
+    # Every plotted path is a numeric field of a recorded topic.
+    from slide_sim.recording.headless import record_run
+    from slide_sim.ros.messages import stamp_ns
+    path = tmp_path / 'run.mcap'
+    params = Params(load_params_file(CONFIG))
+    record_run(params, 1.0, str(path), events=[(stamp_ns(0.5), 'command', 300.0)])
+    run = bag.RunFile(str(path))
+    first = {}
+    for topic, _, _, decode in bag.messages(run, recorded=True):
+        first.setdefault(topic, decode())
+    plotted = [p['value'] for key, cfg in panels.items() if key.startswith('Plot!')
+               for p in cfg['paths']]
+    assert len(plotted) >= 6
+    for value in plotted:
+        topic, _, fields = value.partition('.')
+        msg = first[topic]
+        for name in fields.split('.'):
+            msg = getattr(msg, name)
+        assert isinstance(msg, float), value
+    frames = {t.child_frame_id for t in first['/tf'].transforms}
+    assert RIDER_FRAME in frames and set(three_d['topics']) <= set(first)
