@@ -19,7 +19,7 @@ from slide_sim.core.params import NODE_NAME, Params
 from slide_sim.core.run import Event, Run
 from slide_sim.core.units import sim_time
 from slide_sim.recording import bag
-from slide_sim.recording.run_recording import PARAMETER_EVENTS, RunRecording
+from slide_sim.recording.run_recording import PARAMETER_EVENTS, RunRecording, qualified_name
 from slide_sim.ros import messages as topics
 from slide_sim.ros.messages import CableMarkers, StateMessages
 
@@ -45,8 +45,8 @@ class HeadlessResult:
 def pose_values(pose) -> tuple[float, ...]:
     """Position and orientation of a geometry_msgs/Pose, for exact comparison.
 
-    Compared by value, not by serialised bytes: rclpy's CDR serialisation leaves the alignment
-    padding uninitialised, so two serialisations of one message can differ in those bytes.
+    Compared by value: the recorded bytes are deterministic (:mod:`slide_sim.recording.cdr`),
+    but files written with rclpy's serialisation have uninitialised padding bytes.
     """
     p, q = pose.position, pose.orientation
     return (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
@@ -59,20 +59,23 @@ def _parameter_value(value) -> object:
 
 
 def record_run(params: Params, out: str | None, events=(), expected=None,
-               writer: str = 'slide_sim simulate', time_mode: str = 'headless'
-               ) -> HeadlessResult:
+               writer: str = 'slide_sim simulate', time_mode: str = 'headless',
+               namespace: str = '/', relative_names: bool = False) -> HeadlessResult:
     """Run ``params`` to its end (:class:`slide_sim.core.run.Run`), recording to ``out``.
 
     ``events`` (:class:`slide_sim.core.run.Event`) are replayed before the steps that start
     at their stamps, and recorded as the node records them.  ``expected`` maps ns to
     recorded ``trolley/pose`` values (:func:`pose_values`).
+    ``namespace`` names the topics as a node in that namespace would publish them;
+    ``relative_names`` writes a file as slide_sim did before fully qualified names (tests).
     """
     run = Run(params)
     run.schedule(events)
     state = StateMessages(params['frame_id'])
     markers = CableMarkers(params['frame_id'], run.sim)
     marker_every = max(1, int(round(params['sim.rate'] / topics.MARKER_RATE)))
-    recording = (RunRecording(params, time_mode, writer, out, include_diagnostics=False)
+    recording = (RunRecording(params, time_mode, writer, out, include_diagnostics=False,
+                              namespace=namespace, relative_names=relative_names)
                  if out else None)
     result = HeadlessResult(run, recording.path if recording else None)
     state_msgs = [msg for _, msg in state.items]
@@ -81,7 +84,7 @@ def record_run(params: Params, out: str | None, events=(), expected=None,
         if event.kind == 'command':
             recording.write(recording.command_channel, event.ns, Float64(data=event.payload))
         else:
-            recording.parameters(event.ns, '/' + NODE_NAME, [
+            recording.parameters(event.ns, qualified_name(NODE_NAME, namespace), [
                 Parameter(n, value=v) for n, v in event.payload.items()])
 
     def emit(run):
@@ -125,6 +128,7 @@ def reproduce(path: str, out: str | None = None) -> HeadlessResult:
     # stopped from outside) at its last recorded state.
     params = params.replace({'sim.duration': sim_time(last_ns)})
     result = record_run(params, out, events=events, expected=expected,
-                        writer='slide_sim simulate --from-recording', time_mode='reproduced')
+                        writer='slide_sim simulate --from-recording', time_mode='reproduced',
+                        namespace=run.namespace)
     result.problem = run.problem
     return result

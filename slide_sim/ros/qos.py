@@ -37,3 +37,8 @@ def parameter_events_qos() -> QoSProfile:
     """``/parameter_events``: rclpy's own profile for it (reliable, keep-last 1000)."""
     return _reliable(1000, DurabilityPolicy.VOLATILE)
 
+
+
+def tf_qos() -> QoSProfile:
+    """``/tf``: what tf2_ros's TransformBroadcaster offers (reliable, volatile, keep-last 100)."""
+    return _reliable(100, DurabilityPolicy.VOLATILE)
