@@ -3,6 +3,7 @@
 from contextlib import contextmanager
 import os
 import subprocess
+import sys
 import time
 
 from conftest import bin_dir
@@ -57,4 +58,10 @@ def wait_subscribed(executor, node, topic, timeout=10.0):
 def start(name, *args, **kwargs) -> subprocess.Popen:
     """Start an installed executable of slide_sim (``zipline_sim``, ``brake_controller``)."""
     return subprocess.Popen([os.path.join(BIN, name), *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, **kwargs)
+
+
+def start_python(script, *args, **kwargs) -> subprocess.Popen:
+    """Start a Python script (a test controller) with this interpreter."""
+    return subprocess.Popen([sys.executable, script, *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, **kwargs)

@@ -20,6 +20,7 @@ from rosutil import (
     ros_context,
     spin_until,
     start,
+    start_python,
     wait_subscribed,
 )
 from std_msgs.msg import Float64
@@ -178,7 +179,7 @@ def test_brake_command_is_clamped_lagged_and_invalid_values_are_refused():
 
 
 def _lockstep_run(steps):
-    controller = start('python', os.path.join(REPO, 'test', 'scripted_controller.py'),
+    controller = start_python(os.path.join(REPO, 'test', 'scripted_controller.py'),
                        str(steps + 1))
     sim = start('zipline_sim', '--ros-args', '--params-file', CONFIG,
                 '-p', 'sim.time_mode:=lockstep', '-p', f'sim.duration:={steps / 100.0}',

@@ -12,7 +12,15 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from mcap.reader import make_reader
 import pytest
-from rosutil import executor_for, overrides, ros_context, spin_until, start, wait_subscribed
+from rosutil import (
+    executor_for,
+    overrides,
+    ros_context,
+    spin_until,
+    start,
+    start_python,
+    wait_subscribed,
+)
 from std_srvs.srv import SetBool, Trigger
 from test_node import client_node, collect, seconds
 
@@ -114,7 +122,7 @@ def test_stop_on_arrival_in_the_node_ends_at_the_arrival_instant():
 
 
 def test_lockstep_gives_up_with_an_error_when_its_controller_is_gone():
-    controller = start('python', os.path.join(REPO, 'test', 'scripted_controller.py'), '30')
+    controller = start_python(os.path.join(REPO, 'test', 'scripted_controller.py'), '30')
     sim = start('zipline_sim', '--ros-args', '--params-file', CONFIG,
                 '-p', 'sim.time_mode:=lockstep', '-p', 'sim.duration:=600.0',
                 '-p', 'sim.lockstep_timeout:=2.0', '-p', 'record.enabled:=false')

@@ -39,10 +39,12 @@ from slide_sim.core.run import FAILED, Run
 from slide_sim.core.simulator import IntegrationError
 from slide_sim.core.units import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 from slide_sim.core.warmup import compile_kernels
+from slide_sim.recording import cdr
 from slide_sim.recording.recorder import RecordingError
 from slide_sim.recording.run_recording import RunRecording
+from slide_sim.recording.tf import TF_TOPIC, TfState
 from slide_sim.ros import messages as topics
-from slide_sim.ros import ros_params
+from slide_sim.ros import qos, ros_params
 from slide_sim.ros.messages import CableMarkers, StateMessages
 from slide_sim.ros.serve import make_executor, serve
 
@@ -90,8 +92,14 @@ class ZiplineSim(Node):
                       for t in topics.TOPICS
                       if t.name not in (topics.BRAKE_COMMAND, topics.PARAMETER_EVENTS)}
         self._state_pubs = [self._pubs[t.name] for t in topics.STATE_TOPICS]
+        # Every message is packed by slide_sim's own CDR (defined bytes, no padding left
+        # uninitialised) and published as bytes: the same bytes go to DDS and to the file.
+        self._encoder = cdr.StateEncoder(self._state_msgs)
+        self._tf = TfState(frame)
+        self._tf_pub = self._create_tf_publisher()
         command = topics.TOPIC_BY_NAME[topics.BRAKE_COMMAND]
-        self.create_subscription(command.kind, command.name, self.brake_callback, command.qos())
+        self._command_sub = self.create_subscription(command.kind, command.name,
+                                                     self.brake_callback, command.qos())
         self.create_service(Trigger, '~/reset', self.reset_callback)
         self.create_service(SetBool, '~/pause', self.pause_callback)
         self.create_service(Trigger, '~/step', self.step_callback)
@@ -106,6 +114,24 @@ class ZiplineSim(Node):
             + (f' x{p["sim.time_scale"]:g}' if mode == 'accelerated' else '')
             + (f' for {p["sim.duration"]:g} s' if p['sim.duration'] > 0 else ' until shutdown')
             + f'; initial tension {self.simulation.sim.initial_tension:.1f} N')
+
+    def _create_tf_publisher(self):
+        """Return a /tf publisher where tf2_msgs is installed (every ROS install), else None."""
+        try:
+            from tf2_msgs.msg import TFMessage
+        except ImportError:
+            self.get_logger().info('tf2_msgs is not installed here: /tf is recorded, not '
+                                   'published')
+            return None
+        return self.create_publisher(TFMessage, TF_TOPIC, qos.tf_qos())
+
+    def _topic_names(self) -> dict[str, str]:
+        """Each topic as the code names it -> the name it is published on (ns, remaps)."""
+        names = {name: pub.topic_name for name, pub in self._pubs.items()}
+        names[topics.BRAKE_COMMAND] = self._command_sub.topic_name
+        if self._tf_pub is not None:
+            names[TF_TOPIC] = self._tf_pub.topic_name
+        return names
 
     # --- parameters -------------------------------------------------------------------
     def validate_parameters_callback(self, changes):
@@ -353,15 +379,22 @@ class ZiplineSim(Node):
         markers = self._markers.fill(self._state) if sim.k % every == 0 else None
         rec = self._recording
         if rec is None:
-            for pub, msg in zip(self._state_pubs, self._state_msgs, strict=True):
-                pub.publish(msg)
+            datas = self._encoder.encode(self._state_msgs)
+            marker_data = cdr.encode(markers) if markers is not None else None
+            tf_data = (self._tf.encode_state(self._state.trolley_pose, self._state.payload_pose)
+                       if self._tf_pub is not None else None)
         else:
-            # Serialise once: the same bytes go to DDS and to the file.
-            datas, markers = rec.step(ns, sim.t, self._state_msgs, markers)
-            for pub, data in zip(self._state_pubs, datas, strict=True):
-                pub.publish(data)
-        if markers is not None:
-            self._pubs[topics.MARKERS].publish(markers)
+            datas, marker_data = rec.step(ns, sim.t, self._state_msgs, markers)
+            tf_data = rec.tf_data
+            if tf_data is None and self._tf_pub is not None:
+                tf_data = self._tf.encode_state(self._state.trolley_pose,
+                                                self._state.payload_pose)
+        for pub, data in zip(self._state_pubs, datas, strict=True):
+            pub.publish(data)
+        if tf_data is not None and self._tf_pub is not None:
+            self._tf_pub.publish(tf_data)
+        if marker_data is not None:
+            self._pubs[topics.MARKERS].publish(marker_data)
         if sim.t >= self._next_diagnostics:
             self._next_diagnostics = sim.t + DIAGNOSTICS_PERIOD
             self._publish_diagnostics(*self._status())
@@ -378,7 +411,8 @@ class ZiplineSim(Node):
             path = f'{stem}-run{self._run_index}.{ext}' if dot else f'{path}-run{self._run_index}'
         try:
             self._recording = RunRecording(p, p['sim.time_mode'], 'zipline_sim', path or None,
-                                           on_error=self._recording_failed)
+                                           on_error=self._recording_failed,
+                                           topic_names=self._topic_names())
         except RecordingError as exc:
             raise ParameterError('record.path', path, str(exc)) from None
         self.get_logger().info(f'recording to {self._recording.path}')
@@ -456,10 +490,10 @@ class ZiplineSim(Node):
             topics.stamp_ns(sim.t), 1_000_000_000)
         rec = self._recording
         pub = self._pubs[topics.DIAGNOSTICS]
-        if rec is not None and rec.error is None and rec.diagnostics_channel is not None:
+        if rec is not None and rec.error is None:
             pub.publish(rec.write(rec.diagnostics_channel, topics.stamp_ns(sim.t), array))
         else:
-            pub.publish(array)
+            pub.publish(cdr.encode(array))
 
     @property
     def lateness(self) -> list[float]:
