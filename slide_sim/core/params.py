@@ -218,39 +218,6 @@ REPLAY_SPECS: tuple[Spec, ...] = (
          group='replay'),
 )
 
-# The example brake_controller's parameters (read at start).
-CONTROLLER_SPECS: tuple[Spec, ...] = (
-    Spec('zone.start', 300.0, 'm', 'position along the span where braking may begin',
-         0.0, 1e5, group='controller'),
-    Spec('zone.stop', 560.0, 'm', 'position where the rider must be at or below the arrival '
-         'speed', 0.0, 1e5, low_open=True, group='controller'),
-    Spec('zone.margin', 5.0, 'm', 'the braking curve reaches the target this far before '
-         'zone.stop', 0.0, 1e4, group='controller'),
-    Spec('target.arrival_speed', 2.0, 'm/s', 'speed to reach at zone.stop (10 km/h = 2.78)',
-         0.0, 100.0, group='controller'),
-    Spec('limits.max_deceleration', 0.6 * 9.81, 'm/s^2', 'largest deceleration to command',
-         0.0, 100.0, low_open=True, group='controller'),
-    Spec('brake.max_force', 3000.0, 'N', 'largest brake force to command', 0.0, 1e7,
-         group='controller'),
-    Spec('rider.mass', 85.0, 'kg', 'moving mass (rider and trolley), as weighed in', 0.0, 1e6,
-         low_open=True, group='controller'),
-    Spec('gravity', 9.81, 'm/s^2', 'gravitational acceleration', 0.0, 1000.0, low_open=True,
-         group='controller'),
-    Spec('design_fraction', 0.6, '1', 'fraction of the deceleration limit the braking curve '
-         'plans with (the rest is margin for the feedback)', 0.0, 1.0, low_open=True,
-         group='controller'),
-    Spec('gain.kp', 3.0, '1/s', 'proportional gain on the speed error (per unit mass)',
-         0.0, 1e3, group='controller'),
-    Spec('gain.ki', 0.3, '1/s^2', 'integral gain on the speed error (per unit mass)',
-         0.0, 1e3, group='controller'),
-    Spec('gain.integral_limit', 5.0, 'm', 'bound of the integrated speed error', 0.0, 1e4,
-         group='controller'),
-    Spec('inputs.timeout', 0.5, 's', 'simulated seconds without a new state before the safe '
-         'force is commanded', 0.0, 3600.0, low_open=True, group='controller'),
-    Spec('safe.force', -1.0, 'N', 'force on shutdown and on stale inputs (< 0: rider.mass * '
-         'limits.max_deceleration)', -1.0, 1e7, group='controller'),
-)
-
 SPEC_BY_NAME: dict[str, Spec] = {s.name: s for s in SPECS}
 LIVE_NAMES: frozenset[str] = frozenset(s.name for s in SPECS if s.live)
 

@@ -1,45 +1,42 @@
-"""``brake_controller``: an example zipline brake controller, simple enough to explain.
+"""``brake_controller``: the example zipline brake controller, as a thin node over its law.
 
 Inputs ``trolley/pose`` and ``trolley/twist``; output ``brake/command`` (std_msgs/Float64, N).
+The law (braking curve, feed-forward, PI with anti-windup, limiter) and its parameters live in
+:mod:`slide_sim.control.braking_curve`, without ROS, so that a design campaign runs the same
+law in-process.  This node only feeds it states and publishes its answers.
+
 It runs on simulated time (``use_sim_time``): every decision uses message stamps, never the
 wall clock, and it answers each state exactly once (when it has the pose and the twist of the
 same stamp), so in lockstep the closed loop is deterministic.
 
-The law, for a moving mass ``m`` (``rider.mass``, what the operator weighs in) at position x
-and path speed v, between ``zone.start`` and ``zone.stop``:
+Parameters apply live: ``ros2 param set`` rebuilds the law's parameters (its integrator state
+is kept), or is refused with the reason (a range, or ``zone.stop <= zone.start``).
 
-* reference speed ``v_ref(x) = sqrt(v_t^2 + 2 a_d (zone.stop - zone.margin - x))``: the
-  braking curve that reaches ``target.arrival_speed`` = v_t ``zone.margin`` before
-  ``zone.stop``, decelerating at ``a_d``, a fraction ``design_fraction`` of
-  ``limits.max_deceleration`` (the margin the feedback works in);
-* feed-forward ``F_ff = m (a_req + g s)``: the deceleration ``a_req = (v^2 - v_t^2) / 2d`` that
-  the energy balance asks for over the remaining distance d, plus the downhill pull ``g s``
-  (s = sine of the path slope, from the velocity direction);
-* feedback ``m (k_p e + k_i integral of e)`` on the speed error ``e = v - v_ref``, the integral
-  frozen while the output saturates (anti-windup) and bounded;
-* limiter: ``F <= m (a_max + g s)`` keeps the deceleration within the limit, and
-  ``0 <= F <= brake.max_force``.
-
-Past ``zone.stop`` it keeps tracking v_t until the trolley arrives.  Before the zone it
-commands 0.
-
-Safe value: on shutdown, and when its inputs go stale (no new state for ``inputs.timeout`` s
-of simulated time while the clock runs on), it commands ``safe.force``; by default
-``m * limits.max_deceleration``: braking at the design limit, which stops the rider on the
-line for retrieval rather than letting them reach the platform at an unknown speed.
+Safe value ``safe.force`` (default ``rider.mass * limits.max_deceleration``): commanded when the
+inputs go stale (no new state for ``inputs.timeout`` s of simulated time while the clock runs
+on), and on SIGINT and SIGTERM before the node's context shuts down: the node installs its own
+signal handlers, because rclpy's default handler invalidates the context first and the last
+command could then not be sent.
 """
 
-import math
+import signal
 import sys
 
 from geometry_msgs.msg import PoseStamped, TwistStamped
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64
 
-from slide_sim.core.params import CONTROLLER_SPECS, ParameterError
+from slide_sim.control import braking_curve
+from slide_sim.control.braking_curve import BrakingCurve
+from slide_sim.core.params import ParameterError
 from slide_sim.ros import qos, ros_params
+
+SPIN_PERIOD = 0.1    # s of wall time: how soon a signal is acted on while nothing arrives
+FLUSH_TIMEOUT = 1.0  # s of wall time to wait for subscribers to acknowledge the safe force
 
 
 class BrakeController(Node):
@@ -47,25 +44,59 @@ class BrakeController(Node):
 
     def __init__(self, **kwargs):
         super().__init__('brake_controller', **kwargs)
-        values = ros_params.declare_all(self, CONTROLLER_SPECS)
-        self.p = {s.name: s.coerce(values[s.name]) for s in CONTROLLER_SPECS}
-        if self.p['zone.stop'] <= self.p['zone.start']:
-            raise ParameterError('zone.stop', self.p['zone.stop'],
-                                 f'greater than zone.start = {self.p["zone.start"]!r} m')
-        m = self.p['rider.mass']
-        self.safe_force = (self.p['safe.force'] if self.p['safe.force'] >= 0.0
-                           else m * self.p['limits.max_deceleration'])
+        values = ros_params.declare_all(self, braking_curve.SPECS)
+        self.law = BrakingCurve(values)   # raises ParameterError with the reason
+        self._accepted = None             # the set the on-set callback just validated
         self._pub = self.create_publisher(Float64, 'brake/command', qos.command_qos())
         self.create_subscription(PoseStamped, 'trolley/pose', self.pose_callback,
                                  qos.state_qos())
         self.create_subscription(TwistStamped, 'trolley/twist', self.twist_callback,
                                  qos.state_qos())
         self.create_timer(0.1, self.watchdog_callback)  # on the node clock: simulated time
+        self.add_on_set_parameters_callback(self.validate_parameters_callback)
+        self.add_post_set_parameters_callback(self.apply_parameters_callback)
         self._poses: dict[int, float] = {}
         self._twists: dict[int, tuple[float, float]] = {}
-        self._last_stamp = None
-        self._integral = 0.0
         self.last_command = 0.0
+
+    @property
+    def p(self) -> dict:
+        """The law's parameters in force."""
+        return self.law.p
+
+    @property
+    def safe_force(self) -> float:
+        return self.law.safe_force
+
+    @property
+    def _last_stamp(self) -> int | None:
+        """The stamp (ns) of the last state answered; tests set it to fake a past state."""
+        return self.law.last_stamp_ns
+
+    @_last_stamp.setter
+    def _last_stamp(self, ns: int | None) -> None:
+        self.law.last_stamp_ns = ns
+
+    # --- parameters ---------------------------------------------------------------------
+    def validate_parameters_callback(self, changes):
+        """Refuse a change that breaks a range or zone.stop > zone.start; say why."""
+        ours = braking_curve.SPEC_BY_NAME_CONTROLLER
+        updates = {c.name: c.value for c in changes if c.name in ours}
+        try:
+            self._accepted = braking_curve.validate({**self.law.p, **updates})
+        except ParameterError as exc:
+            self._accepted = None
+            return ros_params.result(False, str(exc))
+        return ros_params.result(True)
+
+    def apply_parameters_callback(self, changes) -> None:
+        """Apply the set just accepted to the law, now."""
+        accepted, self._accepted = self._accepted, None
+        if accepted is not None and accepted != self.law.p:
+            self.law.configure(accepted)
+            names = ', '.join(c.name for c in changes
+                              if c.name in braking_curve.SPEC_BY_NAME_CONTROLLER)
+            self.get_logger().info(f'applied {names}; safe force {self.safe_force:.0f} N')
 
     # --- inputs -------------------------------------------------------------------------
     @staticmethod
@@ -85,9 +116,7 @@ class BrakeController(Node):
         for ns in sorted(set(self._poses) & set(self._twists)):
             x = self._poses.pop(ns)
             vx, vz = self._twists.pop(ns)
-            dt = 0.0 if self._last_stamp is None else (ns - self._last_stamp) * 1e-9
-            self._last_stamp = ns
-            self._publish(self.law(x, vx, vz, dt))
+            self._publish(self.law.command_ns(ns, x, vx, vz))
         # A reset sends time back: drop halves that can no longer pair.
         for store in (self._poses, self._twists):
             if len(store) > 100:
@@ -95,9 +124,10 @@ class BrakeController(Node):
 
     def watchdog_callback(self) -> None:
         now = self.get_clock().now().nanoseconds
-        if self._last_stamp is None or now == 0:
+        last = self.law.last_stamp_ns
+        if last is None or now == 0:
             return
-        if (now - self._last_stamp) * 1e-9 > self.p['inputs.timeout']:
+        if (now - last) * 1e-9 > self.p['inputs.timeout']:
             self.get_logger().warning('inputs stale: commanding the safe force '
                                       f'{self.safe_force:.0f} N', throttle_duration_sec=5.0)
             self._publish(self.safe_force)
@@ -106,49 +136,41 @@ class BrakeController(Node):
         self.last_command = force
         self._pub.publish(Float64(data=force))
 
-    # --- the law ------------------------------------------------------------------------
-    def law(self, x: float, vx: float, vz: float, dt: float) -> float:
-        """Brake force (N) for position x (m) and velocity (vx, vz) (m/s, z up)."""
-        p = self.p
-        if x < p['zone.start']:
-            self._integral = 0.0
-            return 0.0
-        m = p['rider.mass']
-        g = p['gravity']
-        a_max = p['limits.max_deceleration']
-        v_t = p['target.arrival_speed']
-        speed = math.hypot(vx, vz)
-        v = math.copysign(speed, vx)
-        slope = -vz / speed if speed > 1e-3 else 0.0  # downhill positive
-        distance = max(p['zone.stop'] - p['zone.margin'] - x, 0.0)
-        a_design = p['design_fraction'] * a_max
-        v_ref = math.sqrt(v_t * v_t + 2.0 * a_design * distance)
-        a_req = (v * v - v_t * v_t) / (2.0 * distance) if distance > 0.5 else 0.0
-        a_req = min(max(a_req, 0.0), a_max)
-        error = v - v_ref
-        feed_forward = m * (a_req + g * slope)
-        unclamped = feed_forward + m * (p['gain.kp'] * error + p['gain.ki'] * self._integral)
-        upper = min(p['brake.max_force'], max(0.0, m * (a_max + g * slope)))
-        force = min(max(unclamped, 0.0), upper)
-        # Anti-windup: integrate only while the output is not pushed further into a limit.
-        saturated = (unclamped > upper and error > 0.0) or (unclamped < 0.0 and error < 0.0)
-        if not saturated:
-            bound = p['gain.integral_limit']
-            self._integral = min(max(self._integral + error * dt, -bound), bound)
-        return force
-
     def command_safe(self) -> None:
-        """Publish the safe value (shutdown path)."""
+        """Publish the safe value and wait (briefly) until subscribers have it (shutdown)."""
         self._publish(self.safe_force)
+        self._pub.wait_for_all_acked(Duration(seconds=FLUSH_TIMEOUT))
+
+
+class _Signals:
+    """SIGINT/SIGTERM handlers that only note the signal: the spin loop acts on it."""
+
+    def __init__(self):
+        self.received = None
+        self._previous = {s: signal.signal(s, self._handle)
+                          for s in (signal.SIGINT, signal.SIGTERM)}
+
+    def _handle(self, signum, frame) -> None:
+        if self.received is None:
+            self.received = signum   # a second signal during shutdown changes nothing
+
+    def restore(self) -> None:
+        for s, handler in self._previous.items():
+            signal.signal(s, handler)
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
+    # rclpy's own handler would shut the context down before we could publish the safe force.
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    signals = _Signals()
     node = None
     code = 0
     try:
         node = BrakeController()
-        rclpy.spin(node)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while signals.received is None and rclpy.ok():
+            executor.spin_once(timeout_sec=SPIN_PERIOD)
     except ParameterError as exc:
         rclpy.logging.get_logger('brake_controller').error(str(exc))
         code = 2
@@ -156,12 +178,15 @@ def main(args=None) -> int:
         pass
     finally:
         if node is not None:
-            try:
+            if rclpy.ok():
+                name = (signal.Signals(signals.received).name if signals.received
+                        else 'shutdown')
+                node.get_logger().info(f'{name}: commanding the safe force '
+                                       f'{node.safe_force:.0f} N before exiting')
                 node.command_safe()  # a controller that stops leaves the brake applied
-            except Exception:  # the context may already be shut down by the signal
-                pass
             node.destroy_node()
         rclpy.try_shutdown()
+        signals.restore()
     return code
 
 

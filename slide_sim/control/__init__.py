@@ -1,0 +1,1 @@
+"""Controllers without ROS: laws a node hosts over DDS and a campaign calls in-process."""

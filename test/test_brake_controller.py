@@ -1,0 +1,105 @@
+"""The example brake controller node: safe force on SIGINT/SIGTERM, live parameters.
+
+The controller runs as its own process (``brake_controller``, the console script); a listener
+node in this process hears its ``brake/command`` and talks to its parameter services, as
+``ros2 param set`` does.  Real rclpy, real DDS.
+"""
+
+import signal
+
+import pytest
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import GetParameters, SetParameters
+from rclpy.node import Node
+from rosutil import executor_for, ros_context, spin_until, start
+from std_msgs.msg import Float64
+
+from slide_sim.control.braking_curve import DECELERATION_LIMIT_G, STANDARD_GRAVITY
+from slide_sim.ros import qos
+
+
+def _double(name, value):
+    return ParameterMsg(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                                        double_value=value))
+
+
+class Listener:
+    def __init__(self, ctx):
+        self.node = Node('brake_controller_listener', context=ctx)
+        self.commands = []
+        self.node.create_subscription(Float64, '/brake/command',
+                                      lambda m: self.commands.append(m.data), qos.command_qos())
+        self.set = self.node.create_client(SetParameters, '/brake_controller/set_parameters')
+        self.get = self.node.create_client(GetParameters, '/brake_controller/get_parameters')
+        self.ex = executor_for(ctx, self.node)
+
+    def wait_connected(self, sub_timeout=30.0):
+        spin_until(self.ex, lambda: self.node.count_publishers('/brake/command') > 0
+                   and self.set.service_is_ready(), sub_timeout)
+        # A publisher is matched only once discovery finished both ways.
+        spin_until(self.ex, lambda: self.node.get_subscriptions_info_by_topic('/brake/command')
+                   and self.node.get_publishers_info_by_topic('/brake/command'), 10.0)
+        for _ in range(50):
+            self.ex.spin_once(timeout_sec=0.01)
+
+    def call(self, client, request):
+        future = client.call_async(request)
+        spin_until(self.ex, future.done, 10.0)
+        return future.result()
+
+    def set_doubles(self, **values):
+        req = SetParameters.Request(parameters=[_double(k.replace('__', '.'), v)
+                                                for k, v in values.items()])
+        return self.call(self.set, req).results
+
+    def get_double(self, name):
+        return self.call(self.get, GetParameters.Request(names=[name])).values[0].double_value
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_a_signal_publishes_the_safe_force_before_the_context_goes(signum):
+    with ros_context() as ctx:
+        listener = Listener(ctx)
+        proc = start('brake_controller')
+        try:
+            listener.wait_connected()
+            proc.send_signal(signum)
+            spin_until(listener.ex, lambda: listener.commands, 10.0)
+            out, err = proc.communicate(timeout=10.0)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+            listener.node.destroy_node()
+    assert proc.returncode == 0, err
+    # Default rider.mass 85 kg braking at the default limit 0.6 g.
+    assert listener.commands == [85.0 * (DECELERATION_LIMIT_G * STANDARD_GRAVITY)]
+    assert 'context is invalid' not in err + out
+    assert signal.Signals(signum).name in err + out
+
+
+def test_param_set_applies_live_and_a_bad_one_is_refused_with_its_reason():
+    with ros_context() as ctx:
+        listener = Listener(ctx)
+        proc = start('brake_controller')
+        try:
+            listener.wait_connected()
+            ok, = listener.set_doubles(rider__mass=100.0)
+            assert ok.successful, ok.reason
+            # Out of range (rclpy's declared range) and a joint rule (the law's own check).
+            bad, = listener.set_doubles(rider__mass=-3.0)
+            assert not bad.successful and bad.reason
+            joint, = listener.set_doubles(zone__stop=100.0)
+            assert not joint.successful and 'zone.start' in joint.reason
+            assert listener.get_double('zone.stop') == 560.0   # refused: not in force
+            assert listener.get_double('rider.mass') == 100.0
+            # The accepted change is live in the law: the safe force follows the new mass.
+            proc.send_signal(signal.SIGTERM)
+            spin_until(listener.ex, lambda: listener.commands, 10.0)
+            out, err = proc.communicate(timeout=10.0)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+            listener.node.destroy_node()
+    assert listener.commands == [100.0 * (DECELERATION_LIMIT_G * STANDARD_GRAVITY)]
+    assert 'applied rider.mass' in err + out
