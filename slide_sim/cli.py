@@ -183,6 +183,51 @@ def _scenarios(args) -> int:
     return 0
 
 
+def _campaign(args) -> int:
+    """``slide_sim campaign``: run a design campaign, or re-run one of its cases recorded."""
+    from slide_sim import campaign
+    try:
+        spec = campaign.load(args.spec)
+        if args.rerun:
+            if not args.out or not args.out.endswith('.mcap'):
+                raise campaign.SpecError('--rerun CASE_ID needs --out CASE.mcap')
+            summary = campaign.rerun(spec, args.rerun, args.out)
+            print(json.dumps(summary))
+            return 0
+        if not args.out:
+            raise campaign.SpecError('--out DIR: the folder for the results is required')
+        if args.workers is not None and args.workers < 1:
+            raise campaign.SpecError(f'--workers {args.workers}: allowed is an integer >= 1')
+        if args.dask and not (args.dask == 'local' or args.dask.startswith(('tcp://', 'tls://'))):
+            raise campaign.SpecError(f'--dask {args.dask!r}: allowed is local or '
+                                     'tcp://HOST:PORT')
+        if args.serial and args.dask:
+            raise campaign.SpecError('--serial and --dask: choose one')
+        result = campaign.run(spec, args.out, workers=args.workers, dask=args.dask,
+                              serial=args.serial)
+    except campaign.SpecError as exc:
+        print(f'slide_sim: error: {exc}', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    s = result.summary
+    rate = '-' if s['pass_rate'] is None else f'{100 * s["pass_rate"]:.1f} %'
+    print(f'slide_sim campaign {spec.name}: {s["finished"]} of {s["cases"]} cases '
+          f'({result.ran} run now, {result.skipped} already done) in {result.seconds:.1f} s '
+          f'on {s["executor"]}; {s["passed"]} pass every criterion ({rate})')
+    for name, c in s['criteria'].items():
+        worst = c['worst'] or {}
+        value = worst.get('value')
+        print(f'  {name:<24} {c["rule"]:<36} pass {100 * (c["pass_rate"] or 0):5.1f} %  worst '
+              f'{"never" if value is None else format(value, ".4g")} '
+              f'({worst.get("case_id", "-")})')
+    print(f'  results in {os.path.join(args.out, "results.parquet")}, .csv, summary.json, '
+          'report.html')
+    if result.interrupted:
+        print('slide_sim: interrupted: everything finished is kept; run the same command '
+              'again to resume', file=sys.stderr)
+        return 130
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog='slide_sim', description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest='command', required=True)
@@ -213,6 +258,20 @@ def build_parser() -> argparse.ArgumentParser:
     scn = sub.add_parser('scenarios', help='list the shipped scenario configs')
     scn.add_argument('--paths', action='store_true', help='also print each file path')
     scn.set_defaults(handler=_scenarios)
+    cmp = sub.add_parser('campaign', help='run a design campaign: a rider envelope judged by '
+                         'criteria, on a local pool or a Dask cluster')
+    cmp.add_argument('spec', metavar='SPEC.yaml', help='the campaign spec (config/campaigns/)')
+    cmp.add_argument('--out', metavar='DIR', help='folder for results.parquet, results.csv, '
+                     'summary.json and report.html (a run into it again resumes); with '
+                     '--rerun, the MCAP file to record')
+    cmp.add_argument('--workers', type=int, metavar='N',
+                     help='worker processes (default: every core)')
+    cmp.add_argument('--dask', metavar='local|tcp://HOST:PORT',
+                     help='run on Dask: a LocalCluster, or the scheduler at that address')
+    cmp.add_argument('--serial', action='store_true', help='run in this process')
+    cmp.add_argument('--rerun', metavar='CASE_ID',
+                     help='re-run one case with a recording (--out CASE.mcap)')
+    cmp.set_defaults(handler=_campaign)
     return parser
 
 

@@ -1,0 +1,25 @@
+"""Design campaigns: a rider envelope over weather, riders and failures, judged by criteria.
+
+    from slide_sim import campaign
+
+    spec = campaign.load('config/campaigns/paper_envelope.yaml')
+    result = campaign.run(spec, 'out/paper')            # local pool on every core
+    result = campaign.run(spec, 'out/paper', dask='local')   # or dask='tcp://host:8786'
+    result.table            # pandas: one row per case
+    result.summary          # pass rates, worst case per criterion
+    campaign.rerun(spec, result.summary['criteria']['arrival_speed']['worst']['case_id'],
+                   'worst.mcap')
+
+The same from the shell: ``slide_sim campaign SPEC.yaml --out DIR``.  See the README,
+"Design campaigns", and the modules: spec (the format), cases (grids, draws, hashes), ride (one
+case), criteria (rules and their sources), execute (serial, pool, Dask), store (the durable
+journal), report (tables, plots, HTML).
+"""
+
+from slide_sim.campaign.criteria import DEFAULTS as DEFAULT_CRITERIA
+from slide_sim.campaign.criteria import Criterion
+from slide_sim.campaign.runner import CampaignResult, find_case, prepare, rerun, run
+from slide_sim.campaign.spec import CampaignSpec, SpecError, load, parse
+
+__all__ = ['DEFAULT_CRITERIA', 'CampaignResult', 'CampaignSpec', 'Criterion', 'SpecError',
+           'find_case', 'load', 'parse', 'prepare', 'rerun', 'run']

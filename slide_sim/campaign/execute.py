@@ -1,0 +1,134 @@
+"""Run batches of cases: serially, on a local process pool, or on a Dask cluster.
+
+A case takes milliseconds, so cases travel in batches (one task = one batch) sized from the
+probe run's time, to keep the per-task overhead of a pool or a Dask cluster small.  Every case
+is computed alone in a fresh simulator, so the results do not depend on the executor, the
+worker count or the batching, to the bit.  Dask distributed is the cluster engine: ``local``
+starts a LocalCluster of worker processes, ``tcp://host:port`` joins a running scheduler.
+"""
+
+import concurrent.futures as cf
+import multiprocessing
+import os
+import signal
+import traceback
+
+from slide_sim.campaign import criteria as crit
+from slide_sim.campaign.cases import case_params
+from slide_sim.campaign.ride import CaseError, run_case
+from slide_sim.campaign.spec import load_controller
+
+BATCH_SECONDS = 0.5   # aim: each task runs about this long
+WINDOW = 4            # batches in flight per worker (keeps memory flat for huge campaigns)
+_factories: dict = {}
+
+
+def run_batch(payload: dict, batch: list[tuple[int, str, dict]]) -> list[dict]:
+    """Run a batch of ``(index, case_id, varied)``; return one result row per case."""
+    name = payload['controller']
+    if name is not None and name not in _factories:
+        _factories[name] = load_controller(name)
+    factory = _factories.get(name)
+    rules = crit.from_payload(payload['criteria'])
+    rows = []
+    for index, case_id, varied in batch:
+        row = {'case_id': case_id, 'case_index': index, **varied}
+        try:
+            params, settings = case_params(payload, varied)
+            summary = run_case(params, payload['duration'], payload['stop_on_arrival'],
+                               factory, settings)
+            row['error'] = ''
+        except CaseError as exc:
+            summary, row['error'] = {}, str(exc)
+        except Exception as exc:  # a user controller's bug: name it in the row, keep going
+            summary = {}
+            row['error'] = f'{type(exc).__name__}: {exc} ({traceback.format_exc(limit=-1)})'
+        row['summary'] = summary
+        row['verdicts'] = {c.name: bool(c.verdict(summary)) and not row['error']
+                           for c in rules}
+        rows.append(row)
+    return rows
+
+
+def batches(cases, size: int) -> list[list[tuple[int, str, dict]]]:
+    items = [(c.index, c.case_id, c.varied) for c in cases]
+    return [items[i:i + size] for i in range(0, len(items), size)]
+
+
+def batch_size(n_cases: int, workers: int, seconds_per_case: float) -> int:
+    """Cases per task: about BATCH_SECONDS of work, yet >= 4 tasks per worker to balance."""
+    by_time = max(1, int(BATCH_SECONDS / max(seconds_per_case, 1e-5)))
+    by_balance = max(1, -(-n_cases // (4 * max(workers, 1))))
+    return max(1, min(by_time, by_balance, 2000))
+
+
+def default_workers() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else os.cpu_count()
+
+
+def serial(payload, work, sink) -> None:
+    for batch in work:
+        sink(run_batch(payload, batch))
+
+
+def _ignore_sigint() -> None:
+    # Ctrl-C reaches the whole process group: the parent alone handles it, so that the pool's
+    # workers are not killed mid-batch before the parent has saved what is finished.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def pool(payload, work, sink, workers: int) -> None:
+    """Run on a local process pool; results are sunk as batches finish, in any order."""
+    ctx = multiprocessing.get_context('forkserver')
+    ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_sigint)
+    pending = set()
+    todo = iter(work)
+    try:
+        for batch in todo:
+            pending.add(ex.submit(run_batch, payload, batch))
+            if len(pending) >= WINDOW * workers:
+                done, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+                for f in done:
+                    sink(f.result())
+        for f in cf.as_completed(pending):
+            sink(f.result())
+        pending = set()
+    finally:
+        for f in pending:
+            f.cancel()
+        ex.shutdown(wait=True, cancel_futures=True)
+
+
+def dask(payload, work, sink, address: str, workers: int) -> None:
+    """Run on Dask: ``local`` (a LocalCluster of worker processes) or a scheduler address."""
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError as exc:
+        raise RuntimeError(f'--dask needs dask distributed ({exc}); pip install '
+                           '"dask[distributed]"') from None
+    cluster = None
+    if address == 'local':
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=40)
+        client = Client(cluster)
+    else:
+        client = Client(address, timeout='20s')
+    try:
+        n_workers = max(1, len(client.scheduler_info().get('workers', {})) or workers)
+        remote = client.scatter(payload, broadcast=True)
+        todo = iter(work)
+        running = as_completed()
+        for batch in todo:
+            running.add(client.submit(run_batch, remote, batch, pure=False))
+            if running.count() >= WINDOW * n_workers:
+                break
+        for future in running:
+            sink(future.result())
+            future.release()
+            batch = next(todo, None)
+            if batch is not None:
+                running.add(client.submit(run_batch, remote, batch, pure=False))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

@@ -1,0 +1,55 @@
+"""One ride of a campaign, headless and in-process: the ONE place a case is run.
+
+The lead's run loop (``core/run.py``) may replace :func:`slide_sim.core.simulator.run` here;
+nothing else in the campaign steps a simulator.
+"""
+
+import math
+from typing import Any, Callable
+
+from slide_sim.core.params import Params
+from slide_sim.core.simulator import IntegrationError, run
+
+
+class CaseError(RuntimeError):
+    """A case that could not run to its end (integration failure, a bad command)."""
+
+
+def make_brake(controller: Callable | None, params: Params, settings: dict,
+               record: list | None = None):
+    """Build ``brake(t, sim)`` from a controller factory, or None for no controller.
+
+    The factory is called as ``controller(params, settings)`` and returns ``law(t, state)``,
+    which sees the state by name (:class:`slide_sim.core.state.State`) each step and returns
+    the command in N.  ``record`` collects ``(t, command)`` when given.
+    """
+    if controller is None:
+        return None
+    law = controller(params, settings)
+
+    def brake(t: float, sim) -> float:
+        command = float(law(t, sim.state))
+        if not (math.isfinite(command) and command >= 0.0):
+            raise CaseError(f'the controller commanded {command!r} N at t = {t:.6g} s; '
+                            'allowed is a finite force >= 0')
+        if record is not None:
+            record.append((t, command))
+        return command
+
+    return brake
+
+
+def run_case(params: Params, duration: float, stop_on_arrival: bool,
+             controller: Callable | None = None, settings: dict | None = None,
+             record: list | None = None) -> dict[str, Any]:
+    """Run one ride as ``slide_sim simulate`` does (at ``sim.rate``); return its summary.
+
+    Raises :class:`CaseError` when the ride cannot be completed.
+    """
+    brake = make_brake(controller, params, settings or {}, record)
+    try:
+        sim = run(params, duration, params['sim.rate'], stop_on_arrival=stop_on_arrival,
+                  brake=brake)
+    except (IntegrationError, ValueError) as exc:
+        raise CaseError(str(exc)) from None
+    return sim.summary()

@@ -1,0 +1,359 @@
+"""A campaign spec: what to vary, what to run, what to judge; parsed and checked before any case.
+
+A spec is a YAML mapping (see ``config/campaigns/`` and the README, "Design campaigns")::
+
+    name: paper_envelope
+    base: paper_long_mass            # a shipped scenario name, or a params file (relative to
+                                     # the spec's folder)
+    overrides: {resistance.drag_area: 0.5}
+    duration: 60.0                   # s; default sim.duration of the base
+    stop_on_arrival: true            # default sim.stop_on_arrival of the base
+    axes:                            # every parameter by its full dotted name
+      body.mass: {range: [40, 150, 10]}          # start, stop (inclusive), step
+      resistance.wind_speed: {values: [-8, -4, 0, 4, 8]}
+      brake.time_constant: {linspace: [0.0, 0.5, 6]}
+      resistance.rolling: {uniform: [0.001, 0.004]}        # Monte Carlo draws ...
+      resistance.air_density: {normal: [1.2, 0.05]}
+      controller.gain.kp: {truncnormal: [3.0, 0.5, 2.0, 4.0]}   # mean, sd, low, high
+    samples: 20                      # draws per grid point (needs a seed)
+    seed: 1
+    controller:                      # optional: a brake law run in-process each step
+      callable: slide_sim.control.braking_curve:for_ride
+      settings: {zone.start: 300.0}  # varied as controller.<name>
+    criteria:                        # name: rule (see slide_sim.campaign.criteria)
+      arrival_speed: {figure: arrival_speed_kmh, max: 24.0}
+    report: {x: body.mass, series: resistance.wind_speed, map: [body.mass, resistance.wind_speed]}
+
+Every mistake raises :class:`SpecError` naming the key, the value and what is allowed.
+"""
+
+from dataclasses import dataclass, field
+import importlib
+import math
+import os
+from typing import Any, Mapping
+
+import yaml
+
+from slide_sim.core import scenarios
+from slide_sim.core.params import SPEC_BY_NAME, ParameterError, load_params_file
+
+CONTROLLER_PREFIX = 'controller.'
+GRIDS = ('values', 'range', 'linspace')
+DRAWS = ('uniform', 'normal', 'truncnormal')
+TOP_KEYS = ('name', 'description', 'base', 'overrides', 'duration', 'stop_on_arrival', 'axes',
+            'samples', 'seed', 'controller', 'criteria', 'report')
+MAX_CASES = 10_000_000
+
+
+class SpecError(ValueError):
+    """A spec that cannot run; the message says where, what and what is allowed."""
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One varied parameter: a grid (``values``) or a Monte Carlo draw (``kind``, ``args``)."""
+
+    name: str
+    kind: str                       # 'grid' or one of DRAWS
+    values: tuple = ()
+    args: tuple = ()
+
+    @property
+    def random(self) -> bool:
+        return self.kind != 'grid'
+
+
+@dataclass
+class CampaignSpec:
+    """A parsed, checked spec; see the module docstring."""
+
+    name: str
+    path: str | None
+    base: str
+    base_values: dict
+    overrides: dict
+    duration: float
+    stop_on_arrival: bool
+    axes: tuple[Axis, ...]
+    samples: int
+    seed: int | None
+    controller: str | None
+    controller_settings: dict
+    criteria: dict
+    report: dict
+    description: str = ''
+    raw: dict = field(default_factory=dict)
+
+    @property
+    def grid_axes(self) -> tuple[Axis, ...]:
+        return tuple(a for a in self.axes if not a.random)
+
+    @property
+    def random_axes(self) -> tuple[Axis, ...]:
+        return tuple(a for a in self.axes if a.random)
+
+    @property
+    def n_cases(self) -> int:
+        n = self.samples
+        for a in self.grid_axes:
+            n *= len(a.values)
+        return n
+
+    def payload(self) -> dict:
+        """Return what a worker needs to run a case: plain data, picklable, small."""
+        return {'base_values': self.base_values, 'overrides': self.overrides,
+                'duration': self.duration, 'stop_on_arrival': self.stop_on_arrival,
+                'controller': self.controller, 'controller_settings': self.controller_settings,
+                'criteria': self.criteria}
+
+
+def _number(where: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise SpecError(f'{where} = {value!r}: allowed is a finite number')
+    return float(value)
+
+
+def check_value(name: str, value: Any, controller_settings: Mapping | None = None) -> Any:
+    """Check one parameter value against its declared range; return it coerced."""
+    if name.startswith(CONTROLLER_PREFIX):
+        from slide_sim.control import braking_curve
+        key = name[len(CONTROLLER_PREFIX):]
+        spec = braking_curve.SPEC_BY_NAME_CONTROLLER.get(key)
+        if spec is None:
+            return value  # another controller's own setting: its factory checks it
+    else:
+        spec = SPEC_BY_NAME.get(name)
+        if spec is None:
+            raise SpecError(f'unknown parameter {name!r}; known: '
+                            + ', '.join(sorted(SPEC_BY_NAME))
+                            + f', and {CONTROLLER_PREFIX}<setting> for the controller')
+    try:
+        return spec.coerce(value)
+    except ParameterError as exc:
+        raise SpecError(str(exc)) from None
+
+
+def _grid(name: str, rule: str, arg: Any) -> tuple:
+    where = f'axes.{name}.{rule}'
+    if rule == 'values':
+        if not isinstance(arg, list) or not arg:
+            raise SpecError(f'{where} = {arg!r}: allowed is a non-empty list of values')
+        values = list(arg)
+    else:
+        if not isinstance(arg, list) or len(arg) != 3:
+            raise SpecError(f'{where} = {arg!r}: allowed is [start, stop, '
+                            + ('step]' if rule == 'range' else 'count]'))
+        start, stop = _number(where, arg[0]), _number(where, arg[1])
+        if rule == 'range':
+            step = _number(where, arg[2])
+            if not step > 0.0 or stop < start:
+                raise SpecError(f'{where} = {arg!r}: allowed is start <= stop and step > 0')
+            count = int(math.floor((stop - start) / step + 1e-9)) + 1
+            if count > MAX_CASES:
+                raise SpecError(f'{where} = {arg!r}: {count} values is too many')
+            # start + k*step, not an accumulated sum: no rounding drift along the axis.
+            values = [start + k * step for k in range(count)]
+        else:
+            if isinstance(arg[2], bool) or not isinstance(arg[2], int) or arg[2] < 1:
+                raise SpecError(f'{where} = {arg!r}: count must be an integer >= 1')
+            n = arg[2]
+            values = [start] if n == 1 else [start + (stop - start) * k / (n - 1)
+                                             for k in range(n)]
+    checked = tuple(check_value(name, v) for v in values)
+    if len(set(checked)) != len(checked):
+        raise SpecError(f'{where}: the values repeat ({list(checked)!r})')
+    return checked
+
+
+def _draw(name: str, rule: str, arg: Any) -> tuple:
+    where = f'axes.{name}.{rule}'
+    sizes = {'uniform': 2, 'normal': 2, 'truncnormal': 4}
+    shape = {'uniform': '[low, high]', 'normal': '[mean, sd]',
+             'truncnormal': '[mean, sd, low, high]'}[rule]
+    if not isinstance(arg, list) or len(arg) != sizes[rule]:
+        raise SpecError(f'{where} = {arg!r}: allowed is {shape}')
+    args = tuple(_number(where, a) for a in arg)
+    if rule == 'uniform':
+        low, high = args
+        if not low < high:
+            raise SpecError(f'{where} = {arg!r}: an impossible distribution, low < high needed')
+        bounds = (low, high)
+    elif rule == 'normal':
+        if not args[1] > 0.0:
+            raise SpecError(f'{where} = {arg!r}: an impossible distribution, sd > 0 needed')
+        bounds = ()
+    else:
+        mean, sd, low, high = args
+        if not sd > 0.0 or not low < high:
+            raise SpecError(f'{where} = {arg!r}: an impossible distribution, sd > 0 and '
+                            'low < high needed')
+        bounds = (low, high)
+    # A bounded draw must stay inside the parameter's range; an unbounded one is checked per
+    # case (and refused before any case runs) when it is generated.
+    for b in bounds:
+        check_value(name, b)
+    return args
+
+
+def _axis(name: str, rule: Any) -> Axis:
+    if not isinstance(name, str):
+        raise SpecError(f'axes: the key {name!r} must be a parameter name')
+    if not name.startswith(CONTROLLER_PREFIX) and name not in SPEC_BY_NAME:
+        check_value(name, None)  # raises: unknown parameter, with the known ones
+    if not isinstance(rule, Mapping) or len(rule) != 1:
+        raise SpecError(f'axes.{name} = {rule!r}: allowed is one of '
+                        + ', '.join(f'{{{k}: ...}}' for k in GRIDS + DRAWS))
+    (kind, arg), = rule.items()
+    if kind in GRIDS:
+        return Axis(name, 'grid', values=_grid(name, kind, arg))
+    if kind in DRAWS:
+        return Axis(name, kind, args=_draw(name, kind, arg))
+    raise SpecError(f'axes.{name}: unknown rule {kind!r}; allowed: '
+                    + ', '.join(GRIDS + DRAWS))
+
+
+def _load_callable(text: str):
+    module, sep, attr = text.partition(':')
+    if not sep or not module or not attr:
+        raise SpecError(f'controller.callable = {text!r}: allowed is "module:function"')
+    try:
+        obj = importlib.import_module(module)
+    except ImportError as exc:
+        raise SpecError(f'controller.callable = {text!r}: cannot import {module!r} ({exc})'
+                        ) from None
+    for part in attr.split('.'):
+        obj = getattr(obj, part, None)
+        if obj is None:
+            raise SpecError(f'controller.callable = {text!r}: {module!r} has no {attr!r}')
+    if not callable(obj):
+        raise SpecError(f'controller.callable = {text!r}: not callable')
+    return obj
+
+
+def load_controller(text: str):
+    """Import the controller factory ``module:function`` (or a class); raise SpecError."""
+    return _load_callable(text)
+
+
+def parse(doc: Any, path: str | None = None) -> CampaignSpec:
+    """Check a spec mapping (as read from YAML) and return the :class:`CampaignSpec`."""
+    from slide_sim.campaign import criteria as crit
+    if not isinstance(doc, Mapping):
+        raise SpecError(f'the spec must be a YAML mapping with {", ".join(TOP_KEYS)}')
+    unknown = [k for k in doc if k not in TOP_KEYS]
+    if unknown:
+        raise SpecError(f'unknown key(s) {", ".join(map(repr, unknown))}; allowed: '
+                        + ', '.join(TOP_KEYS))
+    folder = os.path.dirname(os.path.abspath(path)) if path else os.getcwd()
+    base = doc.get('base')
+    if not isinstance(base, str) or not base:
+        raise SpecError('base: a shipped scenario name (slide_sim scenarios) or a params file')
+    candidate = os.path.join(folder, base)
+    try:
+        base_path = candidate if os.path.isfile(candidate) else scenarios.resolve(base)
+        base_values = load_params_file(base_path)
+    except (FileNotFoundError, ParameterError) as exc:
+        raise SpecError(f'base = {base!r}: {exc}') from None
+    for name, value in base_values.items():
+        check_value(name, value)
+    overrides = doc.get('overrides') or {}
+    if not isinstance(overrides, Mapping):
+        raise SpecError(f'overrides = {overrides!r}: allowed is a mapping name: value')
+    overrides = {k: check_value(k, v) for k, v in overrides.items()}
+    merged = {**base_values, **overrides}
+    duration = doc.get('duration', merged.get('sim.duration', SPEC_BY_NAME['sim.duration']
+                                              .default))
+    duration = _number('duration', duration)
+    if not 0.0 < duration <= 1e7:
+        raise SpecError(f'duration = {duration!r}: allowed is a time in (0, 1e7] s')
+    stop = doc.get('stop_on_arrival', merged.get('sim.stop_on_arrival', False))
+    if not isinstance(stop, bool):
+        raise SpecError(f'stop_on_arrival = {stop!r}: allowed is true or false')
+    axes_doc = doc.get('axes') or {}
+    if not isinstance(axes_doc, Mapping):
+        raise SpecError('axes: a mapping parameter: rule')
+    axes = tuple(_axis(n, r) for n, r in axes_doc.items())
+    clash = [a.name for a in axes if a.name in overrides]
+    if clash:
+        raise SpecError(f'{", ".join(clash)}: both an axis and an override; keep one')
+    randoms = [a for a in axes if a.random]
+    samples = doc.get('samples', 1)
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+        raise SpecError(f'samples = {samples!r}: allowed is an integer >= 1')
+    seed = doc.get('seed')
+    if randoms and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+        raise SpecError(f'seed = {seed!r}: Monte Carlo axes ({", ".join(a.name for a in randoms)})'
+                        ' need an integer seed >= 0, so that the cases can be drawn again')
+    if samples > 1 and not randoms:
+        raise SpecError(f'samples = {samples}: only Monte Carlo axes can be sampled more '
+                        'than once')
+    ctl = doc.get('controller')
+    ctl_name, settings = None, {}
+    if ctl is not None:
+        if not isinstance(ctl, Mapping) or 'callable' not in ctl or set(ctl) - {'callable',
+                                                                                 'settings'}:
+            raise SpecError('controller: allowed is {callable: "module:function", settings: '
+                            '{...}}')
+        ctl_name = ctl['callable']
+        if not isinstance(ctl_name, str):
+            raise SpecError(f'controller.callable = {ctl_name!r}: a "module:function" string')
+        load_controller(ctl_name)
+        settings = ctl.get('settings') or {}
+        if not isinstance(settings, Mapping):
+            raise SpecError('controller.settings: a mapping name: value')
+        settings = {k: check_value(CONTROLLER_PREFIX + k, v) for k, v in settings.items()}
+    elif any(a.name.startswith(CONTROLLER_PREFIX) for a in axes):
+        raise SpecError('axes on controller.<setting> need a controller: section')
+    criteria = crit.parse(doc.get('criteria'))
+    report = doc.get('report') or {}
+    if not isinstance(report, Mapping) or set(report) - {'x', 'series', 'map'}:
+        raise SpecError('report: allowed keys are x, series (axis names) and map ([x, y])')
+    names = [a.name for a in axes]
+    for key in ('x', 'series'):
+        if key in report and report[key] not in names:
+            raise SpecError(f'report.{key} = {report[key]!r}: one of the axes ({names})')
+    if 'map' in report:
+        m = report['map']
+        if not (isinstance(m, list) and len(m) == 2 and all(v in names for v in m)
+                and m[0] != m[1]):
+            raise SpecError(f'report.map = {m!r}: two different axes out of {names}')
+    spec = CampaignSpec(
+        name=str(doc.get('name') or (os.path.splitext(os.path.basename(path))[0] if path
+                                     else 'campaign')),
+        path=path, base=base_path, base_values=base_values, overrides=overrides,
+        duration=duration, stop_on_arrival=stop, axes=axes, samples=samples,
+        seed=seed, controller=ctl_name, controller_settings=settings, criteria=criteria,
+        report=dict(report), description=str(doc.get('description') or ''), raw=dict(doc))
+    if spec.n_cases > MAX_CASES:
+        raise SpecError(f'{spec.n_cases} cases: at most {MAX_CASES} in one spec')
+    return spec
+
+
+def resolve(path: str) -> str:
+    """Return ``path``, or the shipped campaign of that name (``paper_envelope``)."""
+    if os.path.exists(path) or os.sep in path:
+        return path
+    try:
+        folder = os.path.join(scenarios.config_dir(), 'campaigns')
+    except FileNotFoundError:
+        return path
+    for name in (path, path + '.yaml'):
+        if os.path.isfile(os.path.join(folder, name)):
+            return os.path.join(folder, name)
+    return path
+
+
+def load(path: str) -> CampaignSpec:
+    """Read and check a spec file (or a shipped campaign's name); raise SpecError."""
+    path = resolve(path)
+    try:
+        with open(path, encoding='utf-8') as stream:
+            doc = yaml.safe_load(stream)
+    except FileNotFoundError:
+        raise SpecError(f'{path}: no such file') from None
+    except IsADirectoryError:
+        raise SpecError(f'{path}: a directory, not a spec file') from None
+    except (UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise SpecError(f'{path}: not a readable YAML spec ({exc})') from None
+    return parse(doc, path)

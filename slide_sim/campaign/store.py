@@ -1,0 +1,67 @@
+"""Durable results: one JSON line per finished case, appended and fsync'd batch by batch.
+
+``DIR/cases.jsonl`` is the journal a run appends to as batches finish; it is what a resumed
+run reads to skip the cases already done (by case id, the hash of the full parameter set).
+A kill -9 can tear at most the last line, which is cut off on the next open, so a crash
+loses at most the cases in flight and never duplicates one.  JSON writes floats as their
+shortest repr, so a value read back is the value computed, to the bit.
+
+The tables (``results.parquet``, ``results.csv``) are written from the journal at the end of
+a run (and of an interrupted one), each atomically (a temporary file, then a rename).
+"""
+
+import json
+import os
+
+JOURNAL = 'cases.jsonl'
+
+
+class Journal:
+    """The append-only journal of finished cases in ``folder``."""
+
+    def __init__(self, folder: str):
+        os.makedirs(folder, exist_ok=True)
+        self.path = os.path.join(folder, JOURNAL)
+        self.rows: dict[str, dict] = {}
+        self.torn = 0
+        self._read()
+        self._file = open(self.path, 'ab')
+
+    def _read(self) -> None:
+        if not os.path.exists(self.path):
+            return
+        with open(self.path, 'rb') as stream:
+            data = stream.read()
+        good = data.rfind(b'\n') + 1       # a torn last line (no newline) is cut off
+        if good < len(data):
+            self.torn = 1
+            with open(self.path, 'r+b') as stream:
+                stream.truncate(good)
+        for line in data[:good].splitlines():
+            try:
+                row = json.loads(line)
+            except ValueError:
+                self.torn += 1             # a line torn mid-way and then followed: skip it
+                continue
+            self.rows.setdefault(row['case_id'], row)
+
+    def append(self, rows: list[dict]) -> None:
+        """Append finished cases and make them durable before returning."""
+        fresh = [r for r in rows if r['case_id'] not in self.rows]
+        if not fresh:
+            return
+        self._file.write(b''.join(json.dumps(r).encode() + b'\n' for r in fresh))
+        self._file.flush()
+        os.fsync(self._file.fileno())
+        for r in fresh:
+            self.rows[r['case_id']] = r
+
+    def close(self) -> None:
+        self._file.close()
+
+
+def replace_atomically(path: str, write) -> None:
+    """Call ``write(tmp_path)`` then rename over ``path``: readers never see half a file."""
+    tmp = path + '.tmp'
+    write(tmp)
+    os.replace(tmp, path)
