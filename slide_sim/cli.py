@@ -203,8 +203,10 @@ def _campaign(args) -> int:
                                      'tcp://HOST:PORT')
         if args.serial and args.dask:
             raise campaign.SpecError('--serial and --dask: choose one')
+        if args.batch_size is not None and args.batch_size < 1:
+            raise campaign.SpecError(f'--batch-size {args.batch_size}: allowed is >= 1')
         result = campaign.run(spec, args.out, workers=args.workers, dask=args.dask,
-                              serial=args.serial)
+                              serial=args.serial, batch=args.batch_size)
     except campaign.SpecError as exc:
         print(f'slide_sim: error: {exc}', file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -269,6 +271,8 @@ def build_parser() -> argparse.ArgumentParser:
     cmp.add_argument('--dask', metavar='local|tcp://HOST:PORT',
                      help='run on Dask: a LocalCluster, or the scheduler at that address')
     cmp.add_argument('--serial', action='store_true', help='run in this process')
+    cmp.add_argument('--batch-size', type=int, metavar='N',
+                     help='cases per task (default: about 0.5 s of work, from a probe run)')
     cmp.add_argument('--rerun', metavar='CASE_ID',
                      help='re-run one case with a recording (--out CASE.mcap)')
     cmp.set_defaults(handler=_campaign)

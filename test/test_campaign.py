@@ -1,0 +1,209 @@
+"""Design campaigns: executors agree to the bit, resume after kill -9, bad specs, the paper.
+
+Real parts: a real process pool, a real Dask LocalCluster with worker processes, the real
+``slide_sim`` command, Parquet and CSV files read back with pandas/pyarrow.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+import yaml
+
+from slide_sim import campaign
+from slide_sim.campaign.store import JOURNAL
+
+BIN = os.path.dirname(sys.executable)
+SLIDE_SIM = os.path.join(BIN, 'slide_sim')
+
+# 3 masses x 2 winds x 2 draws = 12 short rides, with a Monte Carlo axis and the controller.
+SMALL = {
+    'name': 'small', 'base': 'paper_long_mass',
+    'overrides': {'resistance.drag_area': 0.5, 'brake.max_force': 3000.0},
+    'duration': 30.0, 'stop_on_arrival': True,
+    'axes': {'body.mass': {'values': [40.0, 90.0, 150.0]},
+             'resistance.wind_speed': {'range': [-4.0, 4.0, 8.0]},
+             'resistance.rolling': {'uniform': [0.0, 0.004]}},
+    'samples': 2, 'seed': 7,
+    'controller': {'callable': 'slide_sim.control.braking_curve:for_ride',
+                   'settings': {'zone.start': 300.0, 'zone.stop': 560.0}},
+    'criteria': {'arrival_speed': {}, 'rider_deceleration': {}},
+}
+
+
+def write_spec(tmp_path, doc, name='spec.yaml'):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(doc))
+    return str(path)
+
+
+def cli(*args, **kwargs):
+    return subprocess.run([SLIDE_SIM, 'campaign', *args], capture_output=True, text=True,
+                          timeout=600, **kwargs)
+
+
+def test_serial_pool_and_dask_give_identical_tables(tmp_path):
+    spec = campaign.parse(SMALL)
+    serial = campaign.run(spec, str(tmp_path / 'serial'), serial=True)
+    pool = campaign.run(spec, str(tmp_path / 'pool'), workers=2, batch=1)
+    dask = campaign.run(spec, str(tmp_path / 'dask'), dask='local', workers=2, batch=3)
+    assert serial.ran == pool.ran == dask.ran == 12
+    assert serial.table['error'].eq('').all()
+    for other in (pool, dask):
+        assert serial.table.equals(other.table)
+        for name in ('results.parquet', 'results.csv'):
+            a = (tmp_path / 'serial' / name).read_bytes()
+            assert a == (tmp_path / other.out.rsplit('/', 1)[1] / name).read_bytes(), name
+    # What was written is what was computed: Parquet read back by pyarrow, CSV by pandas.
+    back = pd.read_parquet(tmp_path / 'pool' / 'results.parquet', engine='pyarrow')
+    assert back.equals(serial.table)
+    csv = pd.read_csv(tmp_path / 'dask' / 'results.csv')
+    assert csv['max_speed_kmh'].tolist() == serial.table['max_speed_kmh'].tolist()
+    # Columns: case_id, every varied parameter by name, the simulate --json keys, verdicts.
+    for column in ('case_id', 'body.mass', 'resistance.rolling', 'arrival_speed_kmh',
+                   'max_decel_g', 'max_tension_n', 'arrival_speed', 'rider_deceleration',
+                   'passed'):
+        assert column in serial.table.columns
+    # The draws are seeded: inside their bounds, two per grid point, all different.
+    rolling = serial.table['resistance.rolling']
+    assert rolling.between(0.0, 0.004).all() and rolling.nunique() == 12
+    # A second run into the same folder runs nothing and gives the same table.
+    again = campaign.run(spec, str(tmp_path / 'serial'), serial=True)
+    assert again.ran == 0 and again.skipped == 12 and again.table.equals(serial.table)
+
+
+def test_resume_after_kill_9_loses_only_cases_in_flight_and_duplicates_none(tmp_path):
+    doc = {**SMALL, 'controller': None, 'duration': 60.0, 'samples': 8,
+           'criteria': {'arrival_speed': {}}}
+    del doc['controller']
+    spec_path = write_spec(tmp_path, doc)
+    out = tmp_path / 'out'
+    journal = out / JOURNAL
+    proc = subprocess.Popen([SLIDE_SIM, 'campaign', spec_path, '--out', str(out), '--workers',
+                             '2', '--batch-size', '2'], start_new_session=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline:
+        if journal.exists() and journal.read_bytes().count(b'\n') >= 6:
+            break
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)   # the run and its workers, mid-run
+    proc.wait()
+    kept = journal.read_bytes().count(b'\n')
+    assert 6 <= kept < 48, kept
+    # Tear the journal as a kill during a write would: half a line at the end.
+    with open(journal, 'ab') as stream:
+        stream.write(b'{"case_id": "0123')
+    done = cli(spec_path, '--out', str(out), '--workers', '2')
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((out / 'summary.json').read_text())
+    assert summary['skipped_already_done'] == kept       # nothing finished was lost
+    assert summary['ran'] == 48 - kept                   # only the rest ran
+    ids = [json.loads(line)['case_id'] for line in journal.read_text().splitlines()]
+    assert len(ids) == len(set(ids)) == 48               # no duplicate, nothing missing
+    table = pd.read_parquet(out / 'results.parquet')
+    assert table['case_index'].tolist() == list(range(48))
+    fresh = campaign.run(campaign.load(spec_path), str(tmp_path / 'fresh'), serial=True)
+    assert table.equals(fresh.table)                     # resumed = uninterrupted, to the bit
+
+
+BAD = [
+    ({'axes': {'body.mas': {'values': [80.0]}}}, "unknown parameter 'body.mas'"),
+    ({'axes': {'body.mass': {'values': [80.0, -3.0]}}}, "'body.mass' = -3.0"),
+    ({'overrides': {'resistance.wind_speed': 500.0}}, "'resistance.wind_speed' = 500.0"),
+    ({'axes': {'body.mass': {'uniform': [90.0, 40.0]}}, 'seed': 1},
+     'impossible distribution'),
+    ({'axes': {'body.mass': {'normal': [90.0, 0.0]}}, 'seed': 1}, 'impossible distribution'),
+    ({'axes': {'body.mass': {'normal': [90.0, 200.0]}}, 'seed': 1, 'samples': 50},
+     "'body.mass' = -"),
+    ({'axes': {'body.mass': {'uniform': [40.0, 150.0]}}}, 'need an integer seed'),
+    ({'criteria': {'no_impact': {'figure': 'end_stop_impact_speed_kmh', 'max': 0.0}}},
+     "figure 'end_stop_impact_speed_kmh' does not exist"),
+    ({'criteria': {'anchor_force': {}}}, 'needs breaking_load_n'),
+    ({'base': 'no_such_scenario'}, "base = 'no_such_scenario'"),
+    ({'controller': {'callable': 'no_such_module:law'}}, "cannot import 'no_such_module'"),
+    ({'controller': {'callable': 'slide_sim.control.braking_curve:for_ride',
+                     'settings': {'zone.start': 600.0}}}, 'greater than zone.start'),
+    ({'axes': {'body.mass': {'range': [40.0, 150.0, 0.0]}}}, 'step > 0'),
+    ({'colour': 'red'}, "unknown key(s) 'colour'"),
+]
+
+
+@pytest.mark.parametrize('change, message', BAD, ids=[m for _, m in BAD])
+def test_a_bad_spec_is_named_and_no_case_runs(tmp_path, change, message):
+    doc = {'name': 'bad', 'base': 'paper_long_mass', 'duration': 5.0,
+           'axes': {'body.mass': {'values': [80.0]}}, **change}
+    out = tmp_path / 'out'
+    result = cli(write_spec(tmp_path, doc), '--out', str(out))
+    assert result.returncode == 2, result.stderr
+    assert message in result.stderr
+    assert 'Traceback' not in result.stderr
+    assert not out.exists()                              # nothing ran, nothing written
+
+
+def test_bad_command_lines_exit_2(tmp_path):
+    for args, message in ((['/nonexistent.yaml', '--out', str(tmp_path)], 'no such file'),
+                          ([str(tmp_path), '--out', str(tmp_path / 'o')], 'a directory'),
+                          (['paper_envelope', '--out', str(tmp_path), '--dask', 'foo'],
+                           '--dask'),
+                          (['paper_envelope'], '--out DIR')):
+        result = cli(*args)
+        assert result.returncode == 2 and message in result.stderr, (args, result.stderr)
+        assert 'Traceback' not in result.stderr
+
+
+def test_the_paper_envelope_agrees_with_single_simulate_runs(tmp_path):
+    out = tmp_path / 'paper'
+    result = cli('paper_envelope', '--out', str(out), '--workers', '2')
+    assert result.returncode == 0, result.stderr
+    table = pd.read_parquet(out / 'results.parquet')
+    assert len(table) == 12 * 9 and set(table['body.mass']) == {40.0 + 10 * k
+                                                                 for k in range(12)}
+    assert (out / 'report.html').read_text().count('data:image/png;base64,') == 2
+    # Physics sanity of the envelope (outside the code): heavier and downwind arrive faster.
+    calm = table[table['resistance.wind_speed'] == 0.0].sort_values('body.mass')
+    assert calm['arrival_speed_kmh'].is_monotonic_increasing
+    heavy = table[table['body.mass'] == 150.0].sort_values('resistance.wind_speed')
+    assert heavy['arrival_speed_kmh'].is_monotonic_increasing
+    for index in (0, 53, 107):
+        row = table.iloc[index]
+        run = subprocess.run(
+            [SLIDE_SIM, 'simulate', 'paper_long_mass', '--json', '--stop-on-arrival',
+             '--duration', '60', '--set', 'resistance.drag_area=0.5',
+             '--set', f"body.mass={float(row['body.mass'])!r}",
+             '--set', f"resistance.wind_speed={float(row['resistance.wind_speed'])!r}"],
+            capture_output=True, text=True, timeout=120, check=True)
+        single = json.loads(run.stdout.splitlines()[-1])
+        for key in ('arrival_time_s', 'arrival_speed_kmh', 'max_speed_kmh', 'max_tension_n',
+                    'max_sag_m', 'max_decel_g', 'energy_drift_rel', 'integrator_steps'):
+            value = row[key]
+            expected = single[key]
+            if expected is None:
+                assert pd.isna(value), key
+            else:
+                assert value == expected, (index, key, value, expected)
+
+
+def test_rerun_records_the_campaigns_ride(tmp_path):
+    from slide_sim import analysis
+    spec_path = write_spec(tmp_path, SMALL)
+    out = tmp_path / 'out'
+    assert cli(spec_path, '--out', str(out), '--serial').returncode == 0
+    table = pd.read_parquet(out / 'results.parquet')
+    case = table.loc[table['max_speed_kmh'].idxmax()]    # the fastest: it brakes
+    mcap = tmp_path / 'case.mcap'
+    result = cli(spec_path, '--rerun', case['case_id'], '--out', str(mcap))
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout.splitlines()[-1])
+    assert summary['matches_campaign'] is True
+    assert summary['max_speed_kmh'] == case['max_speed_kmh']
+    run = analysis.load(str(mcap))                  # the recording reads back
+    assert run.summary['complete'] and max(run.derived['brake_force']) > 0.0
+    bad = cli(spec_path, '--rerun', 'ffffffffffffffff', '--out', str(mcap))
+    assert bad.returncode == 2 and 'no case of this spec' in bad.stderr
