@@ -24,6 +24,14 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-numba</exec_depend>
+  <!-- Design campaigns (slide_sim campaign). pandas and tqdm have rosdep keys. Dask,
+       distributed and pyarrow have none in ros/rosdistro rosdep/python.yaml (checked at its
+       2026-08 head): Debian/Ubuntu ship python3-dask and python3-distributed (keys to
+       contribute under those names), pyarrow only as a pip package (a python3-pyarrow-pip
+       key). Until those keys exist, requirements.txt installs them with pip; an unresolvable
+       key here would make `rosdep install` fail for everything else. -->
+  <exec_depend>python3-pandas</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
