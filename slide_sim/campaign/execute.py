@@ -77,15 +77,26 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def pool(payload, work, sink, workers: int) -> None:
+def _context():
+    # fork where there is one: the workers start with this process's modules and compiled
+    # kernels (the probe ride loaded them), instead of 1-2 s of imports each.  The caller
+    # starts the pool before any thread of its own (the progress bar's comes later).
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context('fork' if 'fork' in methods else 'spawn')
+
+
+def pool(payload, work, sink, workers: int, started=None) -> None:
     """Run on a local process pool; results are sunk as batches finish, in any order."""
-    ctx = multiprocessing.get_context('forkserver')
+    ctx = _context()
     ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_sigint)
     pending = set()
     todo = iter(work)
     try:
         for batch in todo:
             pending.add(ex.submit(run_batch, payload, batch))
+            if started is not None:  # the first submit forked the workers: threads may start
+                started()
+                started = None
             if len(pending) >= WINDOW * workers:
                 done, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
                 for f in done:
@@ -99,7 +110,7 @@ def pool(payload, work, sink, workers: int) -> None:
         ex.shutdown(wait=True, cancel_futures=True)
 
 
-def dask(payload, work, sink, address: str, workers: int) -> None:
+def dask(payload, work, sink, address: str, workers: int, started=None) -> None:
     """Run on Dask: ``local`` (a LocalCluster of worker processes) or a scheduler address."""
     try:
         from distributed import Client, LocalCluster, as_completed
@@ -115,6 +126,8 @@ def dask(payload, work, sink, address: str, workers: int) -> None:
         client = Client(address, timeout='20s')
     try:
         n_workers = max(1, len(client.scheduler_info().get('workers', {})) or workers)
+        if started is not None:
+            started()
         remote = client.scatter(payload, broadcast=True)
         todo = iter(work)
         running = as_completed()

@@ -22,35 +22,44 @@ from slide_sim.campaign.store import replace_atomically
 ENVELOPE_FIGURE = 'arrival_speed_kmh'
 
 
-def table(spec, cases, rows: dict):
-    """Return the results table of ``cases`` (those finished) as a pandas DataFrame."""
+def table(spec, cases, rows):
+    """Return the results table of ``cases`` (those finished) as a pandas DataFrame.
+
+    ``rows`` is an iterable of journal rows (any order); rows of other specs are left out.
+    Built column by column, so a million rows cost their values, not a million dicts.
+    """
     import pandas as pd
+    index_of = {c.case_id: c.index for c in cases}
     names = [a.name for a in spec.axes]
     rules = list(spec.criteria)
-    figures: list[str] = []
-    for case in cases:
-        row = rows.get(case.case_id)
-        if row is not None and row['summary']:
-            figures = list(row['summary'])
-            break
-    records = []
-    for case in cases:
-        row = rows.get(case.case_id)
-        if row is None:
+    figures: list[str] | None = None
+    columns: dict[str, list] = {}
+    for row in rows:
+        index = index_of.get(row['case_id'])
+        if index is None:
             continue
-        rec = {'case_id': case.case_id, 'case_index': case.index}
-        rec.update({n: row[n] for n in names})
-        rec.update({f: row['summary'].get(f) for f in figures})
-        rec['error'] = row['error']
-        rec.update({r: row['verdicts'][r] for r in rules})
-        rec['passed'] = all(row['verdicts'][r] for r in rules) and not row['error']
-        records.append(rec)
-    columns = ['case_id', 'case_index', *names, *figures, 'error', *rules, 'passed']
-    df = pd.DataFrame.from_records(records, columns=columns)
-    for f in figures:  # a figure that is None in some rows (never arrived) stays a float
+        if figures is None and row['summary']:
+            figures = list(row['summary'])
+            # Rows before the first one with figures (failed cases) get None for each.
+            done = len(columns.get('case_id', []))
+            for f in figures:
+                columns[f] = [None] * done
+        values = {'case_id': row['case_id'], 'case_index': index}
+        values.update({n: row[n] for n in names})
+        values.update({f: row['summary'].get(f) for f in figures or ()})
+        values['error'] = row['error']
+        values.update({r: row['verdicts'][r] for r in rules})
+        values['passed'] = all(row['verdicts'][r] for r in rules) and not row['error']
+        for key, value in values.items():
+            columns.setdefault(key, []).append(value)
+    order = ['case_id', 'case_index', *names, *(figures or ()), 'error', *rules, 'passed']
+    df = pd.DataFrame({k: columns.get(k, []) for k in order}, columns=order)
+    for f in figures or ():  # a figure that is None in some rows (never arrived) is a float
         if df[f].dtype == object:
             df[f] = pd.to_numeric(df[f], errors='coerce').astype('float64')
-    return df
+    for r in [*rules, 'passed']:
+        df[r] = df[r].astype(bool)
+    return df.sort_values('case_index', kind='stable').reset_index(drop=True)
 
 
 def _params_of(spec, row) -> dict:

@@ -24,7 +24,8 @@ class CampaignResult:
     ran: int
     skipped: int
     interrupted: bool
-    seconds: float
+    seconds: float            # the whole run: checks, probe, rides, tables, plots, report
+    ride_seconds: float = 0.0  # the rides alone: from the executor's start to the last row
 
 
 def probe(spec: CampaignSpec) -> tuple[dict, float]:
@@ -78,14 +79,18 @@ def run(spec: CampaignSpec, out: str, workers: int | None = None, dask: str | No
     start = time.perf_counter()
     cases, _, seconds = prepare(spec)
     journal = Journal(out)
-    todo = [c for c in cases if c.case_id not in journal.rows]
+    todo = [c for c in cases if c.case_id not in journal.ids]
     skipped = len(cases) - len(todo)
     workers = workers or execute.default_workers()
     size = batch or execute.batch_size(len(todo), 1 if serial else workers, seconds)
     work = execute.batches(todo, size)
     payload = spec.payload()
-    bar = _progress(len(todo), progress)
+    bar = None
     ran = 0
+
+    def started():
+        nonlocal bar
+        bar = _progress(len(todo), progress)
 
     def sink(rows):
         nonlocal ran
@@ -95,29 +100,33 @@ def run(spec: CampaignSpec, out: str, workers: int | None = None, dask: str | No
             bar.update(len(rows))
 
     interrupted = False
+    t_rides = time.perf_counter()
     try:
         if not work:
             pass
         elif serial:
+            started()
             execute.serial(payload, work, sink)
         elif dask:
-            execute.dask(payload, work, sink, dask, workers)
+            execute.dask(payload, work, sink, dask, workers, started)
         else:
-            execute.pool(payload, work, sink, workers)
+            execute.pool(payload, work, sink, workers, started)
     except KeyboardInterrupt:
         interrupted = True
     finally:
+        t_rides = time.perf_counter() - t_rides
         if bar is not None:
             bar.close()
-        journal.close()
-    table = report.table(spec, cases, journal.rows)
+    table = report.table(spec, cases, journal.rows())
+    journal.close()
     summary = report.summarise(spec, table, len(cases))
     summary.update({'ran': ran, 'skipped_already_done': skipped, 'interrupted': interrupted,
+                    'ride_seconds': t_rides,
                     'batch_size': size, 'executor': 'serial' if serial else
                     (f'dask {dask}' if dask else f'pool x{workers}')})
     report.write_all(spec, table, summary, out)
     return CampaignResult(table, summary, out, ran, skipped, interrupted,
-                          time.perf_counter() - start)
+                          time.perf_counter() - start, t_rides)
 
 
 def find_case(spec: CampaignSpec, case_id: str) -> Case:

@@ -22,7 +22,7 @@ class Journal:
     def __init__(self, folder: str):
         os.makedirs(folder, exist_ok=True)
         self.path = os.path.join(folder, JOURNAL)
-        self.rows: dict[str, dict] = {}
+        self.ids: set[str] = set()     # only the ids stay in memory: rows are read back
         self.torn = 0
         self._read()
         self._file = open(self.path, 'ab')
@@ -43,18 +43,33 @@ class Journal:
             except ValueError:
                 self.torn += 1             # a line torn mid-way and then followed: skip it
                 continue
-            self.rows.setdefault(row['case_id'], row)
+            self.ids.add(row['case_id'])
 
     def append(self, rows: list[dict]) -> None:
         """Append finished cases and make them durable before returning."""
-        fresh = [r for r in rows if r['case_id'] not in self.rows]
+        fresh = [r for r in rows if r['case_id'] not in self.ids]
         if not fresh:
             return
         self._file.write(b''.join(json.dumps(r).encode() + b'\n' for r in fresh))
         self._file.flush()
         os.fsync(self._file.fileno())
-        for r in fresh:
-            self.rows[r['case_id']] = r
+        self.ids.update(r['case_id'] for r in fresh)
+
+    def rows(self):
+        """Yield every complete row in the journal, in the order written (first of an id)."""
+        self._file.flush()
+        seen = set()
+        with open(self.path, 'rb') as stream:
+            for line in stream:
+                if not line.endswith(b'\n'):
+                    break
+                try:
+                    row = json.loads(line)
+                except ValueError:
+                    continue
+                if row['case_id'] not in seen:
+                    seen.add(row['case_id'])
+                    yield row
 
     def close(self) -> None:
         self._file.close()
