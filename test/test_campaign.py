@@ -207,3 +207,26 @@ def test_rerun_records_the_campaigns_ride(tmp_path):
     assert run.summary['complete'] and max(run.derived['brake_force']) > 0.0
     bad = cli(spec_path, '--rerun', 'ffffffffffffffff', '--out', str(mcap))
     assert bad.returncode == 2 and 'no case of this spec' in bad.stderr
+
+
+@pytest.mark.parametrize('how', [[], ['--dask', 'local']], ids=['pool', 'dask'])
+def test_ctrl_c_keeps_everything_finished(tmp_path, how):
+    out = tmp_path / 'out'
+    journal = out / JOURNAL
+    proc = subprocess.Popen([SLIDE_SIM, 'campaign', 'paper_envelope', '--out', str(out),
+                             '--workers', '2', '--batch-size', '2', *how],
+                            start_new_session=True, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while not (journal.exists() and journal.read_bytes().count(b'\n') >= 4):
+        assert time.monotonic() < deadline and proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)   # what a terminal's Ctrl-C does: the whole group
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 130, err
+    assert 'interrupted: everything finished is kept' in err
+    assert 'Traceback' not in err
+    kept = journal.read_bytes().count(b'\n')
+    assert kept < 108
+    table = pd.read_parquet(out / 'results.parquet')
+    assert len(table) == kept and table['case_id'].is_unique

@@ -119,8 +119,14 @@ def dask(payload, work, sink, address: str, workers: int, started=None) -> None:
                            '"dask[distributed]"') from None
     cluster = None
     if address == 'local':
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=40)
+        # Started with SIGINT ignored, the worker processes inherit that: Ctrl-C (sent to the
+        # whole process group) reaches this process only, which stops the cluster in order.
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=40)
+        finally:
+            signal.signal(signal.SIGINT, previous)
         client = Client(cluster)
     else:
         client = Client(address, timeout='20s')
