@@ -23,12 +23,14 @@ index  symbol      unit     meaning
 Packed parameters ``P`` (float64[N_P], from :func:`pack`) and the input ``U`` (float64[4]):
 ``U = (F0, F_cmd, tau, t0)``, the brake force at ``t0``, the commanded force held over the
 step, and the actuator time constant; the actuator lag is solved exactly (see ``brake_force``).
+After its ``N_P`` table slots ``P`` carries the catenary's warm start (``P_WARM``, issue 13).
 """
 
 import math
 
 import numpy as np
 
+from slide_sim.core import catenary as cat
 from slide_sim.core._jit import njit
 from slide_sim.core.params import PHYSICS_NAMES, SPEC_BY_NAME
 
@@ -53,6 +55,10 @@ P_CDA = SLOT['resistance.drag_area']
 P_RHO = SLOT['resistance.air_density']
 P_WIND = SLOT['resistance.wind_speed']
 P_EPS = SLOT['resistance.smoothing_speed']
+# Cable with weight (issue 13): mu > 0 switches cable_force for the catenary (catenary.py),
+# whose warm start lives in P after the table's slots.
+P_MU = SLOT['cable.mass_per_length']
+P_WARM = N_P
 
 # Indices into the state vector y.
 Y_A, Y_F, Y_TH, Y_U, Y_V, Y_W, Y_WORK = range(7)
@@ -70,8 +76,15 @@ def _slot_value(spec, value) -> float:
 
 
 def pack(params) -> np.ndarray:
-    """Pack a :class:`slide_sim.core.params.Params` into the array the kernels read."""
-    return np.array([_slot_value(SPEC_BY_NAME[n], params[n]) for n in PHYSICS_NAMES])
+    """Pack a :class:`slide_sim.core.params.Params` into the array the kernels read.
+
+    The ``cable.length`` slot holds the unstretched length at the ride temperature, from the
+    installation (``catenary.unstretched_length``; the value itself at the defaults).  The
+    catenary's warm start (cold) follows the table's slots.
+    """
+    packed = np.array([_slot_value(SPEC_BY_NAME[n], params[n]) for n in PHYSICS_NAMES])
+    packed[P_LEN] = cat.unstretched_length(params)
+    return np.concatenate((packed, cat.cold_warm_start()))
 
 
 @njit
@@ -124,7 +137,11 @@ def rhs(t, y, P, U, dy):
     m, lp, k, mt, g = P[P_M], P[P_LP], P[P_K], P[P_MT], P[P_G]
     mtot = m + mt
 
-    tension, fa, ff, _, _, _ = cable_force(a, f, P)
+    if P[P_MU] > 0.0:
+        tension, fa, ff = cat.trolley_force(a, f, P[P_SPAN], P[P_H], P[P_LEN], P[P_EA],
+                                            P[P_MU] * g, P, P_WARM)
+    else:
+        tension, fa, ff, _, _, _ = cable_force(a, f, P)
 
     # Resistance at the trolley.
     eps = P[P_EPS]
@@ -190,6 +207,10 @@ def energy(y, P):
     m, lp, mt, g = P[P_M], P[P_LP], P[P_MT], P[P_G]
     f = y[Y_F]
     potential = -mt * g * f - m * g * (f + lp * math.cos(y[Y_TH]))
+    if P[P_MU] > 0.0:
+        elastic = cat.cable_energy(y[Y_A], f, P[P_SPAN], P[P_H], P[P_LEN], P[P_EA],
+                                   P[P_MU] * g, P, P_WARM)
+        return kinetic_energy(y, P) + potential + elastic
     _, _, _, _, _, e = cable_force(y[Y_A], f, P)
     elastic = 0.5 * P[P_EA] / P[P_LEN] * e * e if e > 0.0 else 0.0
     return kinetic_energy(y, P) + potential + elastic

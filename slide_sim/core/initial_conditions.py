@@ -19,6 +19,8 @@ import math
 
 from scipy.optimize import brentq
 
+from slide_sim.core import catenary
+
 
 class InitialConditionError(ValueError):
     """No physical (tension) initial state exists for the given parameters."""
@@ -46,9 +48,11 @@ def solve_initial(params) -> tuple[float, float]:
 
 
 def _solve(params) -> tuple[float, float]:
+    if params['cable.mass_per_length'] > 0.0:
+        return catenary.static_start(params)  # a cable with weight (model.md)
     span = params['cable.span']
     h = params['cable.height_difference']
-    length = params['cable.length']
+    length = catenary.unstretched_length(params)  # = cable.length at the defaults
     ea = params['cable.axial_stiffness']
     a0 = params['initial.position']
     weight = (params['body.mass'] + params['trolley.mass']) * params['gravity']

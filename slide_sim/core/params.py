@@ -110,6 +110,26 @@ SPECS: tuple[Spec, ...] = (
     Spec('cable.length', 603.2, 'm', 'unstretched cable length L', 1e-3, 2e5),
     Spec('cable.axial_stiffness', 6.0e6, 'N', 'axial stiffness EA (Young modulus x area)',
          1e-3, 1e12),
+    # Cable with weight, temperature and installation (issue 13, model.md "Cable with weight").
+    # mass_per_length = 0 is the massless cable of the paper, exactly.  The cable is defined by
+    # cable.length unless install_sag or install_tension is > 0 (at most one; see check_joint).
+    Spec('cable.mass_per_length', 0.0, 'kg/m',
+         'cable mass per unstretched metre mu (0 = massless, the paper; 12 mm steel rope ~0.55)',
+         0.0, 1000.0),
+    Spec('cable.temperature', 20.0, 'degC', 'cable temperature during the ride', -100.0, 200.0),
+    Spec('cable.reference_temperature', 20.0, 'degC',
+         'temperature at which cable.length (or the installation) is given', -100.0, 200.0),
+    Spec('cable.thermal_expansion', 1.2e-5, '1/K',
+         'linear thermal expansion coefficient alpha: L(T) = L_ref (1 + alpha (T - T_ref))',
+         0.0, 1e-3),
+    Spec('cable.install_sag', 0.0, 'm',
+         'if > 0: unloaded mid-span sag below the chord at the reference temperature, which '
+         'then defines the cable instead of cable.length (needs mass_per_length > 0)',
+         0.0, 1e4),
+    Spec('cable.install_tension', 0.0, 'N',
+         'if > 0: unloaded horizontal tension at the reference temperature, which then '
+         'defines the cable instead of cable.length',
+         0.0, 1e10),
     # Body and trolley (paper section 4, model.md "general rigid-body pendulum").
     Spec('body.mass', 150.0, 'kg', 'mass m of the hanging body (rider)', 1e-6, 1e6),
     Spec('body.pendulum_length', 0.0, 'm',
@@ -323,6 +343,16 @@ def check_joint(v: Mapping[str, Any]) -> None:
     if not 0.0 < a0 < span:
         raise ParameterError('initial.position', a0,
                              f'strictly between the supports, 0 < a0 < cable.span = {span!r} m')
+    sag, tension = v['cable.install_sag'], v['cable.install_tension']
+    if sag > 0.0 and tension > 0.0:
+        raise ParameterError('cable.install_tension', tension,
+                             'exactly one of cable.length, cable.install_sag and '
+                             'cable.install_tension defines the cable: with cable.install_sag '
+                             f'= {sag!r} m set, cable.install_tension must be 0')
+    if sag > 0.0 and v['cable.mass_per_length'] == 0.0:
+        raise ParameterError('cable.install_sag', sag,
+                             'a massless cable has no unloaded sag: set cable.mass_per_length '
+                             '> 0, or define the cable by cable.length or cable.install_tension')
     lp, k, mt = v['body.pendulum_length'], v['body.radius_of_gyration'], v['trolley.mass']
     if lp > 0.0 and k == 0.0 and mt == 0.0:
         raise ParameterError(

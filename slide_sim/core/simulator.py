@@ -168,6 +168,7 @@ class Simulator:
             'max_body_speed_kmh': float(x[itg.X_BODY_SPEED]) * KMH,
             'max_tension_n': float(x[itg.X_TENSION]),
             'initial_tension_n': self.initial_tension,
+            'cable_length_m': float(self._P[dyn.P_LEN]),  # unstretched, at the ride temperature
             'max_sag_m': float(x[itg.X_F]),
             'max_sag_below_chord_m': float(x[itg.X_SAG]),
             'theta_min_rad': float(x[itg.X_TH_MIN]),
