@@ -21,6 +21,9 @@ $(PY):
 
 $(STAMP): $(PY) $(SOURCES)
 	$(PIP) install -r requirements-dev.txt
+	# numba's cache checks only the stamp of a kernel's own file, not of the kernels it
+	# inlines from other modules (integrator.advance inlines dynamics.rhs): drop it all.
+	find $(VENV)/lib -path '*/site-packages/slide_sim/*' -name '*.nb[ci]' -delete
 	$(PIP) install --no-deps --no-build-isolation --force-reinstall .
 	$(PY) -m slide_sim.venv_setup --link-executables --warm-up
 	touch $@
