@@ -135,7 +135,7 @@ def _guess(dx, dz, L0, w, EA):
         t = EA * (chord - L0) / L0 + 0.5 * w * L0
         H = sgn * t * adx / chord
     else:
-        # Inextensible cable, parabola-like: Irvine's starting value H = w |dx| / (2 lam).
+        # The usual start for an inextensible catenary (a parabola's): H = w |dx| / (2 lam).
         lam = math.sqrt(max(3.0 * ((L0 * L0 - dz * dz) / max(adx * adx, 1e-300) - 1.0), 1e-4))
         H = sgn * max(w * adx / (2.0 * lam), 1e-9 * (w * L0 + 1.0))
     V0 = (H * dz / dx if adx > 0.0 else 0.0) - 0.5 * w * L0
