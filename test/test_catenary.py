@@ -487,3 +487,19 @@ def test_dissipated_work_balances_the_energy_with_resistance_on():
     s = sim.summary()
     assert s['dissipated_work_j'] > 0.3 * s['energy_scale_j']  # resistance matters here
     assert s['energy_drift_rel'] < 1e-7
+
+
+def test_reading_the_cable_between_ticks_does_not_change_the_ride():
+    # The warm start lives in P: energy, support forces and shape work on a copy, so a node
+    # that reads them every tick and a headless reproduction that does not stay identical.
+    p = paper_line()
+    quiet = run(p, 5.0, 100.0)
+
+    def read(sim):
+        sim.energy()
+        cat.support_forces(sim.y, sim.packed)
+        cat.shape_points(sim.y, sim.packed)
+
+    busy = run(p, 5.0, 100.0, on_sample=read)
+    assert np.array_equal(quiet.y, busy.y)
+    assert quiet.summary() == busy.summary()

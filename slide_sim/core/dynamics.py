@@ -208,8 +208,10 @@ def energy(y, P):
     f = y[Y_F]
     potential = -mt * g * f - m * g * (f + lp * math.cos(y[Y_TH]))
     if P[P_MU] > 0.0:
+        # On a copy of the warm start: reading the energy never changes the next step.
+        ws = P[P_WARM:P_WARM + cat.N_WARM].copy()
         elastic = cat.cable_energy(y[Y_A], f, P[P_SPAN], P[P_H], P[P_LEN], P[P_EA],
-                                   P[P_MU] * g, P, P_WARM)
+                                   P[P_MU] * g, ws, 0)
         return kinetic_energy(y, P) + potential + elastic
     _, _, _, _, _, e = cable_force(y[Y_A], f, P)
     elastic = 0.5 * P[P_EA] / P[P_LEN] * e * e if e > 0.0 else 0.0
