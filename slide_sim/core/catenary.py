@@ -45,8 +45,9 @@ N_WARM = 6
 
 MAX_ITER = 60
 # Newton stops after a step below this (relative to the tension and the length scale): the
-# convergence is quadratic, so the error left is of order TOL**2, below rounding.
-TOL = 1e-10
+# convergence is quadratic, so the error left is of order TOL**2, at rounding level.  From a
+# warm start this takes 2 iterations a call on average (1e-10 took 2.7, with no gain in E + W).
+TOL = 1e-7
 
 
 def cold_warm_start() -> np.ndarray:
@@ -300,7 +301,7 @@ def unloaded(span, h, L, EA, w):
             lam *= 0.5
         H += lam * dH
         V0 += lam * dV
-        if lam == 1.0 and max(abs(dH), abs(dV)) < TOL * (T0 + T1 + w * L):
+        if lam == 1.0 and max(abs(dH), abs(dV)) < 1e-3 * TOL * (T0 + T1 + w * L):
             return H, V0, it + 1
     return math.nan, math.nan, -1
 
@@ -478,6 +479,21 @@ def support_forces(y, P) -> tuple[np.ndarray, np.ndarray]:
             tension * inv2 * np.array([a - span, 0.0, h - f]))
 
 
+@njit
+def _fill_shape(pts, ws, length, w, ea, span, h, n):
+    """Fill the polyline of both segments, equally spaced in unstretched length (one call)."""
+    s1 = ws[W_S1]
+    s2 = length - s1
+    for i in range(n + 1):
+        r = segment(ws[W_H1], ws[W_V1], s1 * i / n, w, ea)
+        pts[i, 0] = r[0]
+        pts[i, 2] = r[1]
+    for i in range(n):
+        r = segment(ws[W_H2], ws[W_V2], s2 * (n - 1 - i) / n, w, ea)
+        pts[n + 1 + i, 0] = span + r[0]
+        pts[n + 1 + i, 2] = -h + r[1]
+
+
 def shape_points(y, P, n: int = 32) -> np.ndarray:
     """Return the cable's shape, a polyline A -> trolley -> B: float array (2n + 1, 3).
 
@@ -490,14 +506,7 @@ def shape_points(y, P, n: int = 32) -> np.ndarray:
     k = np.arange(n + 1) / n
     pts = np.zeros((2 * n + 1, 3))
     if w > 0.0:
-        s1 = ws[W_S1]
-        s2 = length - s1
-        for i, frac in enumerate(k):
-            X, Z = segment(ws[W_H1], ws[W_V1], frac * s1, w, ea)[:2]
-            pts[i] = (X, 0.0, Z)
-        for i, frac in enumerate(k[::-1][1:]):
-            X, Z = segment(ws[W_H2], ws[W_V2], frac * s2, w, ea)[:2]
-            pts[n + 1 + i] = (span + X, 0.0, -h + Z)
+        _fill_shape(pts, ws, length, w, ea, span, h, n)
         # The trolley itself (to the solver's tolerance it is the segments' shared end).
         pts[n] = (a, 0.0, -f)
         return pts
