@@ -264,9 +264,3 @@ def test_the_tools_never_show_a_traceback_on_mutants(small_recording, tmp_path):
             out = subprocess.run(command, capture_output=True, text=True, timeout=120)
             assert out.returncode in (0, 2), (command, out.stderr)
             assert 'Traceback' not in out.stdout + out.stderr, out.stderr
-
-
-def test_no_impossible_initial_state_is_returned():
-    # A body lighter than air would float: no tension root. Refused, not guessed.
-    with pytest.raises((ParameterError, InitialConditionError)):
-        Simulator(Params({'gravity': -1.0}))

@@ -23,15 +23,18 @@ index  symbol      unit     meaning
 Packed parameters ``P`` (float64[N_P], from :func:`pack`) and the input ``U`` (float64[4]):
 ``U = (F0, F_cmd, tau, t0)``, the brake force at ``t0``, the commanded force held over the
 step, and the actuator time constant; the actuator lag is solved exactly (see ``brake_force``).
+After its ``N_P`` table slots ``P`` carries the catenary's warm start (``P_WARM``, issue 13).
 """
 
 import math
 
 import numpy as np
 
+from slide_sim.core import catenary as cat
 from slide_sim.core import devices as dev
+from slide_sim.core import slots
 from slide_sim.core._jit import njit
-from slide_sim.core.slots import N_P, SLOT, pack  # noqa: F401 (re-exported)
+from slide_sim.core.slots import N_P, SLOT
 
 # The packed parameter array P and its slots (see ``slots``); re-exported here.
 P_SPAN = SLOT['cable.span']
@@ -49,6 +52,10 @@ P_CDA = SLOT['resistance.drag_area']
 P_RHO = SLOT['resistance.air_density']
 P_WIND = SLOT['resistance.wind_speed']
 P_EPS = SLOT['resistance.smoothing_speed']
+# Cable with weight (issue 13): mu > 0 switches cable_force for the catenary (catenary.py),
+# whose warm start lives in P after the table's slots.
+P_MU = SLOT['cable.mass_per_length']
+P_WARM = N_P
 
 # Indices into the state vector y.
 Y_A, Y_F, Y_TH, Y_U, Y_V, Y_W, Y_WORK = range(7)
@@ -57,6 +64,19 @@ N_Y = 7
 # Indices into the brake input U.
 U_F0, U_CMD, U_TAU, U_T0 = range(4)
 N_U = 4
+
+
+def pack(params) -> np.ndarray:
+    """Pack a :class:`slide_sim.core.params.Params` into the array the kernels read.
+
+    The table's slots (:func:`slots.pack`), except that ``cable.length`` holds the
+    unstretched length at the ride temperature, from the installation
+    (``catenary.unstretched_length``; the value itself at the defaults); the catenary's
+    warm start (cold) follows the table's slots.
+    """
+    packed = slots.pack(params)
+    packed[P_LEN] = cat.unstretched_length(params)
+    return np.concatenate((packed, cat.cold_warm_start()))
 
 
 @njit
@@ -109,7 +129,11 @@ def rhs(t, y, P, U, dy):
     m, lp, k, mt, g = P[P_M], P[P_LP], P[P_K], P[P_MT], P[P_G]
     mtot = m + mt
 
-    tension, fa, ff, _, _, _ = cable_force(a, f, P)
+    if P[P_MU] > 0.0:
+        tension, fa, ff = cat.trolley_force(a, f, P[P_SPAN], P[P_H], P[P_LEN], P[P_EA],
+                                            P[P_MU] * g, P, P_WARM)
+    else:
+        tension, fa, ff, _, _, _ = cable_force(a, f, P)
 
     # Resistance at the trolley.
     eps = P[P_EPS]
@@ -178,6 +202,12 @@ def energy(y, P):
     m, lp, mt, g = P[P_M], P[P_LP], P[P_MT], P[P_G]
     f = y[Y_F]
     potential = -mt * g * f - m * g * (f + lp * math.cos(y[Y_TH]))
+    if P[P_MU] > 0.0:
+        # On a copy of the warm start: reading the energy never changes the next step.
+        ws = P[P_WARM:P_WARM + cat.N_WARM].copy()
+        elastic = cat.cable_energy(y[Y_A], f, P[P_SPAN], P[P_H], P[P_LEN], P[P_EA],
+                                   P[P_MU] * g, ws, 0)
+        return kinetic_energy(y, P) + potential + elastic
     _, _, _, _, _, e = cable_force(y[Y_A], f, P)
     elastic = 0.5 * P[P_EA] / P[P_LEN] * e * e if e > 0.0 else 0.0
     return kinetic_energy(y, P) + potential + elastic + dev.device_potential(y[Y_A], P)
@@ -202,9 +232,14 @@ def body_acceleration(y, dy, P):
 def anchor_forces(a, f, P):
     """Return the cable's forces on the supports A and B, world frame: ``(Ax, Az, Bx, Bz)``, N.
 
-    Each is the tension along the cable from the support toward the trolley,
-    ``T (r - A)/L1`` and ``T (r - B)/L2``, with ``z = -f``.
+    Massless: the tension along the cable from each support toward the trolley,
+    ``T (r - A)/L1`` and ``T (r - B)/L2``, with ``z = -f``. With weight: the segments' end
+    forces of the catenary solved at the last evaluation of the right-hand side (its warm
+    start in P: inside the integrator that is the state just accepted).
     """
+    if P[P_MU] > 0.0:
+        o = P_WARM
+        return P[o + cat.W_H1], P[o + cat.W_V1], P[o + cat.W_H2], P[o + cat.W_V2]
     tension, _, _, l1, l2, _ = cable_force(a, f, P)
     if tension == 0.0:
         return 0.0, 0.0, 0.0, 0.0

@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from slide_sim.core import catenary as cat
 from slide_sim.core import devices as dev
 from slide_sim.core import dynamics as dyn
 from slide_sim.core import integrator as itg
@@ -213,6 +214,7 @@ class Simulator:
             'max_body_speed_kmh': float(x[itg.X_BODY_SPEED]) * KMH,
             'max_tension_n': float(x[itg.X_TENSION]),
             'initial_tension_n': self.initial_tension,
+            'cable_length_m': float(self._P[dyn.P_LEN]),  # unstretched, at the ride temperature
             'max_sag_m': float(x[itg.X_F]),
             'max_sag_below_chord_m': float(x[itg.X_SAG]),
             'theta_min_rad': float(x[itg.X_TH_MIN]),
@@ -245,9 +247,23 @@ class Simulator:
         return out
 
     def anchor_forces(self) -> tuple[np.ndarray, np.ndarray]:
-        """Return the cable's forces on the upper (A) and lower (B) support now, (x, y, z) N."""
-        ax, az, bx, bz = dyn.anchor_forces(self._y[dyn.Y_A], self._y[dyn.Y_F], self._P)
-        return np.array([ax, 0.0, az]), np.array([bx, 0.0, bz])
+        """Return the cable's forces on the upper (A) and lower (B) support now, (x, y, z) N.
+
+        The tension along each straight segment, or with a cable of weight the catenary
+        segments' end forces (:func:`slide_sim.core.catenary.support_forces`).
+        """
+        return cat.support_forces(self._y, self._P)
+
+    def cable_shape(self, n: int = 32) -> np.ndarray:
+        """Return the cable now as a polyline A -> trolley -> B, float array (2n + 1, 3).
+
+        World frame (x toward B, z up); straight segments, or the catenary with weight.
+        """
+        return cat.shape_points(self._y, self._P, n)
+
+    @property
+    def cable_has_weight(self) -> bool:
+        return self._params['cable.mass_per_length'] > 0.0
 
     def body_acceleration(self) -> np.ndarray:
         """Acceleration of the rider's (body's) centre of mass now, world (x, y, z), m/s^2."""

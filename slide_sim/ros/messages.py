@@ -165,9 +165,16 @@ class StateMessages:
 
 
 class CableMarkers:
-    """A MarkerArray of the supports, the two cable segments, the trolley and the body."""
+    """A MarkerArray of the supports, the two cable segments, the trolley and the body.
+
+    The cable is the straight pair of segments of a massless cable, or, for a cable with
+    weight, the catenary of both segments as a polyline (``Simulator.cable_shape``).
+    """
+
+    SHAPE_POINTS = 24  # per segment, for a cable with weight
 
     def __init__(self, frame_id: str, sim):
+        self._sim = sim
         span, h = sim.span, sim.height_difference
         self.array = MarkerArray()
         kinds = (('supports', Marker.SPHERE_LIST, (0.6, 0.6, 0.6), 1.0),
@@ -199,7 +206,11 @@ class CableMarkers:
         supports, cable, box, ball, hanger = self.array.markers
         for m in self.array.markers:
             m.header.stamp = stamp
-        cable.points[1] = trolley.position
+        if self._sim.cable_has_weight:
+            cable.points = [Point(x=float(x), y=float(y), z=float(z))
+                            for x, y, z in self._sim.cable_shape(self.SHAPE_POINTS)]
+        else:
+            cable.points = [cable.points[0], trolley.position, cable.points[-1]]
         box.pose = trolley
         ball.pose = body
         hanger.points = [trolley.position, body.position]
