@@ -21,7 +21,6 @@ from test_node import client_node
 
 from slide_sim import analysis
 from slide_sim.core.brake_input import BrakeInput
-from slide_sim.core.initial_conditions import InitialConditionError
 from slide_sim.core.params import SPECS, ParameterError, Params
 from slide_sim.core.run import run
 from slide_sim.core.simulator import IntegrationError, Simulator
