@@ -155,8 +155,10 @@ def fault(P, i_fault):
 @njit
 def magnetic_brake(a, u, v, P):
     """Passive eddy-current brake on ``[start, end]``, ramped in over the engagement distance."""
+    if P[P_MB_ON] == 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     present, s, shift = fault(P, P_MB_FAULT)
-    if P[P_MB_ON] == 0.0 or not present:
+    if not present:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     lo = P[P_MB_START] + shift
     hi = P[P_MB_END] + shift
@@ -175,8 +177,10 @@ def magnetic_brake(a, u, v, P):
 @njit
 def arrest_device(a, u, v, P):
     """Trolley-line arrest device: ratio * F(ratio * v), retraction spring, bottom-out stop."""
+    if P[P_AR_ON] == 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     present, s, shift = fault(P, P_AR_FAULT)
-    if P[P_AR_ON] == 0.0 or not present:
+    if not present:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     x = a - (P[P_AR_POS] + shift)
     if x <= 0.0:
@@ -205,8 +209,10 @@ def spring_arrestor(a, u, on, i_fault, position, k, preload, damping, stroke, st
     moving back faster than the damper lets it follow slackens the line); the clipped part is
     counted as dissipated, so the energy books stay exact.
     """
+    if on == 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     present, s, shift = fault(P, i_fault)
-    if on == 0.0 or not present:
+    if not present:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     x = a - (position + shift)
     if x <= 0.0:
@@ -265,27 +271,36 @@ def end_stop(a, u, P):
 
 @njit
 def device_totals(a, u, v, P):
-    """Sum of every device's force on the trolley and dissipated power: ``(F_a, F_f, pd)``."""
+    """Sum of every device's force on the trolley and dissipated power: ``(F_a, F_f, pd)``.
+
+    The enabled flags are tested here, before any call, so that a line without devices
+    pays five comparisons per right-hand side and nothing else.
+    """
     fa = 0.0
     ff = 0.0
     pd = 0.0
-    r = magnetic_brake(a, u, v, P)
-    fa += r[0]
-    ff += r[1]
-    pd += r[3]
-    r = arrest_device(a, u, v, P)
-    fa += r[0]
-    ff += r[1]
-    pd += r[3]
-    r = arrestor(a, u, P)
-    fa += r[0]
-    pd += r[3]
-    r = ead(a, u, P)
-    fa += r[0]
-    pd += r[3]
-    r = end_stop(a, u, P)
-    fa += r[0]
-    pd += r[3]
+    if P[P_MB_ON] != 0.0:
+        r = magnetic_brake(a, u, v, P)
+        fa += r[0]
+        ff += r[1]
+        pd += r[3]
+    if P[P_AR_ON] != 0.0:
+        r = arrest_device(a, u, v, P)
+        fa += r[0]
+        ff += r[1]
+        pd += r[3]
+    if P[P_SA_ON] != 0.0:
+        r = arrestor(a, u, P)
+        fa += r[0]
+        pd += r[3]
+    if P[P_EAD_ON] != 0.0:
+        r = ead(a, u, P)
+        fa += r[0]
+        pd += r[3]
+    if P[P_ES_ON] != 0.0:
+        r = end_stop(a, u, P)
+        fa += r[0]
+        pd += r[3]
     return fa, ff, pd
 
 

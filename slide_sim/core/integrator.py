@@ -160,10 +160,11 @@ def update_extremes(ext, y, dy, tension, P):
 
 
 @njit
-def update_device_extremes(ext, t0, y0, t, y, dy, P, R):
+def update_device_extremes(ext, t0, y0, t, y, dy, P, R, starts):
     """Fold the accepted step from (t0, y0) to (t, y) into the end-of-line read-outs.
 
-    ``dy`` is the derivative at ``y``; ``R`` scratch for :func:`devices.device_readings`.
+    ``dy`` is the derivative at ``y``; ``R`` scratch for :func:`devices.device_readings`;
+    ``starts`` the devices' engagement positions (:func:`device_starts`).
     An engagement between the two states is timed, and its speed taken, by linear
     interpolation within the step (the step is small against the devices' travel).
     """
@@ -173,9 +174,12 @@ def update_device_extremes(ext, t0, y0, t, y, dy, P, R):
     speed0 = math.sqrt(y0[Y_U] ** 2 + y0[Y_V] ** 2)
     h = t - t0
     g = P[P_G]
-    device_readings(a, u, v, P, R)
-    starts = device_starts(P)
+    any_device = False
     for d in range(N_DEV):
+        any_device = any_device or math.isfinite(starts[d])
+    if any_device:
+        device_readings(a, u, v, P, R)
+    for d in range(N_DEV if any_device else 0):
         base = X_DEV + XD_N * d
         pos = starts[d]
         if a0 < pos <= a and not math.isfinite(ext[base + XD_T_ARR]) and math.isfinite(pos):
@@ -319,6 +323,7 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
     dy = np.empty(n)
     y_arr = np.empty(n)
     readings = np.empty((N_DEV, N_R))
+    starts = device_starts(P)
     span = P[P_SPAN]
     tension = rhs(t, y, P, U, K[0])
     for i in range(n):
@@ -361,7 +366,7 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
             if stop_at_arrival:
                 tension = rhs(t + s, y_arr, P, U, dy)
                 update_extremes(ext, y_arr, dy, tension, P)
-                update_device_extremes(ext, t, y, t + s, y_arr, dy, P, readings)
+                update_device_extremes(ext, t, y, t + s, y_arr, dy, P, readings, starts)
                 y[:] = y_arr
                 return ARRIVED, t + s, h
         t_old = t
@@ -372,7 +377,7 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
         else:
             t += h_try
             h = h_try * factor
-        update_device_extremes(ext, t_old, y, t, y_new, K[N_STAGES], P, readings)
+        update_device_extremes(ext, t_old, y, t, y_new, K[N_STAGES], P, readings, starts)
         y[:] = y_new
         K[0, :] = K[N_STAGES]
         update_extremes(ext, y, K[0], tension, P)

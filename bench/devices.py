@@ -1,0 +1,90 @@
+"""Benchmark: what the braking devices cost, against the core before they existed.
+
+Times a 60 s ride stepped as the node does (6000 ticks of 10 ms) with the installed core and
+with the core of an earlier revision (``--base``, default the commit before the devices),
+exported by ``git archive`` into a temporary folder and run in a subprocess; the two alternate,
+so that machine load hits both alike.  Cases:
+
+* ``paper_long_pendulum`` (devices off): the cost of the device code when it is off;
+* ``zipline``: the default ride, with its arrest device, EAD and end stop in this revision,
+  against the same line without any device in the base revision (where the rider runs past
+  the lower support).
+
+Run: ``.venv/bin/python bench/devices.py [--base REV] [--repeat N]``.
+"""
+
+import argparse
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BASE = 'a58cf78'
+
+# Run in a subprocess with the core on PYTHONPATH: load, warm up, then time N rides.
+TIMER = r'''
+import sys, time, json
+from slide_sim.core.params import Params, load_params_file
+from slide_sim.core.simulator import run
+config, repeat = sys.argv[1], int(sys.argv[2])
+params = Params(load_params_file(config))
+run(params, 1.0, 100.0)  # numba cache load or compile
+times = []
+for _ in range(repeat):
+    start = time.perf_counter()
+    sim = run(params, 60.0, 100.0)
+    times.append(time.perf_counter() - start)
+s = sim.summary()
+print(json.dumps({'times': times, 'steps': s['integrator_steps'],
+                  'rejected': s['rejected_steps']}))
+'''
+
+
+def export(rev: str, folder: str) -> str:
+    """Export slide_sim/ and config/ of ``rev`` into ``folder``; return its path."""
+    archive = subprocess.run(['git', '-C', REPO, 'archive', rev, 'slide_sim', 'config'],
+                             check=True, capture_output=True).stdout
+    subprocess.run(['tar', '-x', '-C', folder], input=archive, check=True)
+    return folder
+
+
+def timed(tree: str, config: str, repeat: int) -> dict:
+    import json
+    env = {**os.environ, 'PYTHONPATH': tree}
+    out = subprocess.run([sys.executable, '-c', TIMER, config, str(repeat)], env=env,
+                         cwd=tree, check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--base', default=BASE, help='revision before the devices')
+    parser.add_argument('--repeat', type=int, default=5, help='rides per round')
+    parser.add_argument('--rounds', type=int, default=3, help='alternating rounds')
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory(prefix='slide_sim_base_') as base_tree:
+        export(args.base, base_tree)
+        print(f'machine: {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}, '
+              f'Python {platform.python_version()}')
+        print(f'60 s rides, 6000 ticks of 10 ms; median over {args.rounds} alternating rounds '
+              f'of {args.repeat}; base = {args.base}')
+        print(f'{"case":<22} {"base s":>8} {"devices s":>10} {"ratio":>6} '
+              f'{"steps base/dev":>15}')
+        for case in ('paper_long_pendulum', 'zipline'):
+            base_t, dev_t = [], []
+            for _ in range(args.rounds):
+                b = timed(base_tree, os.path.join(base_tree, 'config', case + '.yaml'),
+                          args.repeat)
+                d = timed(REPO, os.path.join(REPO, 'config', case + '.yaml'), args.repeat)
+                base_t += b['times']
+                dev_t += d['times']
+            mb, md = statistics.median(base_t), statistics.median(dev_t)
+            print(f'{case:<22} {mb:>8.4f} {md:>10.4f} {md / mb:>6.2f} '
+                  f'{b["steps"]:>7}/{d["steps"]:<7}')
+
+
+if __name__ == '__main__':
+    main()
