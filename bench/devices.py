@@ -25,7 +25,7 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BASE = 'a58cf78'
 
 # Run in a subprocess with the core on PYTHONPATH: load, warm up, then time N rides.
-TIMER = r'''
+TIMER = r"""
 import sys, time, json
 from slide_sim.core.params import Params, load_params_file
 from slide_sim.core.simulator import run
@@ -40,7 +40,7 @@ for _ in range(repeat):
 s = sim.summary()
 print(json.dumps({'times': times, 'steps': s['integrator_steps'],
                   'rejected': s['rejected_steps']}))
-'''
+"""
 
 
 def export(rev: str, folder: str) -> str:
