@@ -312,10 +312,16 @@ def device_potential(a, P):
 
 
 @njit
+def device_rows(a, u, v, P):
+    """Each device's ``(F_a, F_f, V, pd, x, engaged)``, in ``DEVICE_NAMES`` order (a tuple)."""
+    return (magnetic_brake(a, u, v, P), arrest_device(a, u, v, P), arrestor(a, u, P),
+            ead(a, u, P), end_stop(a, u, P))
+
+
+@njit
 def device_readings(a, u, v, P, out):
     """Fill ``out[N_DEV, N_R]`` with each device's force, energy, power, stroke and state."""
-    rows = (magnetic_brake(a, u, v, P), arrest_device(a, u, v, P), arrestor(a, u, P),
-            ead(a, u, P), end_stop(a, u, P))
+    rows = device_rows(a, u, v, P)
     for i in range(N_DEV):
         for j in range(N_R):
             out[i, j] = rows[i][j]

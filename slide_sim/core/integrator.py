@@ -16,9 +16,7 @@ from scipy.integrate._ivp import dop853_coefficients as _dop
 
 from slide_sim.core._jit import njit
 from slide_sim.core.devices import (
-    DEV_END_STOP,
     N_DEV,
-    N_R,
     P_AR_FAULT,
     P_AR_ON,
     P_AR_POS,
@@ -37,7 +35,7 @@ from slide_sim.core.devices import (
     R_FF,
     R_PD,
     R_X,
-    device_readings,
+    device_rows,
     fault,
 )
 from slide_sim.core.dynamics import (
@@ -62,6 +60,9 @@ from slide_sim.core.dynamics import (
     rhs,
 )
 from slide_sim.core.slots import SLOT
+
+_Z = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+ZERO_ROWS = (_Z, _Z, _Z, _Z, _Z)
 
 P_REST = SLOT['devices.rest_speed']
 P_LEVEL = SLOT['criteria.acceleration_level_g']
@@ -160,11 +161,11 @@ def update_extremes(ext, y, dy, tension, P):
 
 
 @njit
-def update_device_extremes(ext, t0, y0, t, y, dy, P, R, starts):
+def update_device_extremes(ext, t0, y0, t, y, dy, P, starts):
     """Fold the accepted step from (t0, y0) to (t, y) into the end-of-line read-outs.
 
-    ``dy`` is the derivative at ``y``; ``R`` scratch for :func:`devices.device_readings`;
-    ``starts`` the devices' engagement positions (:func:`device_starts`).
+    ``dy`` is the derivative at ``y``; ``starts`` the devices' engagement positions
+    (:func:`device_starts`).
     An engagement between the two states is timed, and its speed taken, by linear
     interpolation within the step (the step is small against the devices' travel).
     """
@@ -178,7 +179,9 @@ def update_device_extremes(ext, t0, y0, t, y, dy, P, R, starts):
     for d in range(N_DEV):
         any_device = any_device or math.isfinite(starts[d])
     if any_device:
-        device_readings(a, u, v, P, R)
+        rows = device_rows(a, u, v, P)
+    else:
+        rows = ZERO_ROWS
     for d in range(N_DEV if any_device else 0):
         base = X_DEV + XD_N * d
         pos = starts[d]
@@ -186,12 +189,12 @@ def update_device_extremes(ext, t0, y0, t, y, dy, P, R, starts):
             s = (pos - a0) / (a - a0)
             ext[base + XD_T_ARR] = t0 + s * h
             ext[base + XD_V_ARR] = speed0 + s * (speed - speed0)
-        ext[base + XD_STROKE] = max(ext[base + XD_STROKE], R[d, R_X])
-        ext[base + XD_FORCE] = max(ext[base + XD_FORCE], math.hypot(R[d, R_FA], R[d, R_FF]))
+        ext[base + XD_STROKE] = max(ext[base + XD_STROKE], rows[d][R_X])
+        ext[base + XD_FORCE] = max(ext[base + XD_FORCE], math.hypot(rows[d][R_FA], rows[d][R_FF]))
         pd_prev = ext[X_PREV_PD + d]
         if math.isfinite(pd_prev):
-            ext[base + XD_WORK] += 0.5 * h * (pd_prev + R[d, R_PD])
-        ext[X_PREV_PD + d] = R[d, R_PD]
+            ext[base + XD_WORK] += 0.5 * h * (pd_prev + rows[d][R_PD])
+        ext[X_PREV_PD + d] = rows[d][R_PD]
     if a > ext[X_A_MAX]:
         ext[X_A_MAX] = a
         ext[X_A_MIN_AFTER] = a
@@ -221,19 +224,24 @@ def update_device_extremes(ext, t0, y0, t, y, dy, P, R, starts):
 
 
 @njit
+def _start(P, on, pos, i_fault):
+    """Engagement position of one device (inf when off or absent), m."""
+    if P[on] == 0.0:
+        return math.inf
+    present, _, shift = fault(P, i_fault)
+    return P[pos] + shift if present else math.inf
+
+
+@njit
 def device_starts(P):
-    """Engagement position of each device along a (inf when off or absent), m."""
-    out = np.full(N_DEV, np.inf)
-    groups = ((P_MB_ON, P_MB_START, P_MB_FAULT), (P_AR_ON, P_AR_POS, P_AR_FAULT),
-              (P_SA_ON, P_SA_POS, P_SA_FAULT), (P_EAD_ON, P_EAD_POS, P_EAD_FAULT))
-    for d in range(4):
-        on, pos, i_fault = groups[d]
-        present, _, shift = fault(P, i_fault)
-        if P[on] != 0.0 and present:
-            out[d] = P[pos] + shift
-    if P[P_ES_ON] != 0.0:
-        out[DEV_END_STOP] = P[P_SPAN] - P[P_ES_CLEAR]
-    return out
+    """Engagement position of each device along a (inf when off or absent), m, as a tuple.
+
+    A tuple, not an array, so that a tick allocates nothing for it.
+    """
+    end = P[P_SPAN] - P[P_ES_CLEAR] if P[P_ES_ON] != 0.0 else math.inf
+    return (_start(P, P_MB_ON, P_MB_START, P_MB_FAULT), _start(P, P_AR_ON, P_AR_POS, P_AR_FAULT),
+            _start(P, P_SA_ON, P_SA_POS, P_SA_FAULT), _start(P, P_EAD_ON, P_EAD_POS, P_EAD_FAULT),
+            end)
 
 
 @njit
@@ -322,7 +330,6 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
     y_new = np.empty(n)
     dy = np.empty(n)
     y_arr = np.empty(n)
-    readings = np.empty((N_DEV, N_R))
     starts = device_starts(P)
     span = P[P_SPAN]
     tension = rhs(t, y, P, U, K[0])
@@ -366,7 +373,7 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
             if stop_at_arrival:
                 tension = rhs(t + s, y_arr, P, U, dy)
                 update_extremes(ext, y_arr, dy, tension, P)
-                update_device_extremes(ext, t, y, t + s, y_arr, dy, P, readings, starts)
+                update_device_extremes(ext, t, y, t + s, y_arr, dy, P, starts)
                 y[:] = y_arr
                 return ARRIVED, t + s, h
         t_old = t
@@ -377,7 +384,7 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
         else:
             t += h_try
             h = h_try * factor
-        update_device_extremes(ext, t_old, y, t, y_new, K[N_STAGES], P, readings, starts)
+        update_device_extremes(ext, t_old, y, t, y_new, K[N_STAGES], P, starts)
         y[:] = y_new
         K[0, :] = K[N_STAGES]
         update_extremes(ext, y, K[0], tension, P)
