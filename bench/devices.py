@@ -1,6 +1,7 @@
 """Benchmark: what the braking devices cost, against the core before they existed.
 
-Times a 60 s ride stepped as the node does (6000 ticks of 10 ms) with the installed core and
+Times a 60 s ride stepped as the node does (6000 ticks of 10 ms), and in one integrator call,
+with the installed core and
 with the core of an earlier revision (``--base``, default the commit before the devices),
 exported by ``git archive`` into a temporary folder and run in a subprocess; the two alternate,
 so that machine load hits both alike.  Cases:
@@ -28,14 +29,18 @@ BASE = 'a58cf78'
 TIMER = r"""
 import sys, time, json
 from slide_sim.core.params import Params, load_params_file
-from slide_sim.core.simulator import run
-config, repeat = sys.argv[1], int(sys.argv[2])
+from slide_sim.core.simulator import Simulator, run
+config, repeat, mode = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 params = Params(load_params_file(config))
 run(params, 1.0, 100.0)  # numba cache load or compile
 times = []
 for _ in range(repeat):
     start = time.perf_counter()
-    sim = run(params, 60.0, 100.0)
+    if mode == 'ticks':
+        sim = run(params, 60.0, 100.0)
+    else:  # the integrator alone, one call: no per-tick Python overhead
+        sim = Simulator(params)
+        sim.step(60.0)
     times.append(time.perf_counter() - start)
 s = sim.summary()
 print(json.dumps({'times': times, 'steps': s['integrator_steps'],
@@ -51,10 +56,10 @@ def export(rev: str, folder: str) -> str:
     return folder
 
 
-def timed(tree: str, config: str, repeat: int) -> dict:
+def timed(tree: str, config: str, repeat: int, mode: str = 'ticks') -> dict:
     import json
     env = {**os.environ, 'PYTHONPATH': tree}
-    out = subprocess.run([sys.executable, '-c', TIMER, config, str(repeat)], env=env,
+    out = subprocess.run([sys.executable, '-c', TIMER, config, str(repeat), mode], env=env,
                          cwd=tree, check=True, capture_output=True, text=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
@@ -69,21 +74,25 @@ def main():
         export(args.base, base_tree)
         print(f'machine: {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}, '
               f'Python {platform.python_version()}')
-        print(f'60 s rides, 6000 ticks of 10 ms; median over {args.rounds} alternating rounds '
-              f'of {args.repeat}; base = {args.base}')
-        print(f'{"case":<22} {"base s":>8} {"devices s":>10} {"ratio":>6} '
-              f'{"steps base/dev":>15}')
-        for case in ('paper_long_pendulum', 'zipline'):
+        print(f'60 s rides, 6000 ticks of 10 ms; median and min over {args.rounds} '
+              f'alternating rounds of {args.repeat}; base = {args.base}')
+        print(f'{"case":<30} {"base s":>8} {"devices s":>10} {"ratio":>6} '
+              f'{"min base":>9} {"min dev":>8} {"ratio":>6} {"steps base/dev":>15}')
+        for case, mode in (('paper_long_pendulum', 'ticks'), ('zipline', 'ticks'),
+                           ('paper_long_pendulum', 'one call'), ('zipline', 'one call')):
             base_t, dev_t = [], []
             for _ in range(args.rounds):
                 b = timed(base_tree, os.path.join(base_tree, 'config', case + '.yaml'),
-                          args.repeat)
-                d = timed(REPO, os.path.join(REPO, 'config', case + '.yaml'), args.repeat)
+                          args.repeat, mode)
+                d = timed(REPO, os.path.join(REPO, 'config', case + '.yaml'), args.repeat, mode)
                 base_t += b['times']
                 dev_t += d['times']
             mb, md = statistics.median(base_t), statistics.median(dev_t)
-            print(f'{case:<22} {mb:>8.4f} {md:>10.4f} {md / mb:>6.2f} '
-                  f'{b["steps"]:>7}/{d["steps"]:<7}')
+            # The minimum is the least disturbed run: on a shared machine it is the steadier
+            # estimate of the cost itself (as timeit advises); the median shows the load.
+            nb, nd = min(base_t), min(dev_t)
+            print(f'{case + ", " + mode:<30} {mb:>8.4f} {md:>10.4f} {md / mb:>6.2f} '
+                  f'{nb:>9.4f} {nd:>8.4f} {nd / nb:>6.2f} {b["steps"]:>7}/{d["steps"]:<7}')
 
 
 if __name__ == '__main__':
