@@ -3,6 +3,8 @@
 Real rclpy and DDS throughout; the node runs in this process or as its own executable.
 """
 
+import json
+import math
 import os
 import signal
 import time
@@ -11,6 +13,7 @@ from conftest import REPO
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from mcap.reader import make_reader
+import numpy as np
 import pytest
 from rosutil import (
     executor_for,
@@ -24,7 +27,14 @@ from rosutil import (
 from std_srvs.srv import SetBool, Trigger
 from test_node import client_node, collect, seconds
 
+from slide_sim.core.params import Params, load_params_file
+from slide_sim.core.run import Run
 from slide_sim.ros.zipline_sim import ZiplineSim
+
+
+def run_core(params):
+    """Return the trolley's final position of ``params`` run headless by the core."""
+    return Run(params).run_to_end().state.a
 
 CONFIG = os.path.join(REPO, 'config', 'zipline.yaml')
 PAPER = os.path.join(REPO, 'config', 'paper_long_mass.yaml')
@@ -171,3 +181,67 @@ def test_a_missing_binary_or_folder_params_file_is_named_and_exits_2(tmp_path, c
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 2, out + err
     assert str(path) in out + err and 'Traceback' not in out + err
+
+
+def test_the_node_publishes_anchor_forces_rider_acceleration_and_devices():
+    from geometry_msgs.msg import AccelStamped, WrenchStamped
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    with ros_context('--params-file', CONFIG) as ctx:
+        sim = ZiplineSim(context=ctx, parameter_overrides=overrides({
+            'sim.time_mode': 'max', 'sim.duration': 60.0, 'record.enabled': False}))
+        listener = client_node(ctx)
+        upper = collect(listener, WrenchStamped, '/anchors/upper/wrench')
+        lower = collect(listener, WrenchStamped, '/anchors/lower/wrench')
+        tension = collect(listener, Float64, '/cable/tension')
+        accel = collect(listener, AccelStamped, '/rider/acceleration')
+        devices = collect(listener, JointState, '/devices/state')
+        ex = executor_for(ctx, sim, listener)
+        wait_subscribed(ex, sim, '/devices/state')
+        assert sim.run(ex) == 0
+        steps = sim.simulation.k
+        spin_until(ex, lambda: len(devices) == steps + 1 and len(upper) == steps + 1,
+                   timeout=60)
+        spin_until(ex, lambda: len(tension) == steps + 1 and len(accel) == steps + 1)
+        stroke = sim.summary()['devices']['arrest']['max_stroke_m']
+    # The massless cable pulls each anchor with the tension along the segment.
+    for i in (0, steps // 3, steps):
+        for msg in (upper[i], lower[i]):
+            f = msg.wrench.force
+            assert abs(math.hypot(f.x, f.y, f.z) - tension[i].data) <= 1e-9 * tension[i].data
+    # The cable pulls each anchor toward the rider: A (at the top) forward and down, B (60 m
+    # lower, the rider still near the top) back and up.
+    assert upper[0].wrench.force.x > 0.0 > upper[0].wrench.force.z
+    assert lower[0].wrench.force.x < 0.0 < lower[0].wrench.force.z
+    assert 'arrest' in devices[0].name
+    k = devices[0].name.index('arrest')
+    # Sampled each step against the core's maximum over its internal steps.
+    assert max(d.position[k] for d in devices) == pytest.approx(stroke, rel=1e-3)
+    assert min(d.effort[k] for d in devices) < -100.0  # it brakes toward the upper support
+    assert any(abs(a.accel.linear.x) > 1.0 for a in accel)
+
+
+def test_state_faults_reach_the_controller_but_never_the_recording(tmp_path):
+    from geometry_msgs.msg import PoseStamped
+
+    from slide_sim.recording import bag
+    path = tmp_path / 'noisy.mcap'
+    with ros_context('--params-file', CONFIG) as ctx:
+        sim = ZiplineSim(context=ctx, parameter_overrides=overrides({
+            'sim.time_mode': 'max', 'sim.duration': 2.0, 'record.path': str(path),
+            'faults.position_noise': 0.5, 'faults.seed': 7}))
+        listener = client_node(ctx)
+        seen = collect(listener, PoseStamped, '/trolley/pose')
+        ex = executor_for(ctx, sim, listener)
+        wait_subscribed(ex, sim, '/trolley/pose')
+        assert sim.run(ex) == 0
+        spin_until(ex, lambda: len(seen) == 201)
+        sim.close()
+    run = bag.RunFile(str(path))
+    truth = [decode().pose.position.x for _, _, _, decode in bag.messages(run, {'trolley/pose'})]
+    assert json.loads(run.metadata['slide_sim']['slide_sim.faults']) == {
+        'faults.position_noise': 0.5, 'faults.seed': 7}
+    errors = [m.pose.position.x - x for m, x in zip(seen, truth, strict=True)]
+    assert 0.35 < float(np.std(errors)) < 0.65   # the controller saw 0.5 m of noise
+    headless = run_core(Params({**load_params_file(CONFIG), 'sim.duration': 2.0}))
+    assert truth[-1] == headless  # the recording is the truth, to the bit

@@ -158,3 +158,41 @@ def test_pacer_deadlines_do_not_drift_and_a_late_step_reanchors():
     due = pacer.deadline(100, period)
     assert pacer.stepped(due) > 0.5 and pacer.reanchors == 1
     assert pacer.deadline(101, period) == pytest.approx(clock.now + period)  # no burst
+
+
+def test_dropped_commands_never_arrive_and_the_stale_policy_takes_over():
+    run = Run(fast_line(sim__duration=1.0, brake__max_force=3000.0,
+                        faults__command_drop_rate=1.0, brake__command_timeout=0.05,
+                        brake__on_timeout='full'))
+    for _ in range(20):
+        assert run.offer_command(500.0)  # sent (valid) ...
+        run.step()
+    assert run.command_faults.dropped == 20
+    assert run.brake.value == 0.0         # ... but none arrived
+    assert run.state.brake_force == 3000.0  # stale: brake.on_timeout = full
+
+
+def test_a_command_delay_of_n_steps_applies_each_command_n_steps_late():
+    delayed = Run(fast_line(sim__duration=1.0, brake__max_force=3000.0,
+                            faults__command_delay_steps=3))
+    forces = []
+    for k in range(10):
+        delayed.offer_command(100.0 * (k + 1))
+        delayed.step()
+        forces.append(delayed.state.brake_force)
+    # Step k applies the command sent at step k - 3 (nothing before the first arrives).
+    assert forces == [0.0, 0.0, 0.0, 100.0, 200.0, 300.0, 400.0, 500.0, 600.0, 700.0]
+
+
+def test_command_faults_are_seeded_so_a_run_repeats_to_the_bit():
+    def ride(seed):
+        run = Run(fast_line(sim__duration=2.0, brake__max_force=3000.0,
+                            faults__command_drop_rate=0.5, faults__seed=seed))
+        while not run.done:
+            run.offer_command(50.0 * (run.k % 7))
+            run.step()
+        return run.state.as_dict(), run.command_faults.dropped
+
+    assert ride(3) == ride(3)
+    assert ride(3) != ride(4)
+    assert 60 < ride(3)[1] < 140  # about half of 200 dropped

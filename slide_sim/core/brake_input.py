@@ -6,6 +6,13 @@ the same way.
 
 import math
 
+ALLOWED = 'a finite force >= 0 N (larger than brake.max_force is clamped)'
+
+
+def valid_command(value: float) -> bool:
+    """Tell whether ``value`` is a brake command: a finite force >= 0 N (the one rule)."""
+    return math.isfinite(value) and value >= 0.0
+
 
 class BrakeInput:
     """The last valid brake command (N) and when it came (simulated s)."""
@@ -17,12 +24,16 @@ class BrakeInput:
 
     def offer(self, value: float, t: float) -> bool:
         """Take ``value`` at simulated time ``t`` if it is finite and >= 0; say if it was."""
-        if not math.isfinite(value) or value < 0.0:
+        if not valid_command(value):
             self.rejected += 1
             return False
         self.value = value
         self.time = t
         return True
+
+    @staticmethod
+    def valid(value: float) -> bool:
+        return valid_command(value)
 
     def effective(self, t: float, params) -> float:
         """Return the command to hold over the step from ``t`` (before clamping)."""

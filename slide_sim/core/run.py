@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Mapping
 
 from slide_sim.core.brake_input import BrakeInput
+from slide_sim.core.faults import CommandFaults
 from slide_sim.core.params import LIVE_NAMES, Params, in_force
 from slide_sim.core.simulator import IntegrationError, Simulator
 from slide_sim.core.units import stamp_ns
@@ -69,6 +70,10 @@ class Run:
     def _start(self, params: Params) -> None:
         self._params = self._pending = params
         self.brake = BrakeInput()
+        # Transport faults on the command (faults.command_*): what the controller sent in a
+        # step reaches the brake input through them, once per step, seeded.
+        self.command_faults = CommandFaults.from_params(params)
+        self._sent: float | None = None
         self.k = 0
         self.stop_reason: str | None = None
         self.failure: str | None = None
@@ -115,8 +120,17 @@ class Run:
 
     # --- input --------------------------------------------------------------------------
     def offer_command(self, value: float) -> bool:
-        """Take a brake command at the current time; False (and counted) if refused."""
-        return self.brake.offer(value, self.sim.t)
+        """Take a brake command at the current time; False (and counted) if refused.
+
+        With command faults on, a valid command is held until the step starts and then
+        passes through them (it may arrive later, or never).
+        """
+        if not self.command_faults.enabled:
+            return self.brake.offer(value, self.sim.t)
+        if not self.brake.valid(value):
+            return self.brake.offer(value, self.sim.t)  # refused and counted
+        self._sent = value
+        return True
 
     def command(self) -> float:
         """Return the command to hold over the next step (before the actuator's clamp)."""
@@ -164,6 +178,11 @@ class Run:
             self._apply_due_events()
         if self._controller is not None:
             self.offer_command(self._controller(self.sim.t, self.sim))
+        if self.command_faults.enabled:
+            arrived = self.command_faults.receive(self._sent)
+            self._sent = None
+            if arrived is not None:
+                self.brake.offer(arrived, self.sim.t)
         p = self._params
         try:
             arrived = self.sim.step_to((self.k + 1) * self.dt, self.command(),

@@ -13,7 +13,8 @@ from slide_sim.core import catenary as cat
 from slide_sim.core import devices as dev
 from slide_sim.core import dynamics as dyn
 from slide_sim.core import integrator as itg
-from slide_sim.core.brake_input import BrakeFault
+from slide_sim.core.brake_input import ALLOWED as ALLOWED_COMMAND
+from slide_sim.core.brake_input import BrakeFault, valid_command
 from slide_sim.core.initial_conditions import solve_initial
 from slide_sim.core.loads import DeviceReading, end_of_line_summary
 from slide_sim.core.params import SPECS, Params, total_weight
@@ -111,9 +112,8 @@ class Simulator:
         """Advance to the time ``t_end`` (> t); otherwise as :meth:`step`."""
         if not (t_end > self._t and math.isfinite(t_end)):
             raise ValueError(f't_end = {t_end!r} s: a step must end after t = {self._t!r} s')
-        if not (math.isfinite(brake_command) and brake_command >= 0.0):
-            raise ValueError(f'brake command {brake_command!r} N: allowed is a finite force '
-                             '>= 0 N (larger than brake.max_force is clamped)')
+        if not valid_command(brake_command):
+            raise ValueError(f'brake command {brake_command!r} N: allowed is {ALLOWED_COMMAND}')
         ctl = self._ctl
         ctl[itg.C_T_END] = t_end
         command = min(float(brake_command), self._params['brake.max_force'])

@@ -6,7 +6,8 @@ in bytes) and it may append bytes beyond the message (8 on ``/parameter_events``
 rosbags refuses ("CDR message size mismatch").  Here every byte is defined: padding is zero
 and a payload ends at its last field.
 
-* The fixed-layout state messages (Clock, PoseStamped, TwistStamped, Float64, and a TFMessage
+* The fixed-layout state messages (Clock, PoseStamped, TwistStamped, WrenchStamped,
+  AccelStamped, Float64, and a TFMessage
   of a fixed set of frames) are packed with one precompiled :class:`struct.Struct` each: the
   4-byte encapsulation header, then the fields at their CDR alignment (relative to the end of
   the header, as CDR counts), padding written as zeros (``x``).  A frame id is part of the
@@ -102,6 +103,18 @@ def _twist_values(msg) -> tuple:
     return v.x, v.y, v.z, w.x, w.y, w.z
 
 
+def _wrench_values(msg) -> tuple:
+    wrench = msg.wrench
+    f, t = wrench.force, wrench.torque
+    return f.x, f.y, f.z, t.x, t.y, t.z
+
+
+def _accel_values(msg) -> tuple:
+    accel = msg.accel
+    v, w = accel.linear, accel.angular
+    return v.x, v.y, v.z, w.x, w.y, w.z
+
+
 _CLOCK = struct.Struct('<4siI')
 _FLOAT64 = struct.Struct('<4sd')
 
@@ -120,6 +133,8 @@ _FIXED: dict[str, Callable[[Any], bytes]] = {
     'rosgraph_msgs/msg/Clock': _clock,
     'geometry_msgs/msg/PoseStamped': _Stamped(7, _pose_values),
     'geometry_msgs/msg/TwistStamped': _Stamped(6, _twist_values),
+    'geometry_msgs/msg/WrenchStamped': _Stamped(6, _wrench_values),
+    'geometry_msgs/msg/AccelStamped': _Stamped(6, _accel_values),
     'std_msgs/msg/Float64': _float64,
 }
 _BY_CLASS: dict[type, Callable[[Any], bytes]] = {}

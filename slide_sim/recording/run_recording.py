@@ -28,6 +28,7 @@ from std_msgs.msg import Float64
 from visualization_msgs.msg import MarkerArray
 
 from slide_sim import __version__
+from slide_sim.core.faults import active_faults
 from slide_sim.core.units import METADATA
 from slide_sim.recording import cdr
 from slide_sim.recording.recorder import Recorder, default_path
@@ -125,6 +126,9 @@ class RunRecording:
             'slide_sim.start_wall_time': datetime.datetime.now(datetime.timezone.utc).isoformat(),
             'slide_sim.writer': writer,
             'slide_sim.sim_epoch_ns': str(topics.SIM_EPOCH_NS),
+            # The controller-facing faults that were on (JSON; {} = none): the recorded
+            # state is the truth, what the controller saw is not in the file.
+            'slide_sim.faults': json.dumps(active_faults(params), sort_keys=True),
         })
         if not relative_names:
             meta['slide_sim.namespace'] = self.namespace

@@ -16,10 +16,11 @@ from typing import Callable
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Point, PoseStamped, TwistStamped
+from geometry_msgs.msg import AccelStamped, Point, PoseStamped, TwistStamped, WrenchStamped
 from rcl_interfaces.msg import ParameterEvent
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Float64
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -38,6 +39,10 @@ PAYLOAD_TWIST = 'payload/twist'
 CABLE_TENSION = 'cable/tension'
 PENDULUM_ANGLE = 'pendulum/angle'
 BRAKE_FORCE = 'brake/force'
+ANCHOR_UPPER = 'anchors/upper/wrench'
+ANCHOR_LOWER = 'anchors/lower/wrench'
+RIDER_ACCELERATION = 'rider/acceleration'
+DEVICES = 'devices/state'
 BRAKE_COMMAND = 'brake/command'
 MARKERS = 'markers'
 DIAGNOSTICS = '/diagnostics'
@@ -69,6 +74,10 @@ TOPICS: tuple[Topic, ...] = (
     Topic(CABLE_TENSION, Float64, qos.state_qos, 'tension'),
     Topic(PENDULUM_ANGLE, Float64, qos.state_qos, 'angle'),
     Topic(BRAKE_FORCE, Float64, qos.state_qos, 'brake'),
+    Topic(ANCHOR_UPPER, WrenchStamped, qos.state_qos, 'anchor_upper'),
+    Topic(ANCHOR_LOWER, WrenchStamped, qos.state_qos, 'anchor_lower'),
+    Topic(RIDER_ACCELERATION, AccelStamped, qos.state_qos, 'rider_acceleration'),
+    Topic(DEVICES, JointState, qos.state_qos, 'devices'),
     Topic(MARKERS, MarkerArray, qos.latched_qos),
     Topic(BRAKE_COMMAND, Float64, qos.command_qos),
     Topic(DIAGNOSTICS, DiagnosticArray, qos.diagnostics_qos),
@@ -96,6 +105,13 @@ class StateMessages:
       -z axis points from the attachment to the centre of mass).
     * ``payload/twist``: the centre of mass velocity; angular.y = -dtheta/dt.
     * ``cable/tension`` (N), ``pendulum/angle`` (rad), ``brake/force`` (N, as applied).
+    * ``anchors/upper/wrench``, ``anchors/lower/wrench``: the cable's force on each support
+      (world frame; torque zero).
+    * ``rider/acceleration``: the body's centre of mass acceleration (world frame, m/s^2).
+    * ``devices/state`` (sensor_msgs/JointState): one entry per enabled braking device, by
+      name; ``position`` = stroke used (m; the end stop: its penetration), ``effort`` = the
+      device's force on the trolley along x (N; negative brakes toward the upper support),
+      ``velocity`` = the power it dissipates (W).
 
     ``items`` pairs each topic of ``STATE_TOPICS`` with its message, in the table's order.
     """
@@ -109,10 +125,16 @@ class StateMessages:
         self.tension = Float64()
         self.angle = Float64()
         self.brake = Float64()
+        self.anchor_upper = WrenchStamped()
+        self.anchor_lower = WrenchStamped()
+        self.rider_acceleration = AccelStamped()
+        self.devices = JointState()
         self._stamp = Time()
         for msg in (self.trolley_pose, self.trolley_twist, self.payload_pose,
-                    self.payload_twist):
+                    self.payload_twist, self.anchor_upper, self.anchor_lower,
+                    self.rider_acceleration, self.devices):
             msg.header.frame_id = frame_id
+        self._device_names: tuple[str, ...] | None = None
         self.items = tuple((t.name, getattr(self, t.state)) for t in STATE_TOPICS)
 
     def fill(self, sim) -> int:
@@ -161,6 +183,28 @@ class StateMessages:
         self.tension.data = s.tension
         self.angle.data = th
         self.brake.data = s.brake_force
+
+        upper, lower = sim.anchor_forces()
+        for msg, force in ((self.anchor_upper, upper), (self.anchor_lower, lower)):
+            msg.header.stamp = stamp
+            f = msg.wrench.force
+            f.x, f.y, f.z = float(force[0]), float(force[1]), float(force[2])
+        accel = self.rider_acceleration
+        accel.header.stamp = stamp
+        ax, ay, az = sim.body_acceleration()
+        accel.accel.linear.x, accel.accel.linear.y, accel.accel.linear.z = (
+            float(ax), float(ay), float(az))
+        devices = self.devices
+        devices.header.stamp = stamp
+        readings = sim.device_readings()
+        if self._device_names is None:  # the enabled devices do not change within a run
+            self._device_names = tuple(n for n, r in readings.items() if r.enabled)
+            devices.name = list(self._device_names)
+        if self._device_names:
+            on = [readings[n] for n in self._device_names]
+            devices.position = [r.stroke for r in on]
+            devices.velocity = [r.power for r in on]
+            devices.effort = [r.force_x for r in on]
         return ns
 
 
@@ -215,3 +259,24 @@ class CableMarkers:
         ball.pose = body
         hanger.points = [trolley.position, body.position]
         return self.array
+
+
+# The state fields a controller reads, and their units (which fault noise applies: see
+# core.faults.NOISE_BY_UNIT): trolley and body positions and velocities, the swing.
+OBSERVED_UNITS = ('m', 'm', 'm/s', 'm/s', 'm', 'm', 'm/s', 'm/s', 'rad', 'rad/s')
+
+
+def observed_values(state: StateMessages) -> tuple[float, ...]:
+    """Return the fields of ``OBSERVED_UNITS`` from filled state messages, in that order."""
+    tp, tt = state.trolley_pose.pose.position, state.trolley_twist.twist.linear
+    bp, bt = state.payload_pose.pose.position, state.payload_twist.twist
+    return (tp.x, tp.z, tt.x, tt.z, bp.x, bp.z, bt.linear.x, bt.linear.z, state.angle.data,
+            bt.angular.y)
+
+
+def set_observed_values(state: StateMessages, values) -> None:
+    """Write values in the order of ``OBSERVED_UNITS`` into filled state messages."""
+    tp, tt = state.trolley_pose.pose.position, state.trolley_twist.twist.linear
+    bp, bt = state.payload_pose.pose.position, state.payload_twist.twist
+    (tp.x, tp.z, tt.x, tt.z, bp.x, bp.z, bt.linear.x, bt.linear.z, state.angle.data,
+     bt.angular.y) = (float(v) for v in values)

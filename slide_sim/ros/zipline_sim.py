@@ -32,6 +32,8 @@ from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
 
+from slide_sim.core.brake_input import ALLOWED as ALLOWED_COMMAND
+from slide_sim.core.faults import StateFaults
 from slide_sim.core.initial_conditions import InitialConditionError
 from slide_sim.core.pacing import Pacer
 from slide_sim.core.params import NODE_NAME, SPEC_BY_NAME, SPECS, ParameterError, Params
@@ -45,7 +47,13 @@ from slide_sim.recording.run_recording import RunRecording
 from slide_sim.recording.tf import TF_TOPIC, TfState
 from slide_sim.ros import messages as topics
 from slide_sim.ros import qos, ros_params
-from slide_sim.ros.messages import CableMarkers, StateMessages
+from slide_sim.ros.messages import (
+    OBSERVED_UNITS,
+    CableMarkers,
+    StateMessages,
+    observed_values,
+    set_observed_values,
+)
 from slide_sim.ros.serve import make_executor, serve
 
 SERVE_PERIOD = 0.005     # s of wall time between executor services in max mode
@@ -95,6 +103,12 @@ class ZiplineSim(Node):
         # Every message is packed by slide_sim's own CDR (defined bytes, no padding left
         # uninitialised) and published as bytes: the same bytes go to DDS and to the file.
         self._encoder = cdr.StateEncoder(self._state_msgs)
+        # The state a controller sees can be made noisy and late (faults.*); the recording
+        # keeps the truth. The faulted copy has its own messages and encoder.
+        self._observed = StateMessages(frame)
+        self._observed_msgs = [msg for _, msg in self._observed.items]
+        self._observed_encoder = cdr.StateEncoder(self._observed_msgs)
+        self._state_faults = StateFaults.from_params(self.simulation.params, OBSERVED_UNITS)
         self._tf = TfState(frame)
         self._tf_pub = self._create_tf_publisher()
         command = topics.TOPIC_BY_NAME[topics.BRAKE_COMMAND]
@@ -162,9 +176,9 @@ class ZiplineSim(Node):
                                   topics.stamp_ns(self.simulation.t), msg)
         if not self.simulation.offer_command(value):
             self.get_logger().warning(
-                f'brake/command {value!r} N refused: allowed is a finite force >= 0 N (above '
-                f'brake.max_force = {self.simulation.params["brake.max_force"]:g} N it is '
-                'clamped)', throttle_duration_sec=1.0)
+                f'brake/command {value!r} N refused: allowed is {ALLOWED_COMMAND} (brake.'
+                f'max_force = {self.simulation.params["brake.max_force"]:g} N)',
+                throttle_duration_sec=1.0)
             return
         self._command_fresh = True
 
@@ -176,6 +190,7 @@ class ZiplineSim(Node):
             response.success, response.message = False, f'reset refused: {exc}'
             return response
         self._markers = CableMarkers(self.simulation.params['frame_id'], self.simulation.sim)
+        self._state_faults = StateFaults.from_params(self.simulation.params, OBSERVED_UNITS)
         self._command_fresh = False
         self._close_recording()
         try:
@@ -389,6 +404,8 @@ class ZiplineSim(Node):
             if tf_data is None and self._tf_pub is not None:
                 tf_data = self._tf.encode_state(self._state.trolley_pose,
                                                 self._state.payload_pose)
+        if self._state_faults.enabled:
+            datas = self._faulted_state(sim)
         for pub, data in zip(self._state_pubs, datas, strict=True):
             pub.publish(data)
         if tf_data is not None and self._tf_pub is not None:
@@ -398,6 +415,13 @@ class ZiplineSim(Node):
         if sim.t >= self._next_diagnostics:
             self._next_diagnostics = sim.t + DIAGNOSTICS_PERIOD
             self._publish_diagnostics(*self._status())
+
+    def _faulted_state(self, sim) -> list[bytes]:
+        """Return the state messages as the controller sees them: noisy, late (faults.*)."""
+        seen = self._state_faults.observe(observed_values(self._state))
+        self._observed.fill(sim.sim)
+        set_observed_values(self._observed, seen)
+        return self._observed_encoder.encode(self._observed_msgs)
 
     # --- recording ----------------------------------------------------------------------
     def _start_recording(self) -> None:
