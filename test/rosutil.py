@@ -3,6 +3,7 @@
 from contextlib import contextmanager
 import os
 import subprocess
+import sys
 import time
 
 from conftest import bin_dir
@@ -50,6 +51,7 @@ def wait_matched(executor, publisher, timeout=10.0):
 
 
 def start(name, *args, **kwargs) -> subprocess.Popen:
-    """Start an installed executable of slide_sim (``zipline_sim``, ``brake_controller``)."""
-    return subprocess.Popen([os.path.join(BIN, name), *args], stdout=subprocess.PIPE,
+    """Start an installed executable of slide_sim (``zipline_sim``, ...), or ``python``."""
+    exe = sys.executable if name == 'python' else os.path.join(BIN, name)
+    return subprocess.Popen([exe, *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, **kwargs)
