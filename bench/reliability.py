@@ -90,6 +90,11 @@ def flood(seconds=10.0, rate=10000.0) -> dict:
         final = 1234.5
         proc = subprocess.Popen([sys.executable, os.path.join(HERE, 'flooder.py'), str(rate),
                                  str(seconds), str(final)], stdout=subprocess.PIPE, text=True)
+        # Start the clock only once the flooder is up: its start-up (seconds on a loaded
+        # machine) must not eat the slack between the end of the flood and the end of the run.
+        deadline = time.monotonic() + 60.0
+        while sim.count_publishers('brake/command') == 0 and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
         rss_before = rss_mb()
         sim.run(ex)
         out = proc.communicate(timeout=60)[0].strip()
