@@ -56,8 +56,9 @@ def wait_subscribed(executor, node, topic, timeout=10.0):
 
 
 def start(name, *args, **kwargs) -> subprocess.Popen:
-    """Start an installed executable of slide_sim (``zipline_sim``, ``brake_controller``)."""
-    return subprocess.Popen([os.path.join(BIN, name), *args], stdout=subprocess.PIPE,
+    """Start an installed executable of slide_sim (``zipline_sim``, ...), or ``python``."""
+    exe = sys.executable if name == 'python' else os.path.join(BIN, name)
+    return subprocess.Popen([exe, *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, **kwargs)
 
 
