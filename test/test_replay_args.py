@@ -108,3 +108,33 @@ def test_parameters_set_while_playing_are_applied_or_refused_with_the_reason(rec
             proc.kill()
     assert proc.returncode == 0, err
     assert 'rate = 50.0 (applied)' in out + err and 'played' in out + err
+
+
+def test_a_damaged_time_stamp_is_skipped_not_waited_for(recording, tmp_path):
+    """A corrupt log time (seen in the fuzz test) would make the replay wait for days."""
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+    damaged = tmp_path / 'damaged.mcap'
+    with open(recording, 'rb') as source, open(damaged, 'wb') as target:
+        reader = make_reader(source)
+        header = reader.get_header()
+        writer = Writer(target)
+        writer.start(header.profile, header.library)
+        ids = {}
+        for schema, channel, message in reader.iter_messages():
+            if channel.id not in ids:
+                sid = writer.register_schema(schema.name, schema.encoding, schema.data)
+                ids[channel.id] = writer.register_channel(
+                    channel.topic, channel.message_encoding, sid, dict(channel.metadata))
+            log_time = message.log_time
+            if channel.topic == '/cable/tension' and log_time == 1_500_000_000:
+                log_time = 278178021827328  # 3 days: one damaged byte in the field
+            writer.add_message(ids[channel.id], log_time, message.data, message.publish_time)
+        for record in reader.iter_metadata():
+            writer.add_metadata(record.name, dict(record.metadata))
+        writer.finish()
+    code, text = _replay(str(damaged), '--rate', '100')
+    assert code == 0 and 'damaged time stamp' in text and 'Traceback' not in text
+    report = subprocess.run([os.path.join(BIN, 'slide_sim'), 'report', str(damaged)],
+                            capture_output=True, text=True, timeout=120)
+    assert report.returncode == 0 and '1 message(s) with a damaged time stamp' in report.stderr

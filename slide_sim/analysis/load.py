@@ -7,6 +7,10 @@ mcap-ros2-support), and the energy terms use the physics core's own functions
 >>> run = load('run.mcap')                       # doctest: +SKIP
 >>> run['trolley/pose']['x'], run.summary['arrival_time_s']   # doctest: +SKIP
 
+Topics are named as the code names them (``trolley/pose``), whether the file recorded fully
+qualified names (``/line2/trolley/pose``) or, as older files did, relative ones
+(:mod:`slide_sim.recording.bag` maps them).
+
 Arrays per topic: ``t`` (simulated s since the start) and the message's numeric fields by
 dotted name (``x``, ``z``, ``qy`` for poses; ``vx``, ``vz``, ``wy`` for twists; ``data``).
 Derived, in ``run.derived`` (arrays on the state time base) and ``run.summary`` (numbers):

@@ -17,7 +17,7 @@ import os
 from typing import Any, Iterator
 
 from mcap.exceptions import McapError
-from mcap.records import Channel, Footer, Message, Metadata, Schema
+from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
@@ -39,6 +39,8 @@ class RunFile:
     complete: bool = False
     problem: str | None = None
     good_bytes: int = 0  # where the last complete record ends
+    library: str = ''  # the writer, from the MCAP header
+    damaged: int = 0  # messages skipped by messages() for a damaged time stamp
     size: int = 0  # of the file
     _local: dict[int, str] = field(default_factory=dict, repr=False)
 
@@ -98,6 +100,11 @@ def messages(run: RunFile, topics: set[str] | None = None, recorded: bool = Fals
             channel = run.channels.get(record.channel_id)
             if channel is None:
                 continue
+            if record.log_time != record.publish_time and run.library.startswith(METADATA):
+                # slide_sim writes both times equal: one of them is damaged, and a corrupt
+                # log time would send a player to wait for years.  Skip, and say so.
+                run.damaged += 1
+                continue
             local = run.topic_of(channel)
             if topics is not None and local not in topics and channel.topic not in topics:
                 continue
@@ -123,7 +130,9 @@ def records(run: RunFile) -> Iterator[Any]:
             for record in reader.records:
                 first = False
                 run.good_bytes = stream.tell()
-                if isinstance(record, Schema):
+                if isinstance(record, Header):
+                    run.library = record.library
+                elif isinstance(record, Schema):
                     run.schemas[record.id] = record
                 elif isinstance(record, Channel):
                     run.channels[record.id] = record
@@ -142,6 +151,10 @@ def records(run: RunFile) -> Iterator[Any]:
             run.problem = f'the file {kind} {where}: {_describe(exc)}'
         if not run.complete and run.problem is None:
             run.problem = 'the file has no summary: its writer did not finish'
+        if run.damaged:
+            note = (f'{run.damaged} message(s) with a damaged time stamp (log time differs '
+                    'from publish time) were skipped')
+            run.problem = f'{run.problem}; {note}' if run.problem else note
 
 
 def _describe(exc: Exception) -> str:

@@ -30,13 +30,12 @@ from visualization_msgs.msg import MarkerArray
 from slide_sim import __version__
 from slide_sim.recording import cdr
 from slide_sim.recording.recorder import Recorder, default_path
-from slide_sim.recording.tf import TF_TOPIC, TfState
+from slide_sim.recording.tf import TF_QOS_DEPTH, TF_TOPIC, TfState
 from slide_sim.ros import messages as topics
 from slide_sim.ros import qos
 
 PARAMETER_EVENTS = '/parameter_events'
 METADATA = 'slide_sim'
-TF_QOS_DEPTH = 100  # tf2_ros's broadcaster QoS: reliable, volatile, keep last 100
 
 
 def qualified_name(name: str, namespace: str = '/') -> str:
