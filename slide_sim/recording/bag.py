@@ -41,6 +41,7 @@ class RunFile:
     good_bytes: int = 0  # where the last complete record ends
     library: str = ''  # the writer, from the MCAP header
     damaged: int = 0  # messages skipped by messages() for a damaged time stamp
+    footer: bool = False  # a footer record was read (complete also needs the closing magic)
     size: int = 0  # of the file
     _local: dict[int, str] = field(default_factory=dict, repr=False)
 
@@ -139,7 +140,7 @@ def records(run: RunFile) -> Iterator[Any]:
                 elif isinstance(record, Metadata):
                     run.metadata[record.name] = dict(record.metadata)
                 elif isinstance(record, Footer):
-                    run.complete = True
+                    run.complete = run.footer = True
                 yield record
         except Exception as exc:  # truncated or corrupt bytes surface as many error types
             if first:

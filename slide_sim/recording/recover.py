@@ -43,6 +43,7 @@ class Recovery:
     start_ns: int | None = None
     end_ns: int | None = None
     counts: dict[str, int] = field(default_factory=dict)
+    had_footer: bool = False
 
     def lines(self) -> list[str]:
         """Return the report, one line each."""
@@ -58,8 +59,10 @@ class Recovery:
         else:
             lost = self.source_bytes - self.kept_bytes
             out.append(f'  lost: {self.problem}; the {lost} bytes after the last complete '
-                       f'record ({self.kept_bytes} of {self.source_bytes} bytes kept), and '
-                       'whatever the writer still held in memory (its last unflushed chunk)')
+                       f'record ({self.kept_bytes} of {self.source_bytes} bytes kept)' + (
+                           ', and whatever the writer still held in memory (its last '
+                           'unflushed chunk)' if lost and not self.had_footer else
+                           '; no message was lost, only the end of the file was cut'))
         return out
 
 
@@ -141,6 +144,7 @@ def _copy(run, stream, header, target, path, out) -> Recovery:
                                            'ROS_DISTRO': ros_distro()})
     writer.finish()
     result.was_complete = run.complete
+    result.had_footer = run.footer
     result.problem = run.problem
     result.kept_bytes = run.good_bytes
     result.source_bytes = run.size
