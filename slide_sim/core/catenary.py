@@ -44,6 +44,9 @@ W_H1, W_V1, W_H2, W_V2, W_S1, W_OK = range(6)
 N_WARM = 6
 
 MAX_ITER = 60
+# A warm start that needs more iterations than this, or damping, is too far away (a long or
+# rejected integrator step, or the trolley circling a support): solve cold instead.
+WARM_ITER = 8
 # Newton stops after a step below this (relative to the tension and the length scale): the
 # convergence is quadratic, so the error left is of order TOL**2, at rounding level.  From a
 # warm start this takes 2 iterations a call on average (1e-10 took 2.7, with no gain in E + W).
@@ -152,7 +155,7 @@ def solve(a, f, span, h, L, EA, w, ws, o):
     Newton iterations, or -1 if it did not converge (then ``ws[o + W_OK]`` is cleared).
     """
     if ws[o + W_OK] != 0.0:
-        n = _newton(a, f, span, h, L, EA, w, ws, o)
+        n = _newton(a, f, span, h, L, EA, w, ws, o, WARM_ITER, False)
         if n >= 0:
             return n
     # Cold: the massless split, and each segment from its own guess.
@@ -162,7 +165,7 @@ def solve(a, f, span, h, L, EA, w, ws, o):
     ws[o + W_H1], ws[o + W_V1] = _guess(a, -f, s1, w, EA)
     ws[o + W_H2], ws[o + W_V2] = _guess(a - span, h - f, L - s1, w, EA)
     ws[o + W_S1] = s1
-    n = _newton(a, f, span, h, L, EA, w, ws, o)
+    n = _newton(a, f, span, h, L, EA, w, ws, o, MAX_ITER, True)
     ws[o + W_OK] = 1.0 if n >= 0 else 0.0
     return n
 
@@ -177,12 +180,18 @@ def _residual(a, f, span, h, L, EA, w, H1, V01, H2, V02, s1, scale_t):
 
 
 @njit
-def _newton(a, f, span, h, L, EA, w, ws, o):
-    """Damped Newton on the five equations by block elimination; -1 on failure."""
+def _newton(a, f, span, h, L, EA, w, ws, o, max_iter, damped):
+    """Newton on the five equations by block elimination; -1 on failure.
+
+    ``damped``: backtrack on the residual while far from the solution (a cold start); without
+    it a step that would need damping fails at once (a warm start that far is no better than
+    a cold one, and the cold one is cheaper than a long damped walk).  On failure ``ws`` is
+    left as it was.
+    """
     H1, V01, H2, V02, s1 = ws[o + W_H1], ws[o + W_V1], ws[o + W_H2], ws[o + W_V2], ws[o + W_S1]
     dx1, dz1 = a, -f
     dx2, dz2 = a - span, h - f
-    for it in range(MAX_ITER):
+    for it in range(max_iter):
         s2 = L - s1
         X1, Z1, xh1, xv1, xl1, zh1, zv1, zl1, V11, _, T1e = segment(H1, V01, s1, w, EA)
         X2, Z2, xh2, xv2, xl2, zh2, zv2, zl2, V12, _, T2e = segment(H2, V02, s2, w, EA)
@@ -222,10 +231,12 @@ def _newton(a, f, span, h, L, EA, w, ws, o):
         # Keep both unstretched lengths positive.
         while s1 + lam * ds <= 0.0 or s1 + lam * ds >= L:
             lam *= 0.5
-        if step * lam > 1e-3:
+        if not damped and step * lam > 0.1:
+            return -1
+        if damped and step * lam > 1e-3:
             # Far from the solution (a cold start): backtrack on the residual.
             r0 = max(max(abs(r1x), abs(r1z), abs(r2x), abs(r2z)) / L, abs(r5) / scale_t)
-            for _ in range(40):
+            for _ in range(12):
                 rt = _residual(a, f, span, h, L, EA, w, H1 + lam * dH1, V01 + lam * dV1,
                                H2 + lam * dH2, V02 + lam * dV2, s1 + lam * ds, scale_t)
                 if rt < r0:
