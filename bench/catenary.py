@@ -1,8 +1,9 @@
 """Benchmark: the cable with weight (issue 13) against the massless cable, side by side.
 
 The paper's 60 s long-cable ride with the 1 m pendulum (``paper_long_pendulum``, through the
-arrival and the turn around the support) at rtol 1e-8, with ``cable.mass_per_length`` 0 and
-0.55 kg/m, run alternately in this process: stepped as the node does (6000 ticks of 10 ms)
+arrival and the turn around the support) and the default ride (``zipline``: 80 kg rider,
+5 kg trolley, drag and rolling resistance, 60 s) at rtol 1e-8, with ``cable.mass_per_length``
+0 and 0.55 kg/m, run alternately in this process: stepped as the node does (6000 ticks of 10 ms)
 and in one call.  Target (issue 13): the catenary ride costs at most 10x the massless one.
 
 To say what bounds it, it also times the right-hand side alone over the recorded states of the
@@ -67,19 +68,24 @@ def main():
     base = load_params_file(resolve('paper_long_pendulum'))
     cases = {'massless': Params({**base, 'cable.mass_per_length': 0.0}),
              'catenary': Params({**base, 'cable.mass_per_length': MU})}
-    for p in cases.values():  # load the numba cache (or compile) before timing
+    ride = load_params_file(resolve('zipline'))
+    rides = {('paper_long_pendulum', 'massless'): cases['massless'],
+             ('paper_long_pendulum', 'catenary'): cases['catenary'],
+             ('zipline', 'massless'): Params({**ride, 'cable.mass_per_length': 0.0}),
+             ('zipline', 'catenary'): Params({**ride, 'cable.mass_per_length': MU})}
+    for p in rides.values():  # load the numba cache (or compile) before timing
         ticks(p)
         one_call(p)
 
-    times = {(name, how): [] for name in cases for how in ('ticks', 'one')}
+    times = {(key, how): [] for key in rides for how in ('ticks', 'one')}
     summaries = {}
     for _ in range(args.repeat):
         # Alternate the cases, so that the machine's load falls on both alike.
-        for name, p in cases.items():
+        for key, p in rides.items():
             for how, func in (('ticks', ticks), ('one', one_call)):
                 start = time.perf_counter()
-                summaries[name] = func(p)
-                times[(name, how)].append(time.perf_counter() - start)
+                summaries[key, how] = func(p)
+                times[(key, how)].append(time.perf_counter() - start)
     med = {k: statistics.median(v) for k, v in times.items()}
 
     # The rhs alone over the ride's states (sampled every 10 ms, in order).
@@ -107,18 +113,19 @@ def main():
 
     print(f'machine: {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}, '
           f'Python {platform.python_version()}')
-    print(f'scenario: paper_long_pendulum, {DURATION:.0f} s, rtol '
-          f"{base['integrator.rtol']:g}, mass per length 0 vs {MU} kg/m, median of "
-          f'{args.repeat}, alternating')
-    print(f'{"run":<36} {"massless s":>11} {"catenary s":>11} {"ratio":>7}')
-    for how, label in (('ticks', '6000 ticks of 10 ms'), ('one', 'one call of 60 s')):
-        m, c = med[('massless', how)], med[('catenary', how)]
-        print(f'{label:<36} {m:>11.4f} {c:>11.4f} {c / m:>6.2f}x')
+    print(f'{DURATION:.0f} s rides, rtol {base["integrator.rtol"]:g}, mass per length 0 vs '
+          f'{MU} kg/m, median of {args.repeat}, alternating')
+    print(f'{"run":<46} {"massless s":>11} {"catenary s":>11} {"ratio":>7}')
+    for scen in ('paper_long_pendulum', 'zipline'):
+        for how, label in (('ticks', '6000 ticks of 10 ms'), ('one', 'one call of 60 s')):
+            m, c = med[((scen, 'massless'), how)], med[((scen, 'catenary'), how)]
+            print(f'{scen + ", " + label:<46} {m:>11.4f} {c:>11.4f} {c / m:>6.2f}x')
     m, c = rhs_ns['massless'], rhs_ns['catenary']
-    print(f'{"one rhs call (ns), states 10 ms apart":<36} {m:>11.1f} {c:>11.1f} {c / m:>6.2f}x')
-    for name in cases:
-        s = summaries[name]
-        print(f"{name}: integrator steps {s['integrator_steps']}, rejected "
+    print(f'{"paper_long_pendulum, one rhs call (ns), 10 ms":<46} {m:>11.1f} {c:>11.1f} '
+          f'{c / m:>6.2f}x')
+    for key, how in summaries:
+        s = summaries[key, how]
+        print(f"{key[0]}, {key[1]}, {how}: integrator steps {s['integrator_steps']}, rejected "
               f"{s['rejected_steps']}, energy drift {s['energy_drift_rel']:.2e}")
     hist = np.bincount(iters)
     print('Newton iterations per warm-started solve, states 10 ms apart: '
