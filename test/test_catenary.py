@@ -23,7 +23,7 @@ from scipy.optimize import brentq, fsolve, minimize
 
 from slide_sim.core import catenary as cat
 from slide_sim.core import dynamics as dyn
-from slide_sim.core.initial_conditions import solve_initial
+from slide_sim.core.initial_conditions import InitialConditionError, solve_initial
 from slide_sim.core.params import ParameterError, Params
 from slide_sim.core.simulator import Simulator, run
 
@@ -503,3 +503,13 @@ def test_reading_the_cable_between_ticks_does_not_change_the_ride():
     busy = run(p, 5.0, 100.0, on_sample=read)
     assert np.array_equal(quiet.y, busy.y)
     assert quiet.summary() == busy.summary()
+
+
+@pytest.mark.parametrize('values, words', [
+    ({'cable.install_sag': 0.001}, 'cable.install_sag = 0.001 m is out of reach'),
+    ({'cable.install_tension': 5e9}, 'cable.install_tension = 5000000000.0 N is out of reach'),
+])
+def test_an_installation_out_of_reach_is_a_clear_error(values, words):
+    with pytest.raises(InitialConditionError) as err:
+        Simulator(paper_line(**{k.replace('.', '__'): v for k, v in values.items()}))
+    assert words in str(err.value)

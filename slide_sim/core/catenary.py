@@ -350,15 +350,18 @@ def mid_span_sag(span, h, length, ea, w) -> float:
     return -0.5 * h - z
 
 
-def _bracket_length(func, chord):
-    """Bracket the root of func(L), decreasing -> increasing in L, around the chord length."""
+def _bracket_length(func, chord, what):
+    """Bracket the root of func(L), increasing in L, from half the chord length upward."""
     lo = 0.5 * chord
+    if func(lo) >= 0.0:
+        raise ValueError(f'{what} is out of reach: even a cable half as long as the chord, '
+                         'stretched to twice its length, does not get there')
     hi = chord
     for _ in range(200):
         if func(hi) > 0.0:
             return lo, hi
         lo, hi = hi, chord + 2.0 * (hi - chord) + 1e-3 * chord
-    raise ValueError('no cable length brackets the installation')
+    raise ValueError(f'{what} is out of reach: no cable length up to {hi!r} m gives it')
 
 
 @lru_cache(maxsize=64)
@@ -369,7 +372,7 @@ def length_for_sag(span, h, ea, w, sag) -> float:
     def excess(length):
         return mid_span_sag(span, h, length, ea, w) - sag
 
-    lo, hi = _bracket_length(excess, chord)
+    lo, hi = _bracket_length(excess, chord, f'cable.install_sag = {sag!r} m')
     return brentq(excess, lo, hi, xtol=1e-13 * chord, rtol=1e-15, maxiter=200)
 
 
@@ -384,7 +387,7 @@ def length_for_tension(span, h, ea, w, tension) -> float:
     if w == 0.0:
         # Massless: straight, T = EA (chord - L)/L, H = T span/chord.
         return chord / (1.0 + tension * chord / (ea * span))
-    lo, hi = _bracket_length(deficit, chord)
+    lo, hi = _bracket_length(deficit, chord, f'cable.install_tension = {tension!r} N')
     return brentq(deficit, lo, hi, xtol=1e-13 * chord, rtol=1e-15, maxiter=200)
 
 
