@@ -14,6 +14,7 @@ the probe ride, the rides, the tables, the plots and the report).  Run:
 import argparse
 import os
 import platform
+import resource
 import shutil
 import statistics
 import tempfile
@@ -25,12 +26,14 @@ from slide_sim.control.braking_curve import for_ride
 from slide_sim.core.params import Params, load_params_file
 from slide_sim.core.scenarios import resolve
 
+CPU_PER_CASE: dict[str, list[float]] = {}
 CONTROLLER = {'callable': 'slide_sim.control.braking_curve:for_ride',
               'settings': {'zone.start': 300.0, 'zone.stop': 560.0}}
 
 
 def spec(cases: int, rate: float, controller: bool = False) -> campaign.CampaignSpec:
-    doc = {'name': 'bench', 'base': 'paper_long_mass', 'duration': 60.0,
+    doc = {'name': f'bench{cases}_{rate:g}_{controller}', 'base': 'paper_long_mass',
+           'duration': 60.0,
            'stop_on_arrival': False,
            'overrides': {'resistance.drag_area': 0.5, 'sim.rate': rate,
                          'brake.max_force': 3000.0},
@@ -49,18 +52,29 @@ def core_ride(rate: float, controller: bool, n: int) -> float:
     settings = CONTROLLER['settings']
     factory = for_ride if controller else None
     run_case(params, 60.0, False, factory, settings)  # warm
-    times = []
+    times, cpu = [], []
     for _ in range(n):
-        start = time.perf_counter()
+        start, c0 = time.perf_counter(), time.process_time()
         run_case(params, 60.0, False, factory, settings)
         times.append(time.perf_counter() - start)
-    return statistics.median(times)
+        cpu.append(time.process_time() - c0)
+    return statistics.median(times), statistics.median(cpu)
 
 
-def campaign_time(s, **how) -> float:
+def _cpu() -> float:
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)  # workers, once joined
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def campaign_time(s, **how) -> tuple[float, float]:
+    """Return (rides phase, whole run) wall seconds; note the CPU seconds per case."""
     folder = tempfile.mkdtemp(prefix='slide_sim_bench_')
     try:
+        c0 = _cpu()
         result = campaign.run(s, folder, progress=False, **how)
+        CPU_PER_CASE.setdefault(repr(sorted(how.items())) + s.name, []).append(
+            (_cpu() - c0) / s.n_cases)
         assert result.ran == s.n_cases and not result.table['error'].any()
         return result.ride_seconds, result.seconds
     finally:
@@ -79,17 +93,18 @@ def main() -> None:
     parser.add_argument('--dask-cases', type=int, default=10_000)
     parser.add_argument('--dask-rate', type=float, default=10.0,
                         help='tick rate (Hz) of the 10 000-case comparison')
+    parser.add_argument('--parts', default='core,pool,controller,dask',
+                        help='which parts to run, comma-separated')
     args = parser.parse_args()
+    parts = set(args.parts.split(','))
     print(f'# {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}'
           f', load average {os.getloadavg()[0]:.1f} at start; medians of {args.repeat}')
-    for rate in (100.0, 10.0):
-        t = core_ride(rate, False, 5 * args.repeat)
-        print(f'core, one 60 s ride, no controller, {rate:g} Hz tick: {t * 1e3:.2f} ms '
-              f'-> {1 / t:.0f} rides/s per core')
-    t = core_ride(100.0, True, 5 * args.repeat)
-    print(f'core, one 60 s ride, example controller in-process, 100 Hz: {t * 1e3:.2f} ms '
-          f'-> {1 / t:.0f} rides/s per core')
-    for rate in (100.0, 10.0):
+    for rate, ctl in ((100.0, False), (10.0, False), (100.0, True)) if 'core' in parts else ():
+        t, c = core_ride(rate, ctl, 5 * args.repeat)
+        what = 'example controller in-process' if ctl else 'no controller'
+        print(f'core, one 60 s ride, {what}, {rate:g} Hz tick: wall {t * 1e3:.2f} ms, CPU '
+              f'{c * 1e3:.2f} ms -> {1 / c:.0f} rides per CPU second')
+    for rate in (100.0, 10.0) if 'pool' in parts else ():
         s = spec(args.cases, rate)
         one, two = [], []
         for _ in range(args.repeat):  # alternated, so load drifts hit both alike
@@ -98,26 +113,31 @@ def main() -> None:
         r1, w1 = medians(one)
         r2, w2 = medians(two)
         n = args.cases
+        c1 = statistics.median(CPU_PER_CASE.pop("[('workers', 1)]" + s.name))
+        c2 = statistics.median(CPU_PER_CASE.pop("[('workers', 2)]" + s.name))
         print(f'pool, {n} rides of 60 s at {rate:g} Hz, rides phase: 1 worker {r1:.2f} s '
               f'({n / r1:.0f} rides/s), 2 workers {r2:.2f} s ({n / r2:.0f} rides/s): scaling '
-              f'x{r1 / r2:.2f}; whole run {w1:.2f} s vs {w2:.2f} s: x{w1 / w2:.2f}')
-    n = args.cases // 2
-    r, w = medians([campaign_time(spec(n, 100.0, controller=True), workers=2)
-                    for _ in range(args.repeat)])
-    print(f'pool x2, {n} rides of 60 s at 100 Hz with the controller in-process: rides '
-          f'{r:.2f} s ({n / r:.0f} rides/s), whole run {w:.2f} s')
-    s = spec(args.dask_cases, args.dask_rate)
-    pool, dask = [], []
-    for _ in range(args.repeat):
-        pool.append(campaign_time(s, workers=2))
-        dask.append(campaign_time(s, workers=2, dask='local'))
-    rp, wp = medians(pool)
-    rd, wd = medians(dask)
-    n = args.dask_cases
-    print(f'{n} rides of 60 s at {args.dask_rate:g} Hz, rides phase: pool x2 {rp:.2f} s '
-          f'({n / rp:.0f} rides/s), Dask LocalCluster x2 {rd:.2f} s ({n / rd:.0f} rides/s): '
-          f'Dask overhead {100 * (rd / rp - 1):+.1f} %; whole run {wp:.2f} s vs {wd:.2f} s: '
-          f'{100 * (wd / wp - 1):+.1f} %')
+              f'x{r1 / r2:.2f}; whole run {w1:.2f} s vs {w2:.2f} s: x{w1 / w2:.2f}; CPU per '
+              f'case (all processes) {c1 * 1e3:.2f} ms vs {c2 * 1e3:.2f} ms')
+    if 'controller' in parts:
+        n = args.cases // 2
+        r, w = medians([campaign_time(spec(n, 100.0, controller=True), workers=2)
+                        for _ in range(args.repeat)])
+        print(f'pool x2, {n} rides of 60 s at 100 Hz with the controller in-process: rides '
+              f'{r:.2f} s ({n / r:.0f} rides/s), whole run {w:.2f} s')
+    if 'dask' in parts:
+        s = spec(args.dask_cases, args.dask_rate)
+        pool, dask = [], []
+        for _ in range(args.repeat):
+            pool.append(campaign_time(s, workers=2))
+            dask.append(campaign_time(s, workers=2, dask='local'))
+        rp, wp = medians(pool)
+        rd, wd = medians(dask)
+        n = args.dask_cases
+        print(f'{n} rides of 60 s at {args.dask_rate:g} Hz, rides phase: pool x2 {rp:.2f} s '
+              f'({n / rp:.0f} rides/s), Dask LocalCluster x2 {rd:.2f} s ({n / rd:.0f} rides/s): '
+              f'Dask overhead {100 * (rd / rp - 1):+.1f} %; whole run {wp:.2f} s vs {wd:.2f} s: '
+              f'{100 * (wd / wp - 1):+.1f} %')
     print(f'# load average {os.getloadavg()[0]:.1f} at the end')
 
 

@@ -22,6 +22,7 @@ controller:
     zone.start: 300.0
     zone.stop: 560.0
 criteria:
+  reaches_platform: {}          # a rider who stops short must be retrieved
   arrival_speed_unbraked: {}    # <= 10 km/h at the platform (ACCT, ASTM F2959)
   rider_deceleration: {}        # <= 0.6 g (the closed-loop acceptance figure)
   energy_balance: {}

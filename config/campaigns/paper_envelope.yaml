@@ -17,6 +17,7 @@ axes:
   body.mass: {range: [40.0, 150.0, 10.0]}
   resistance.wind_speed: {range: [-8.0, 8.0, 2.0]}
 criteria:
+  reaches_platform: {}          # a rider who stops short must be retrieved
   arrival_speed: {}             # <= 24 km/h into an active brake (ACCT advisory)
   arrival_speed_unbraked: {}    # <= 10 km/h with no brake system at all (ACCT, ASTM F2959)
   energy_balance: {}            # numerical validity of every case

@@ -20,6 +20,8 @@ Omitting ``criteria`` applies the defaults that need no data of yours (all but a
 ============================  ====================  ======  =================================
 default                       figure                limit   source of the number
 ============================  ====================  ======  =================================
+reaches_platform              arrival_time_s        exists  a rider who stops short rolls back
+                                                            and must be retrieved from the line
 arrival_speed                 arrival_speed_kmh     <= 24   the typical upper arrival speed of
                                                             active (staff- or rider-operated)
                                                             brake systems, ACCT TIRE committee
@@ -43,9 +45,9 @@ anchor_force                  max_tension_n         <= MBL  breaking_load_n (the
                                                             no default, both must be given
 ============================  ====================  ======  =================================
 
-Where a never-arriving rider is concerned (``if_missing``), the arrival speed defaults pass:
-no arrival is no impact at the platform; whether the rider stopping out on the line is
-acceptable is a rollback criterion (the braking-devices figures, once merged).
+For a rider who never arrives (``if_missing``) the arrival speed defaults pass (no arrival,
+no impact at the platform) and ``reaches_platform`` fails: the two together bound the
+envelope from both sides.
 """
 
 from dataclasses import dataclass
@@ -57,6 +59,10 @@ ACCT_ADVISORY = ('ACCT TIRE committee advisory for zip line brake systems, '
                  'tire-committee-advisory-for-zip-line-brake-systems')
 
 DEFAULTS: dict[str, dict] = {
+    'reaches_platform': {'figure': 'arrival_time_s', 'min': 0.0, 'if_missing': 'fail',
+                         'source': 'a rider who stops short of the platform rolls back and '
+                                   'must be retrieved from the line (why operators weigh '
+                                   'riders in, issue 14)'},
     'arrival_speed': {'figure': 'arrival_speed_kmh', 'max': 24.0, 'if_missing': 'pass',
                       'source': 'typical upper arrival speed of active brake systems, '
                                 + ACCT_ADVISORY},
