@@ -75,6 +75,11 @@ def test_serial_pool_and_dask_give_identical_tables(tmp_path):
     # A second run into the same folder runs nothing and gives the same table.
     again = campaign.run(spec, str(tmp_path / 'serial'), serial=True)
     assert again.ran == 0 and again.skipped == 12 and again.table.equals(serial.table)
+    # Changed criteria judge the kept rides anew, without running them again.
+    strict = campaign.parse({**SMALL, 'criteria': {'rider_deceleration': {'max': 0.0}}})
+    judged = campaign.run(strict, str(tmp_path / 'serial'), serial=True)
+    assert judged.ran == 0 and not judged.table['rider_deceleration'].any()
+    assert serial.table['rider_deceleration'].all()
 
 
 def test_resume_after_kill_9_loses_only_cases_in_flight_and_duplicates_none(tmp_path):

@@ -113,10 +113,14 @@ class Criterion:
         return ((self.max is None or v <= self.max) and (self.min is None or v >= self.min))
 
     def excess(self, summary: Mapping[str, Any]) -> float:
-        """How far past its limit(s) the figure is (> 0 fails); -inf when it is missing."""
+        """How far past its limit(s) the figure is (> 0 fails); a missing one is +-inf.
+
+        A missing figure that fails (``if_missing: fail``) is the worst case, +inf; one that
+        passes is the best, -inf.
+        """
         v = self.value(summary)
         if v is None:
-            return -math.inf
+            return math.inf if self.if_missing == 'fail' else -math.inf
         over = []
         if self.max is not None:
             over.append(v - self.max)

@@ -13,7 +13,6 @@ import os
 import signal
 import traceback
 
-from slide_sim.campaign import criteria as crit
 from slide_sim.campaign.cases import case_params
 from slide_sim.campaign.ride import CaseError, run_case
 from slide_sim.campaign.spec import load_controller
@@ -29,7 +28,6 @@ def run_batch(payload: dict, batch: list[tuple[int, str, dict]]) -> list[dict]:
     if name is not None and name not in _factories:
         _factories[name] = load_controller(name)
     factory = _factories.get(name)
-    rules = crit.from_payload(payload['criteria'])
     rows = []
     for index, case_id, varied in batch:
         row = {'case_id': case_id, 'case_index': index, **varied}
@@ -44,8 +42,6 @@ def run_batch(payload: dict, batch: list[tuple[int, str, dict]]) -> list[dict]:
             summary = {}
             row['error'] = f'{type(exc).__name__}: {exc} ({traceback.format_exc(limit=-1)})'
         row['summary'] = summary
-        row['verdicts'] = {c.name: bool(c.verdict(summary)) and not row['error']
-                           for c in rules}
         rows.append(row)
     return rows
 

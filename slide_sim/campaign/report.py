@@ -32,6 +32,7 @@ def table(spec, cases, rows):
     index_of = {c.case_id: c.index for c in cases}
     names = [a.name for a in spec.axes]
     rules = list(spec.criteria)
+    rules_now = crit.from_payload(spec.criteria)
     figures: list[str] | None = None
     columns: dict[str, list] = {}
     for row in rows:
@@ -48,8 +49,11 @@ def table(spec, cases, rows):
         values.update({n: row[n] for n in names})
         values.update({f: row['summary'].get(f) for f in figures or ()})
         values['error'] = row['error']
-        values.update({r: row['verdicts'][r] for r in rules})
-        values['passed'] = all(row['verdicts'][r] for r in rules) and not row['error']
+        # Judged here, from the summary, by the spec's criteria now: a resumed run whose
+        # criteria changed judges every case by the same rules (the rides need not rerun).
+        verdicts = {c.name: c.verdict(row['summary']) and not row['error'] for c in rules_now}
+        values.update(verdicts)
+        values['passed'] = all(verdicts.values()) and not row['error']
         for key, value in values.items():
             columns.setdefault(key, []).append(value)
     order = ['case_id', 'case_index', *names, *(figures or ()), 'error', *rules, 'passed']
@@ -161,7 +165,8 @@ def plot_pass_map(spec, df, path: str) -> bool:
         fig.colorbar(image, ax=ax, label='share of cases passing every criterion')
     ax.set_xlabel(xa)
     ax.set_ylabel(ya)
-    ax.set_title(f'{spec.name}: pass/fail map ({", ".join(spec.criteria)})', fontsize=9)
+    ax.set_title(f'{spec.name}: pass/fail map\n(all of: {", ".join(spec.criteria)})',
+                 fontsize=9)
     fig.tight_layout()
     replace_atomically(path, lambda p: fig.savefig(p, format='png'))
     plt.close(fig)
