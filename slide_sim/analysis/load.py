@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from slide_sim import topic_names as names
 from slide_sim.core.evaluate import energy_and_power
 from slide_sim.core.params import Params, total_weight
 from slide_sim.core.units import KMH, METADATA, sim_time
@@ -76,8 +77,9 @@ class Run:
                 f'{p["body.pendulum_length"]:g} m)')
 
 
-STATE_TOPICS = ('trolley/pose', 'trolley/twist', 'payload/pose', 'payload/twist',
-                'cable/tension', 'pendulum/angle', 'brake/force', 'brake/command')
+STATE_TOPICS = (names.TROLLEY_POSE, names.TROLLEY_TWIST, names.PAYLOAD_POSE,
+                names.PAYLOAD_TWIST, names.CABLE_TENSION, names.PENDULUM_ANGLE,
+                names.BRAKE_FORCE, names.BRAKE_COMMAND)
 
 
 def load(path: str, breaking_load: float | None = None) -> Run:

@@ -32,7 +32,7 @@ from slide_sim.core.faults import active_faults
 from slide_sim.core.units import METADATA
 from slide_sim.recording import cdr
 from slide_sim.recording.recorder import Recorder, default_path
-from slide_sim.recording.tf import TF_QOS_DEPTH, TF_TOPIC, TfState
+from slide_sim.recording.tf import TF_TOPIC, TfState
 from slide_sim.ros import messages as topics
 from slide_sim.ros import qos
 

@@ -12,18 +12,19 @@ TransformPacker`); :meth:`TfState.message` builds the tf2_msgs object for a live
 where tf2_msgs is importable (every ROS install).
 """
 
+from slide_sim.topic_names import TF
+
 TROLLEY_FRAME = 'trolley'
 RIDER_FRAME = 'rider'
-TF_TOPIC = '/tf'
-TF_QOS_DEPTH = 100  # tf2_ros's broadcaster QoS: reliable, volatile, keep last 100
+TF_TOPIC = TF  # slide_sim.topic_names
 
 
 def message_type():
     """Return the tf2_msgs/TFMessage class, or None where tf2_msgs is not installed.
 
-    For a live publisher: ``create_publisher(message_type(), TF_TOPIC, QoSProfile(depth=
-    TF_QOS_DEPTH))``, then publish the bytes of :meth:`TfState.encode_state` (rclpy publishes
-    serialised bytes as they are).
+    For a live publisher: ``create_publisher(message_type(), TF_TOPIC, qos.tf_qos())``, then
+    publish the bytes of :meth:`TfState.encode_state` (rclpy publishes serialised bytes as
+    they are).
     """
     try:
         from tf2_msgs.msg import TFMessage

@@ -25,7 +25,7 @@ import sys
 from geometry_msgs.msg import PoseStamped, TwistStamped
 import rclpy
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64
@@ -33,7 +33,10 @@ from std_msgs.msg import Float64
 from slide_sim.control import braking_curve
 from slide_sim.control.braking_curve import BrakingCurve
 from slide_sim.core.params import ParameterError
+from slide_sim.core.units import EXIT_BAD_INPUT, EXIT_OK
+from slide_sim.ros import messages as topics
 from slide_sim.ros import qos, ros_params
+from slide_sim.ros.serve import make_executor
 
 SPIN_PERIOD = 0.1    # s of wall time: how soon a signal is acted on while nothing arrives
 FLUSH_TIMEOUT = 1.0  # s of wall time to wait for subscribers to acknowledge the safe force
@@ -47,10 +50,10 @@ class BrakeController(Node):
         values = ros_params.declare_all(self, braking_curve.SPECS)
         self.law = BrakingCurve(values)   # raises ParameterError with the reason
         self._accepted = None             # the set the on-set callback just validated
-        self._pub = self.create_publisher(Float64, 'brake/command', qos.command_qos())
-        self.create_subscription(PoseStamped, 'trolley/pose', self.pose_callback,
+        self._pub = self.create_publisher(Float64, topics.BRAKE_COMMAND, qos.command_qos())
+        self.create_subscription(PoseStamped, topics.TROLLEY_POSE, self.pose_callback,
                                  qos.state_qos())
-        self.create_subscription(TwistStamped, 'trolley/twist', self.twist_callback,
+        self.create_subscription(TwistStamped, topics.TROLLEY_TWIST, self.twist_callback,
                                  qos.state_qos())
         self.create_timer(0.1, self.watchdog_callback)  # on the node clock: simulated time
         self.add_on_set_parameters_callback(self.validate_parameters_callback)
@@ -160,20 +163,27 @@ class _Signals:
 
 
 def main(args=None) -> int:
+    argv = sys.argv if args is None else args
+    try:
+        ros_params.check_params_files(argv)  # rcl would raise an RCLError traceback
+    except ParameterError as exc:
+        rclpy.logging.get_logger('brake_controller').error(str(exc))
+        return EXIT_BAD_INPUT
     # rclpy's own handler would shut the context down before we could publish the safe force.
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     signals = _Signals()
     node = None
-    code = 0
+    code = EXIT_OK
     try:
         node = BrakeController()
-        executor = SingleThreadedExecutor()
+        # The EventsExecutor's C++ dispatch: in lockstep each step waits on this process.
+        executor = make_executor()
         executor.add_node(node)
         while signals.received is None and rclpy.ok():
             executor.spin_once(timeout_sec=SPIN_PERIOD)
     except ParameterError as exc:
         rclpy.logging.get_logger('brake_controller').error(str(exc))
-        code = 2
+        code = EXIT_BAD_INPUT
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

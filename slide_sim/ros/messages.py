@@ -26,27 +26,26 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from slide_sim.core.units import SIM_EPOCH_NS, sim_time, stamp_ns  # noqa: F401 (re-exported)
 from slide_sim.ros import qos
+from slide_sim.topic_names import (  # noqa: F401 (the names, re-exported for the nodes)
+    ANCHOR_LOWER,
+    ANCHOR_UPPER,
+    BRAKE_COMMAND,
+    BRAKE_FORCE,
+    CABLE_TENSION,
+    CLOCK,
+    DEVICES,
+    DIAGNOSTICS,
+    MARKERS,
+    PARAMETER_EVENTS,
+    PAYLOAD_POSE,
+    PAYLOAD_TWIST,
+    PENDULUM_ANGLE,
+    RIDER_ACCELERATION,
+    TROLLEY_POSE,
+    TROLLEY_TWIST,
+)
 
 MARKER_RATE = 10.0  # Hz of simulated time at which markers are published (and recorded)
-
-# Relative names, so a namespace applies; /clock, /diagnostics and /parameter_events are
-# global by ROS convention.
-CLOCK = '/clock'
-TROLLEY_POSE = 'trolley/pose'
-TROLLEY_TWIST = 'trolley/twist'
-PAYLOAD_POSE = 'payload/pose'
-PAYLOAD_TWIST = 'payload/twist'
-CABLE_TENSION = 'cable/tension'
-PENDULUM_ANGLE = 'pendulum/angle'
-BRAKE_FORCE = 'brake/force'
-ANCHOR_UPPER = 'anchors/upper/wrench'
-ANCHOR_LOWER = 'anchors/lower/wrench'
-RIDER_ACCELERATION = 'rider/acceleration'
-DEVICES = 'devices/state'
-BRAKE_COMMAND = 'brake/command'
-MARKERS = 'markers'
-DIAGNOSTICS = '/diagnostics'
-PARAMETER_EVENTS = '/parameter_events'
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,6 @@ as the code has them); ``--topics`` and ``--remap`` take either.
 
 import argparse
 import importlib
-import os
 import re
 import sys
 import time
@@ -36,13 +35,14 @@ from std_srvs.srv import SetBool, Trigger
 import yaml
 
 from slide_sim.core.params import REPLAY_SPECS, ParameterError
+from slide_sim.core.units import EXIT_BAD_INPUT, EXIT_OK
 from slide_sim.recording import bag
+from slide_sim.ros import messages as topics
 from slide_sim.ros import ros_params
 from slide_sim.ros.serve import serve
 
-CLOCK = '/clock'
-SLIDE_SIM_TOPIC = 'trolley/pose'
-EXIT_OK, EXIT_BAD_INPUT = 0, 2
+CLOCK = topics.CLOCK
+SLIDE_SIM_TOPIC = topics.TROLLEY_POSE  # a file without it is not a slide_sim recording
 SPEC = {spec.name: spec for spec in REPLAY_SPECS}
 LIVE = frozenset(('rate', 'loop'))  # applied by the playing loop at once
 
@@ -259,33 +259,6 @@ def _allowed(name) -> str:
     return spec.allowed() if spec is not None else 'see zipline_replay --help'
 
 
-def params_file_problem(argv: list[str]) -> str | None:
-    """Say what is wrong with a ``--params-file`` of the ROS arguments (None: nothing).
-
-    rcl would raise an RCLError traceback for a missing or unreadable file.
-    """
-    in_ros_args = False
-    for i, arg in enumerate(argv):
-        if arg == '--ros-args':
-            in_ros_args = True
-        elif arg == '--':
-            in_ros_args = False
-        elif in_ros_args and arg == '--params-file':
-            path = argv[i + 1] if i + 1 < len(argv) else ''
-            if not path:
-                return '--params-file needs a path'
-            if not os.path.exists(path):
-                return f'--params-file {path}: no such file (from {os.getcwd()})'
-            if not os.path.isfile(path):
-                return f'--params-file {path}: not a file'
-            try:
-                with open(path, encoding='utf-8') as stream:
-                    yaml.safe_load(stream)
-            except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-                return f'--params-file {path}: not a readable YAML params file ({exc})'
-    return None
-
-
 def parse_args(argv: list[str]) -> list:
     """Map the command line onto the node's parameters; refuse values out of range."""
     parser = argparse.ArgumentParser(prog='zipline_replay', description=__doc__.splitlines()[0])
@@ -317,11 +290,8 @@ def parse_args(argv: list[str]) -> list:
 def main(args=None) -> int:
     argv = sys.argv if args is None else args
     logger = rclpy.logging.get_logger('zipline_replay')
-    problem = params_file_problem(argv)
-    if problem:
-        print(f'[ERROR] [zipline_replay]: {problem}', file=sys.stderr)
-        return EXIT_BAD_INPUT
     try:
+        ros_params.check_params_files(argv)  # rcl would raise an RCLError traceback
         overrides = parse_args(remove_ros_args(argv)[1:])
     except ParameterError as exc:
         print(f'[ERROR] [zipline_replay]: {exc}', file=sys.stderr)

@@ -45,6 +45,7 @@ from slide_sim.recording import cdr
 from slide_sim.recording.recorder import RecordingError
 from slide_sim.recording.run_recording import RunRecording
 from slide_sim.recording.tf import TF_TOPIC, TfState
+from slide_sim.recording.tf import message_type as tf_message_type
 from slide_sim.ros import messages as topics
 from slide_sim.ros import qos, ros_params
 from slide_sim.ros.messages import (
@@ -131,13 +132,12 @@ class ZiplineSim(Node):
 
     def _create_tf_publisher(self):
         """Return a /tf publisher where tf2_msgs is installed (every ROS install), else None."""
-        try:
-            from tf2_msgs.msg import TFMessage
-        except ImportError:
+        kind = tf_message_type()
+        if kind is None:
             self.get_logger().info('tf2_msgs is not installed here: /tf is recorded, not '
                                    'published')
             return None
-        return self.create_publisher(TFMessage, TF_TOPIC, qos.tf_qos())
+        return self.create_publisher(kind, TF_TOPIC, qos.tf_qos())
 
     def _topic_names(self) -> dict[str, str]:
         """Each topic as the code names it -> the name it is published on (ns, remaps)."""
