@@ -1,10 +1,11 @@
 """Benchmark: what the braking devices cost, against the core before they existed.
 
 Times a 60 s ride stepped as the node does (6000 ticks of 10 ms), and in one integrator call,
-with the installed core and
-with the core of an earlier revision (``--base``, default the commit before the devices),
-exported by ``git archive`` into a temporary folder and run in a subprocess; the two alternate,
-so that machine load hits both alike.  Cases:
+with the installed core and with the core of an earlier revision (``--base``, default the
+commit before the devices), exported by ``git archive`` into a temporary folder and run in a
+subprocess; the two alternate, so that machine load hits both alike.  The clock is the
+process's CPU time, which the other processes of a shared machine disturb less than wall time.
+Cases:
 
 * ``paper_long_pendulum`` (devices off): the cost of the device code when it is off;
 * ``zipline``: the default ride, with its arrest device, EAD and end stop in this revision,
@@ -24,6 +25,7 @@ import tempfile
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BASE = 'a58cf78'
+CACHES: dict[str, str] = {}
 
 # Run in a subprocess with the core on PYTHONPATH: load, warm up, then time N rides.
 TIMER = r"""
@@ -35,13 +37,13 @@ params = Params(load_params_file(config))
 run(params, 1.0, 100.0)  # numba cache load or compile
 times = []
 for _ in range(repeat):
-    start = time.perf_counter()
+    start = time.process_time()
     if mode == 'ticks':
         sim = run(params, 60.0, 100.0)
     else:  # the integrator alone, one call: no per-tick Python overhead
         sim = Simulator(params)
         sim.step(60.0)
-    times.append(time.perf_counter() - start)
+    times.append(time.process_time() - start)
 s = sim.summary()
 print(json.dumps({'times': times, 'steps': s['integrator_steps'],
                   'rejected': s['rejected_steps']}))
@@ -58,7 +60,9 @@ def export(rev: str, folder: str) -> str:
 
 def timed(tree: str, config: str, repeat: int, mode: str = 'ticks') -> dict:
     import json
-    env = {**os.environ, 'PYTHONPATH': tree}
+    # A fresh numba cache per tree and per bench run: numba keys a cached kernel on its own
+    # file only, so a kernel cached before an edit of a module it calls would be stale.
+    env = {**os.environ, 'PYTHONPATH': tree, 'NUMBA_CACHE_DIR': CACHES[tree]}
     out = subprocess.run([sys.executable, '-c', TIMER, config, str(repeat), mode], env=env,
                          cwd=tree, check=True, capture_output=True, text=True).stdout
     return json.loads(out.strip().splitlines()[-1])
@@ -72,6 +76,8 @@ def main():
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix='slide_sim_base_') as base_tree:
         export(args.base, base_tree)
+        CACHES[base_tree] = os.path.join(base_tree, 'numba_cache')
+        CACHES[REPO] = os.path.join(base_tree, 'numba_cache_this_revision')
         print(f'machine: {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}, '
               f'Python {platform.python_version()}')
         print(f'60 s rides, 6000 ticks of 10 ms; median and min over {args.rounds} '

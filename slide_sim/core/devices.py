@@ -155,7 +155,8 @@ def fault(P, i_fault):
 @njit
 def magnetic_brake(a, u, v, P):
     """Passive eddy-current brake on ``[start, end]``, ramped in over the engagement distance."""
-    if P[P_MB_ON] == 0.0:
+    # A fault only delays a device, so short of its nominal start nothing acts.
+    if P[P_MB_ON] == 0.0 or a <= P[P_MB_START]:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     present, s, shift = fault(P, P_MB_FAULT)
     if not present:
@@ -177,7 +178,8 @@ def magnetic_brake(a, u, v, P):
 @njit
 def arrest_device(a, u, v, P):
     """Trolley-line arrest device: ratio * F(ratio * v), retraction spring, bottom-out stop."""
-    if P[P_AR_ON] == 0.0:
+    # A fault only delays a device, so short of its nominal start nothing acts.
+    if P[P_AR_ON] == 0.0 or a <= P[P_AR_POS]:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     present, s, shift = fault(P, P_AR_FAULT)
     if not present:
@@ -209,7 +211,7 @@ def spring_arrestor(a, u, on, i_fault, position, k, preload, damping, stroke, st
     moving back faster than the damper lets it follow slackens the line); the clipped part is
     counted as dissipated, so the energy books stay exact.
     """
-    if on == 0.0:
+    if on == 0.0 or a <= position:  # a fault only delays a device
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     present, s, shift = fault(P, i_fault)
     if not present:

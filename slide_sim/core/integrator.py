@@ -175,14 +175,13 @@ def update_device_extremes(ext, t0, y0, t, y, dy, P, starts):
     speed0 = math.sqrt(y0[Y_U] ** 2 + y0[Y_V] ** 2)
     h = t - t0
     g = P[P_G]
-    any_device = False
-    for d in range(N_DEV):
-        any_device = any_device or math.isfinite(starts[d])
-    if any_device:
-        rows = device_rows(a, u, v, P)
-    else:
-        rows = ZERO_ROWS
-    for d in range(N_DEV if any_device else 0):
+    first = starts[0]
+    for d in range(1, N_DEV):
+        first = min(first, starts[d])
+    # Short of the first device every reading is zero: most of a ride costs nothing here.
+    reached = a > first
+    rows = device_rows(a, u, v, P) if reached else ZERO_ROWS
+    for d in range(N_DEV if reached else 0):
         base = X_DEV + XD_N * d
         pos = starts[d]
         if a0 < pos <= a and not math.isfinite(ext[base + XD_T_ARR]) and math.isfinite(pos):
@@ -195,6 +194,8 @@ def update_device_extremes(ext, t0, y0, t, y, dy, P, starts):
         if math.isfinite(pd_prev):
             ext[base + XD_WORK] += 0.5 * h * (pd_prev + rows[d][R_PD])
         ext[X_PREV_PD + d] = rows[d][R_PD]
+    if not reached:
+        ext[X_PREV_PD:X_PREV_PD + N_DEV] = 0.0
     if a > ext[X_A_MAX]:
         ext[X_A_MAX] = a
         ext[X_A_MIN_AFTER] = a
