@@ -21,18 +21,22 @@ from slide_sim.testing import closed_loop
 SETTINGS = {'zone.start': 300.0, 'zone.stop': 560.0}
 
 
-def ride(mass, wind):
+def ride(mass, wind, pendulum):
     values = load_params_file(resolve('paper_long_mass'))
     values.update({'body.mass': mass, 'resistance.drag_area': 0.5,
                    'resistance.wind_speed': wind, 'brake.max_force': 3000.0,
                    'brake.time_constant': 0.1})
+    if pendulum:  # the rider on a 1 m pendulum under a 5 kg trolley: the law sees the trolley
+        values.update({'trolley.mass': 5.0, 'body.pendulum_length': 1.0,
+                       'body.radius_of_gyration': 0.3})
     return values
 
 
-@pytest.mark.parametrize('mass, wind, duration', [(150.0, 8.0, 40.0), (80.0, -2.0, 60.0)],
-                         ids=['150kg-tailwind', '80kg-headwind'])
-def test_in_process_and_lockstep_dds_give_the_same_trajectory(mass, wind, duration):
-    params = Params(ride(mass, wind))
+@pytest.mark.parametrize('mass, wind, pendulum, duration',
+                         [(150.0, 8.0, False, 40.0), (80.0, -2.0, True, 60.0)],
+                         ids=['150kg-tailwind', '80kg-headwind-pendulum'])
+def test_in_process_and_lockstep_dds_give_the_same_trajectory(mass, wind, pendulum, duration):
+    params = Params(ride(mass, wind, pendulum))
     samples = []
     brake = make_brake(for_ride, params, SETTINGS)
     run(params, duration, params['sim.rate'], brake=brake,
@@ -43,7 +47,7 @@ def test_in_process_and_lockstep_dds_give_the_same_trajectory(mass, wind, durati
     # The node is given what for_ride derives from the ride: the weighed-in mass and g.
     node_values = {'use_sim_time': True, 'rider.mass': mass + params['trolley.mass'],
                    'gravity': params['gravity'], **SETTINGS}
-    with closed_loop(ride(mass, wind)) as loop:
+    with closed_loop(ride(mass, wind, pendulum)) as loop:
         ctl = BrakeController(context=loop.context, parameter_overrides=[
             Parameter(k, value=v) for k, v in node_values.items()])
         result = loop.run(ctl, until='time', time_limit=duration)
