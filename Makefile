@@ -7,7 +7,7 @@ PY := $(VENV)/bin/python
 PIP := $(PY) -m pip --disable-pip-version-check -q
 STAMP := $(VENV)/.slide_sim-installed
 SOURCES := setup.py setup.cfg package.xml resource/slide_sim requirements.txt requirements-dev.txt \
-	$(wildcard slide_sim/*.py slide_sim/*/*.py config/*.yaml config/*/*.yaml launch/*.py)
+	$(wildcard slide_sim/*.py slide_sim/*/*.py config/*.yaml config/*/*.yaml config/*/*.json launch/*.py)
 
 # The ROS wheels find their packages through the ament index at the venv prefix.
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
@@ -21,9 +21,8 @@ $(PY):
 
 $(STAMP): $(PY) $(SOURCES)
 	$(PIP) install -r requirements-dev.txt
-	# numba's cache checks only the stamp of a kernel's own file, not of the kernels it
-	# inlines from other modules (integrator.advance inlines dynamics.rhs): drop it all.
-	find $(VENV)/lib -path '*/site-packages/slide_sim/*' -name '*.nb[ci]' -delete
+	@# The kernels' cache is keyed by the content of every core module (slide_sim/core/_jit.py),
+	@# so a reinstall of changed kernels never reuses a stale one and an unchanged one is kept.
 	$(PIP) install --no-deps --no-build-isolation --force-reinstall .
 	@# From the venv folder: run from here, python -m would import (and compile into) the
 	@# checkout's slide_sim/ instead of the installed package.

@@ -12,6 +12,21 @@ from slide_sim.core.run import Run
 from slide_sim.core.simulator import IntegrationError
 
 
+def flat_summary(summary: dict[str, Any], prefix: str = '') -> dict[str, Any]:
+    """Flatten the nested parts of a run summary (``devices``, ``criteria``) to dotted keys.
+
+    ``{'devices': {'ead': {'max_stroke_m': 3.1}}}`` becomes ``{'devices.ead.max_stroke_m':
+    3.1}``: one results column per figure, and a criterion can name any of them.
+    """
+    out: dict[str, Any] = {}
+    for key, value in summary.items():
+        if isinstance(value, dict):
+            out.update(flat_summary(value, f'{prefix}{key}.'))
+        else:
+            out[f'{prefix}{key}'] = value
+    return out
+
+
 class CaseError(RuntimeError):
     """A case that could not run to its end (integration failure, a bad command)."""
 
@@ -54,4 +69,4 @@ def run_case(params: Params, duration: float, stop_on_arrival: bool,
         run = Run(params, controller=brake).run_to_end()
     except (IntegrationError, ValueError) as exc:
         raise CaseError(str(exc)) from None
-    return run.summary()
+    return flat_summary(run.summary())

@@ -143,6 +143,7 @@ def rerun(spec: CampaignSpec, case_id: str, out: str) -> dict:
     A controller's commands are taken from an in-process run first and replayed into the
     recording step by step, so the recorded ride is the campaign's ride to the bit.
     """
+    from slide_sim.campaign.ride import flat_summary
     from slide_sim.core.run import Event
     from slide_sim.core.units import stamp_ns
     from slide_sim.recording.headless import record_run
@@ -159,7 +160,7 @@ def rerun(spec: CampaignSpec, case_id: str, out: str) -> dict:
     result = record_run(params, out, events=events, writer='slide_sim campaign --rerun')
     if result.recording_error:
         raise RuntimeError(result.recording_error)
-    summary = result.run.summary()
+    summary = flat_summary(result.run.summary())
     summary['matches_campaign'] = summary == expected
     summary['case_id'] = case_id
     summary['out'] = result.path

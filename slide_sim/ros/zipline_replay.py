@@ -27,6 +27,7 @@ import time
 import rclpy
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
@@ -35,12 +36,13 @@ from std_srvs.srv import SetBool, Trigger
 import yaml
 
 from slide_sim.core.params import REPLAY_SPECS, ParameterError
-from slide_sim.core.units import EXIT_BAD_INPUT, EXIT_OK
+from slide_sim.core.units import EXIT_BAD_INPUT, EXIT_OK, sim_time
 from slide_sim.recording import bag
 from slide_sim.ros import messages as topics
-from slide_sim.ros import ros_params
+from slide_sim.ros import qos, ros_params
 from slide_sim.ros.serve import serve
 
+RCLError = _rclpy.RCLError  # what rcl raises for a payload it cannot publish
 CLOCK = topics.CLOCK
 SLIDE_SIM_TOPIC = topics.TROLLEY_POSE  # a file without it is not a slide_sim recording
 SPEC = {spec.name: spec for spec in REPLAY_SPECS}
@@ -136,12 +138,13 @@ class ZiplineReplay(Node):
                 continue
             self._publishers_by_topic[channel.topic] = self.create_publisher(
                 kind, name, recorded_qos(channel))
-        self._clock_pub = (self.create_publisher(Clock, CLOCK, QoSProfile(depth=10))
+        self._clock_pub = (self.create_publisher(Clock, CLOCK, qos.clock_qos())
                            if p['clock'] else None)
         self._paused = p['start_paused']
         self._step_requested = False
         self.passes = 0
         self.published = 0
+        self.skipped = 0  # recorded messages the middleware refused (damaged bytes)
         self._origin = None
         self.create_service(SetBool, '~/pause', self.pause_callback)
         self.create_service(Trigger, '~/step', self.step_callback)
@@ -219,7 +222,15 @@ class ZiplineReplay(Node):
                     clock.clock.sec, clock.clock.nanosec = divmod(ns, 1_000_000_000)
                     self._clock_pub.publish(clock)
                     last_clock = ns
-                self._publishers_by_topic[topic].publish(data)
+                try:
+                    self._publishers_by_topic[topic].publish(data)
+                except RCLError as exc:
+                    # A damaged payload the middleware cannot take: skip it, say so, play on.
+                    self.skipped += 1
+                    self.get_logger().warning(f'{topic} at t = {sim_time(ns):.3f} s not '
+                                              f'published ({exc}); skipped',
+                                              throttle_duration_sec=5.0)
+                    continue
                 self.published += 1
             if not p['loop']:
                 return EXIT_OK
