@@ -128,6 +128,43 @@ def _float64(msg) -> bytes:
     return _FLOAT64.pack(HEADER, msg.data)
 
 
+class _JointState:
+    """Packer of a sensor_msgs/JointState whose names (and so its layout) stay fixed.
+
+    ``devices/state`` names the enabled devices once per run; the three float64 sequences
+    have one value per name or none. A struct is built per (frame id, names, lengths).
+    """
+
+    def __init__(self):
+        self._by_layout: dict[tuple, Callable] = {}
+
+    def _compile(self, key) -> Callable:
+        frame_id, names, lengths = key
+        layout, frame = _header_layout(frame_id)
+        layout.prim('I')                     # sequence<string> name
+        texts = [layout.string(name) for name in names]
+        for n in lengths:                    # position, velocity, effort
+            layout.prim('I')
+            if n:
+                layout.prim('d', n)
+        pack = layout.build().pack
+        self._by_layout[key] = packer = (pack, len(frame), frame, len(names), texts)
+        return packer
+
+    def __call__(self, msg) -> bytes:
+        header = msg.header
+        values = (msg.position, msg.velocity, msg.effort)
+        key = (header.frame_id, tuple(msg.name), tuple(len(v) for v in values))
+        pack, n, frame, count, texts = self._by_layout.get(key) or self._compile(key)
+        args = [HEADER, header.stamp.sec, header.stamp.nanosec, n, frame, count]
+        for text in texts:
+            args += (len(text), text)
+        for v in values:
+            args.append(len(v))
+            args.extend(v)
+        return pack(*args)
+
+
 # Packers by type name, so that this module needs no message import to be loaded.
 _FIXED: dict[str, Callable[[Any], bytes]] = {
     'rosgraph_msgs/msg/Clock': _clock,
@@ -135,6 +172,7 @@ _FIXED: dict[str, Callable[[Any], bytes]] = {
     'geometry_msgs/msg/TwistStamped': _Stamped(6, _twist_values),
     'geometry_msgs/msg/WrenchStamped': _Stamped(6, _wrench_values),
     'geometry_msgs/msg/AccelStamped': _Stamped(6, _accel_values),
+    'sensor_msgs/msg/JointState': _JointState(),
     'std_msgs/msg/Float64': _float64,
 }
 _BY_CLASS: dict[type, Callable[[Any], bytes]] = {}

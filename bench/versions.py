@@ -1,0 +1,107 @@
+"""Side by side: the node's real-time factor in this tree and in another install of slide_sim.
+
+    .venv/bin/python bench/versions.py --other /path/to/other/.venv/bin/python [--repeat 5]
+
+Runs one case at a time in a fresh process of each interpreter, alternated (so the load of a
+shared machine hits both alike), and prints the medians and their ratio. Cases: ``max``
+without a subscriber, ``max`` recording every topic, and ``lockstep`` with
+``test/scripted_controller.py`` in another process. The node's code is found by import, so
+the other install may be an older layout (``slide_sim.zipline_sim``).
+"""
+
+import argparse
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(HERE)
+CONFIG = os.path.join(REPO, 'config', 'zipline.yaml')
+CONTROLLER = os.path.join(REPO, 'test', 'scripted_controller.py')
+
+# Run inside the interpreter under test: one 60 s run, print the wall seconds from step 0.
+ONE_RUN = r"""
+import sys, time
+import rclpy
+from rclpy.context import Context
+from rclpy.parameter import Parameter
+try:
+    from slide_sim.ros.zipline_sim import ZiplineSim
+    from slide_sim.ros.serve import make_executor
+except ImportError:  # the layout before the layered package
+    from slide_sim.zipline_sim import ZiplineSim
+    make_executor = None
+from rclpy.executors import SingleThreadedExecutor
+mode, config, record = sys.argv[1], sys.argv[2], sys.argv[3]
+ctx = Context()
+rclpy.init(context=ctx, args=['bench', '--ros-args', '--params-file', config])
+values = {'sim.time_mode': mode, 'sim.duration': 60.0, 'sim.lockstep_timeout': 10.0,
+          'record.enabled': record != '', 'record.path': record, 'record.overwrite': True}
+node = ZiplineSim(context=ctx, parameter_overrides=[
+    Parameter(k, value=v) for k, v in values.items()])
+ex = (make_executor(ctx, node.simulation.params['sim.executor']) if make_executor
+      else SingleThreadedExecutor(context=ctx))
+ex.add_node(node)
+start = time.perf_counter()
+node.run(ex)
+wall = time.perf_counter() - start
+s = node.summary()
+if mode == 'lockstep':  # from step 0, after the wait for the controller
+    wall = s['wall_time_s'] if make_executor else time.perf_counter() - node.loop_started
+print('WALL', wall, s['lockstep_timeouts'])
+node.close()
+node.destroy_node()
+rclpy.try_shutdown(context=ctx)
+"""
+
+
+def one(python: str, mode: str, record: str) -> float:
+    controller = None
+    if mode == 'lockstep':
+        controller = subprocess.Popen([python, CONTROLLER, '6001'], stdout=subprocess.DEVNULL)
+    try:
+        out = subprocess.run([python, '-c', ONE_RUN, mode, CONFIG, record],
+                             capture_output=True, text=True, timeout=600)
+    finally:
+        if controller is not None:
+            controller.wait(timeout=60)
+    line = [x for x in out.stdout.splitlines() if x.startswith('WALL')]
+    if not line:
+        raise RuntimeError(f'{python} {mode}: {out.stderr[-2000:]}')
+    _, wall, timeouts = line[-1].split()
+    if int(timeouts):
+        raise RuntimeError(f'{python} {mode}: {timeouts} lockstep timeouts')
+    return float(wall)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--other', required=True, help="the other install's python")
+    parser.add_argument('--repeat', type=int, default=5)
+    parser.add_argument('--cases', default='max,record,lockstep')
+    args = parser.parse_args()
+    print(f'machine: {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}, '
+          f'Python {platform.python_version()}')
+    pythons = {'this': sys.executable, 'other': args.other}
+    with tempfile.TemporaryDirectory() as tmp:
+        for case in args.cases.split(','):
+            mode = 'lockstep' if case == 'lockstep' else 'max'
+            walls = {name: [] for name in pythons}
+            for i in range(args.repeat):
+                for name, python in pythons.items():
+                    record = os.path.join(tmp, f'{name}{i}.mcap') if case == 'record' else ''
+                    walls[name].append(one(python, mode, record))
+            med = {name: statistics.median(v) for name, v in walls.items()}
+            print(f'{case:<9} this: median {med["this"]:.3f} s -> RTF {60 / med["this"]:.1f}'
+                  f' | other: median {med["other"]:.3f} s -> RTF {60 / med["other"]:.1f}'
+                  f' | this/other speed x{med["other"] / med["this"]:.2f} '
+                  f'(runs this {", ".join(f"{w:.3f}" for w in walls["this"])}; other '
+                  f'{", ".join(f"{w:.3f}" for w in walls["other"])})', flush=True)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
