@@ -141,6 +141,19 @@ class State:
     def body_vz(self) -> float:
         return -self.body_v
 
+    def kinematics(self) -> tuple[float, ...]:
+        """Return ``(a, f, theta, u, v, omega, body_a, body_f, body_u, body_v)`` in one read.
+
+        The per-step publishers need all of them; one call costs a fraction of ten property
+        reads.
+        """
+        y = self._sim._y
+        lp = float(self._sim._P[dyn.P_LP])
+        a, f, th = float(y[dyn.Y_A]), float(y[dyn.Y_F]), float(y[dyn.Y_TH])
+        u, v, om = float(y[dyn.Y_U]), float(y[dyn.Y_V]), float(y[dyn.Y_W])
+        bu, bv = body_velocity(u, v, th, om, lp)
+        return (a, f, th, u, v, om, a + lp * math.sin(th), f + lp * math.cos(th), bu, bv)
+
     def as_dict(self) -> dict[str, float]:
         """Every named quantity of the table above, as plain floats."""
         return {name: getattr(self, name) for name in NAMES}

@@ -142,7 +142,7 @@ class StateMessages:
         stamp = self._stamp
         stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
         s = sim.state
-        a, f, th = s.a, s.f, s.theta
+        a, f, th, u, v, om, ba, bf, bu, bv = s.kinematics()
 
         self.clock.clock = stamp
         pose = self.trolley_pose
@@ -162,22 +162,22 @@ class StateMessages:
 
         twist = self.trolley_twist
         twist.header.stamp = stamp
-        twist.twist.linear.x = s.vx
-        twist.twist.linear.z = s.vz
+        twist.twist.linear.x = u
+        twist.twist.linear.z = -v
 
         body = self.payload_pose
         body.header.stamp = stamp
-        body.pose.position.x = s.body_x
-        body.pose.position.z = s.body_z
+        body.pose.position.x = ba
+        body.pose.position.z = -bf
         _set_pitch(body.pose.orientation, -th)
 
         # Body centre of mass velocity, and the pendulum's rotation rate about +y (-omega):
         # together with the poses this is the whole state, so a recording holds it exactly.
         body_twist = self.payload_twist
         body_twist.header.stamp = stamp
-        body_twist.twist.linear.x = s.body_vx
-        body_twist.twist.linear.z = s.body_vz
-        body_twist.twist.angular.y = -s.omega
+        body_twist.twist.linear.x = bu
+        body_twist.twist.linear.z = -bv
+        body_twist.twist.angular.y = -om
 
         self.tension.data = s.tension
         self.angle.data = th

@@ -545,12 +545,18 @@ class ZiplineSim(Node):
         arrival = ('never' if s['arrival_time_s'] is None else
                    f'{s["arrival_time_s"]:.3f} s at {s["arrival_speed_kmh"]:.2f} km/h')
         theta = max(abs(s['theta_min_rad']), abs(s['theta_max_rad']))
+        device = s.get('first_device')
+        into = (f'; into the {device} at {s["first_device_arrival_speed_kmh"]:.1f} km/h'
+                if device else '')
+        rest = ('not at rest' if s.get('rest_time_s') is None
+                else f'at rest from {s["rest_time_s"]:.1f} s at {s["final_position_m"]:.1f} m')
         self.get_logger().info(
-            f'summary: t = {s["sim_time_s"]:.3f} s in {s["wall_time_s"]:.3f} s wall; arrival '
-            f'{arrival}; max speed {s["max_speed_kmh"]:.2f} km/h; max tension '
-            f'{s["max_tension_n"]:.1f} N; max |theta| {theta:.3f} rad; max deceleration '
-            f'{s["max_decel_g"]:.3f} g')
-
+            f'summary: t = {s["sim_time_s"]:.3f} s in {s["wall_time_s"]:.3f} s wall '
+            f'({s["stop_reason"] or "stopped"}); arrival {arrival}; max speed '
+            f'{s["max_speed_kmh"]:.2f} km/h{into}; {rest}; rider peak acceleration '
+            f'{s["rider_peak_acceleration_g"]:.2f} g; max tension {s["max_tension_n"]:.1f} N, '
+            f'peak anchor force {s["anchor_peak_force_n"]:.1f} N; max |theta| {theta:.3f} rad; '
+            f'criteria {"pass" if s["criteria_pass"] else "FAIL"}')
 
 def main(args=None) -> int:
     argv = sys.argv if args is None else args
