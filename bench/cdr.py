@@ -41,7 +41,7 @@ def main() -> None:
     state = StateMessages('world')
     state.fill(sim)
     messages = [msg for _, msg in state.items]
-    markers = CableMarkers('world', sim.packed).fill(state)
+    markers = CableMarkers('world', sim).fill(state)
     encoder = cdr.StateEncoder(messages)
     tf = TfState('world')
     # Same bytes apart from rclpy's padding: checked by test/test_recording_format.py.
