@@ -2,7 +2,7 @@
 # Issue 13 / docs/model.md "Cable with weight": the rigger sets 15 m of unloaded mid-span sag below
 # the chord (2.5 % of the span) at 20 degC; slide_sim solves the unstretched length from it.
 # 12 mm 6x19 IWRC rope: about 0.55 kg/m, metallic area ~60 mm^2, rope modulus ~100 GPa -> EA ~ 6 MN.
-zipline_sim:
+/**:
   ros__parameters:
     # Cable and supports
     cable.span: 600.0

@@ -183,42 +183,52 @@ def test_a_missing_binary_or_folder_params_file_is_named_and_exits_2(tmp_path, c
     assert str(path) in out + err and 'Traceback' not in out + err
 
 
-def test_the_node_publishes_anchor_forces_rider_acceleration_and_devices():
-    from geometry_msgs.msg import AccelStamped, WrenchStamped
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64
+def test_the_node_publishes_anchor_forces_rider_acceleration_and_devices(tmp_path):
+    from geometry_msgs.msg import WrenchStamped
+
+    from slide_sim.recording import bag
+    path = tmp_path / 'ride.mcap'
     with ros_context('--params-file', CONFIG) as ctx:
         sim = ZiplineSim(context=ctx, parameter_overrides=overrides({
-            'sim.time_mode': 'max', 'sim.duration': 60.0, 'record.enabled': False}))
+            'sim.time_mode': 'max', 'sim.duration': 60.0, 'record.path': str(path)}))
         listener = client_node(ctx)
-        upper = collect(listener, WrenchStamped, '/anchors/upper/wrench')
-        lower = collect(listener, WrenchStamped, '/anchors/lower/wrench')
-        tension = collect(listener, Float64, '/cable/tension')
-        accel = collect(listener, AccelStamped, '/rider/acceleration')
-        devices = collect(listener, JointState, '/devices/state')
+        live = collect(listener, WrenchStamped, '/anchors/upper/wrench')
         ex = executor_for(ctx, sim, listener)
-        wait_subscribed(ex, sim, '/devices/state')
+        wait_subscribed(ex, sim, '/anchors/upper/wrench')
         assert sim.run(ex) == 0
-        steps = sim.simulation.k
-        spin_until(ex, lambda: len(devices) == steps + 1 and len(upper) == steps + 1,
-                   timeout=60)
-        spin_until(ex, lambda: len(tension) == steps + 1 and len(accel) == steps + 1)
+        spin_until(ex, lambda: len(live) > 100)  # max mode: DDS may drop (keep-last 10)
         stroke = sim.summary()['devices']['arrest']['max_stroke_m']
+        sim.close()
+    # Every step is in the file (the node publishes the bytes it records).
+    rows: dict[str, dict[int, object]] = {}
+    for topic, ns, _, decode in bag.messages(bag.RunFile(str(path)), {
+            'anchors/upper/wrench', 'anchors/lower/wrench', 'cable/tension',
+            'rider/acceleration', 'devices/state'}):
+        rows.setdefault(topic, {})[ns] = decode()
+    upper, lower = rows['anchors/upper/wrench'], rows['anchors/lower/wrench']
+    tension, devices = rows['cable/tension'], rows['devices/state']
+    assert len(upper) == len(lower) == len(tension) == len(devices) == 6001
     # The massless cable pulls each anchor with the tension along the segment.
-    for i in (0, steps // 3, steps):
-        for msg in (upper[i], lower[i]):
+    for ns in list(tension)[::500]:
+        for msg in (upper[ns], lower[ns]):
             f = msg.wrench.force
-            assert abs(math.hypot(f.x, f.y, f.z) - tension[i].data) <= 1e-9 * tension[i].data
+            assert abs(math.hypot(f.x, f.y, f.z) - tension[ns].data) <= 1e-9 * tension[ns].data
+    first = min(upper)
     # The cable pulls each anchor toward the rider: A (at the top) forward and down, B (60 m
     # lower, the rider still near the top) back and up.
-    assert upper[0].wrench.force.x > 0.0 > upper[0].wrench.force.z
-    assert lower[0].wrench.force.x < 0.0 < lower[0].wrench.force.z
-    assert 'arrest' in devices[0].name
-    k = devices[0].name.index('arrest')
+    assert upper[first].wrench.force.x > 0.0 > upper[first].wrench.force.z
+    assert lower[first].wrench.force.x < 0.0 < lower[first].wrench.force.z
+    names = devices[first].name
+    assert 'arrest' in names
+    k = names.index('arrest')
     # Sampled each step against the core's maximum over its internal steps.
-    assert max(d.position[k] for d in devices) == pytest.approx(stroke, rel=1e-3)
-    assert min(d.effort[k] for d in devices) < -100.0  # it brakes toward the upper support
-    assert any(abs(a.accel.linear.x) > 1.0 for a in accel)
+    assert max(d.position[k] for d in devices.values()) == pytest.approx(stroke, rel=1e-3)
+    assert min(d.effort[k] for d in devices.values()) < -100.0  # braking toward A
+    assert any(abs(a.accel.linear.x) > 1.0 for a in rows['rider/acceleration'].values())
+    # What a subscriber got live is what was recorded, message for message.
+    for msg in live[:50]:
+        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        assert msg.wrench.force.x == upper[ns].wrench.force.x
 
 
 def test_state_faults_reach_the_controller_but_never_the_recording(tmp_path):

@@ -112,7 +112,11 @@ _PYTHON_KEYS = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'pyt
                 'numba': 'python3-numba', 'mcap': 'mcap-ros2-support',
                 'mcap_ros2': 'mcap-ros2-support', 'matplotlib': 'python3-matplotlib',
                 'pytest': 'python3-pytest', 'hypothesis': 'python3-hypothesis',
-                'rosbags': 'python3-rosbags-pip'}
+                'rosbags': 'python3-rosbags-pip', 'pandas': 'python3-pandas',
+                'tqdm': 'python3-tqdm'}
+# Imported, but with no rosdep key in rosdistro's python.yaml (package.xml says why): on the
+# colcon route they come from requirements.txt (pip) until keys exist.
+_NO_ROSDEP_KEY = {'dask', 'distributed', 'pyarrow'}
 
 
 def _imported(paths):
@@ -138,7 +142,7 @@ def test_package_xml_declares_every_package_the_code_imports(repo):
     code = glob.glob(os.path.join(repo, 'slide_sim', '**', '*.py'), recursive=True)
     code += glob.glob(os.path.join(repo, 'launch', '*.py'))
     # matplotlib is optional at run time (slide_sim report --plot says how to get it).
-    missing = {m for m in _imported(code) - {'matplotlib'}
+    missing = {m for m in _imported(code) - {'matplotlib'} - _NO_ROSDEP_KEY
                if _PYTHON_KEYS.get(m, m) not in exec_keys}
     assert not missing, f'package.xml lacks exec_depend for {sorted(missing)}'
     local = {os.path.basename(p)[:-3] for p in glob.glob(os.path.join(repo, 'test', '*.py'))}

@@ -28,6 +28,7 @@ from slide_sim.core.simulator import Simulator
 from slide_sim.recording import cdr
 from slide_sim.recording.message_definitions import type_hash, type_name
 from slide_sim.recording.tf import TfState
+from slide_sim.ros import messages as topics
 from slide_sim.ros.messages import CableMarkers, StateMessages
 
 CONFIG = os.path.join(REPO, 'config', 'zipline.yaml')
@@ -183,7 +184,10 @@ def test_two_runs_of_a_scenario_give_byte_identical_payloads(tmp_path):
     _headless(first)
     _headless(second)
     a, b = list(every_message(first)), list(every_message(second))
-    assert len(a) == len(b) == 9 * 301 + 31  # 9 topics each step, markers at 10 Hz
+    # Each step: the per-step topics of the table and /tf; markers at 10 Hz.
+    per_step = len(topics.STATE_TOPICS) + 1
+    assert per_step == 13
+    assert len(a) == len(b) == per_step * 301 + 31
     assert {t for t, _, _ in a} >= {'/markers', '/tf', '/trolley/pose'}
     assert a == b
     # And every payload is exactly what rosbags writes for the decoded message.

@@ -55,18 +55,25 @@ def message_class(schema_name: str):
     return getattr(importlib.import_module(f'{package}.{kind}'), name)
 
 
-def recorded_qos(channel) -> QoSProfile:
-    """Return the first offered QoS profile of a channel (rosbag2 YAML, int or str enums)."""
-    text = channel.metadata.get('offered_qos_profiles')
-    entry = (yaml.safe_load(text) or [{}])[0] if text else {}
+def recorded_qos(channel) -> QoSProfile | None:
+    """Return the first offered QoS profile of a channel (rosbag2 YAML, int or str enums).
 
-    def enum(kind, key, default):
-        value = entry.get(key, default)
-        return kind(value) if isinstance(value, int) else kind[str(value).upper()]
-    history = enum(HistoryPolicy, 'history', 1)
-    return QoSProfile(history=history, depth=max(1, int(entry.get('depth', 10))),
-                      reliability=enum(ReliabilityPolicy, 'reliability', 1),
-                      durability=enum(DurabilityPolicy, 'durability', 2))
+    None when the channel's ``offered_qos_profiles`` cannot be read (a damaged file): the
+    caller then plays it with the default state QoS and says so.
+    """
+    text = channel.metadata.get('offered_qos_profiles')
+    try:
+        entry = (yaml.safe_load(text) or [{}])[0] if text else {}
+
+        def enum(kind, key, default):
+            value = entry.get(key, default)
+            return kind(value) if isinstance(value, int) else kind[str(value).upper()]
+        history = enum(HistoryPolicy, 'history', 1)
+        return QoSProfile(history=history, depth=max(1, int(entry.get('depth', 10))),
+                          reliability=enum(ReliabilityPolicy, 'reliability', 1),
+                          durability=enum(DurabilityPolicy, 'durability', 2))
+    except (yaml.YAMLError, TypeError, ValueError, KeyError, AttributeError, IndexError):
+        return None
 
 
 class ZiplineReplay(Node):
@@ -137,7 +144,7 @@ class ZiplineReplay(Node):
                                           f'{schema.name} is not installed here')
                 continue
             self._publishers_by_topic[channel.topic] = self.create_publisher(
-                kind, name, recorded_qos(channel))
+                kind, name, self._qos_of(channel))
         self._clock_pub = (self.create_publisher(Clock, CLOCK, qos.clock_qos())
                            if p['clock'] else None)
         self._paused = p['start_paused']
@@ -154,6 +161,14 @@ class ZiplineReplay(Node):
         self.get_logger().info(
             f'playing {p["file"]} ({self.messages} messages, {len(self._publishers_by_topic)} '
             f'topics) at x{p["rate"]:g}' + (', looping' if p['loop'] else ''))
+
+    def _qos_of(self, channel) -> QoSProfile:
+        profile = recorded_qos(channel)
+        if profile is None:
+            self.get_logger().warning(f'{channel.topic}: its recorded QoS cannot be read '
+                                      '(damaged file); playing it with the default state QoS')
+            return qos.state_qos()
+        return profile
 
     def parameters_callback(self, changes):
         """Accept ``rate`` and ``loop`` (in range); refuse what only applies at start."""
