@@ -66,3 +66,20 @@ def start_python(script, *args, **kwargs) -> subprocess.Popen:
     """Start a Python script (a test controller) with this interpreter."""
     return subprocess.Popen([sys.executable, script, *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, **kwargs)
+
+
+def call_answered(executor, client, request, attempts=5, each=4.0):
+    """Call a service until it answers; return the response.
+
+    ``wait_for_service`` only says the server sees our requests; its reply writer may not yet
+    have matched our reply reader, and a reply sent then is lost (a DDS discovery race that
+    a loaded machine makes likely). So an idempotent request is sent again after ``each`` s.
+    """
+    for _ in range(attempts):
+        future = client.call_async(request)
+        deadline = time.monotonic() + each
+        while not future.done() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.01)
+        if future.done():
+            return future.result()
+    raise AssertionError(f'{client.srv_name} did not answer {attempts} calls of {each} s')

@@ -13,7 +13,7 @@ from geometry_msgs.msg import PoseStamped
 from mcap.reader import make_reader
 from rclpy.node import Node
 from rosbags.rosbag2 import Reader as RosbagsReader
-from rosutil import BIN, executor_for, ros_context, spin_until, start
+from rosutil import BIN, call_answered, executor_for, ros_context, spin_until, start
 from test_node import client_node, collect
 
 from slide_sim import analysis
@@ -84,8 +84,7 @@ def _replay_delivers(path, topic, *args):
             pause = node.create_client(SetBool, '/zipline_replay/pause')
             assert pause.wait_for_service(timeout_sec=20)
             spin_until(ex, lambda: node.count_publishers(topic) > 0, timeout=20)
-            future = pause.call_async(SetBool.Request(data=False))
-            spin_until(ex, future.done)
+            call_answered(ex, pause, SetBool.Request(data=False))
             spin_until(ex, lambda: len(poses) == 101, timeout=30)
             assert proc.wait(timeout=30) == 0
         finally:

@@ -7,7 +7,7 @@ from conftest import REPO
 import pytest
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-from rosutil import BIN, executor_for, ros_context, spin_until, start
+from rosutil import BIN, call_answered, executor_for, ros_context, spin_until, start
 from std_srvs.srv import SetBool
 from test_node import client_node
 
@@ -97,8 +97,7 @@ def test_parameters_set_while_playing_are_applied_or_refused_with_the_reason(rec
             assert future.result().values[0].double_value == 50.0
             assert future.result().values[1].string_value == str(recording)
             assert pause.wait_for_service(timeout_sec=20)
-            played = pause.call_async(SetBool.Request(data=False))
-            spin_until(ex, played.done)
+            call_answered(ex, pause, SetBool.Request(data=False))
             node.destroy_node()
         # 2 s at x50 play in 0.04 s of schedule: the live rate is in force (at x1 the wait
         # below would need 2 s per pass; no timing is asserted, only that it ends).

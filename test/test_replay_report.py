@@ -10,7 +10,7 @@ from geometry_msgs.msg import PoseStamped
 from mcap.writer import Writer
 import pytest
 from rosgraph_msgs.msg import Clock
-from rosutil import BIN, executor_for, ros_context, spin_until, start
+from rosutil import BIN, call_answered, executor_for, ros_context, spin_until, start
 from std_msgs.msg import Float64
 from std_srvs.srv import SetBool
 from test_node import client_node, collect
@@ -48,8 +48,7 @@ def test_replay_at_rate_4_delivers_the_recorded_messages_in_order(tmp_path):
             assert pause.wait_for_service(timeout_sec=20)
             spin_until(ex, lambda: node.count_publishers('/trolley/pose') > 0
                        and node.count_publishers('/clock') > 0, timeout=20)
-            future = pause.call_async(SetBool.Request(data=False))
-            spin_until(ex, future.done)
+            call_answered(ex, pause, SetBool.Request(data=False))
             spin_until(ex, lambda: len(poses) == 201 and len(tensions) == 201, timeout=30)
             assert proc.wait(timeout=30) == 0
         finally:
