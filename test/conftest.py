@@ -45,3 +45,17 @@ os.environ.setdefault('ROS_DOMAIN_ID', str(10 + os.getpid() % 80))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 # Recordings with an automatic name land under $ROS_HOME: keep them out of the user's ~/.ros.
 os.environ['ROS_HOME'] = tempfile.mkdtemp(prefix='slide_sim_test_ros_home_')
+
+
+def killable_env() -> dict:
+    """Environment for a node a test will SIGKILL: a DDS domain of its own.
+
+    A killed participant leaves its shared-memory ports and its discovery entries behind
+    (until their lease runs out), and with pid_max at 32768 its pid comes back soon; on the
+    domain every later test uses that can leave a new process's service replies unmatched
+    (seen as ~/pause calls that were never answered, in full clean-clone runs only). Nothing
+    in these tests talks to the killed node over DDS, so it runs where nobody else does.
+    """
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(int(os.environ['ROS_DOMAIN_ID']) + 100)
+    return env

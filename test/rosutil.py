@@ -68,7 +68,7 @@ def start_python(script, *args, **kwargs) -> subprocess.Popen:
                             stderr=subprocess.PIPE, text=True, **kwargs)
 
 
-def call_answered(executor, client, request, attempts=5, each=4.0):
+def call_answered(executor, client, request, attempts=5, each=4.0, process=None):
     """Call a service until it answers; return the response.
 
     ``wait_for_service`` only says the server sees our requests; its reply writer may not yet
@@ -82,4 +82,13 @@ def call_answered(executor, client, request, attempts=5, each=4.0):
             executor.spin_once(timeout_sec=0.01)
         if future.done():
             return future.result()
-    raise AssertionError(f'{client.srv_name} did not answer {attempts} calls of {each} s')
+    detail = ''
+    if process is not None:  # say what the server process did, for the record
+        alive = process.poll() is None
+        if alive:
+            process.kill()
+        out, err = process.communicate(timeout=30)
+        detail = (f'; the server process was {"alive" if alive else "gone"} '
+                  f'(status {process.returncode}); its output:\n{out}{err}')
+    raise AssertionError(f'{client.srv_name} did not answer {attempts} calls of {each} s'
+                         + detail)

@@ -7,7 +7,7 @@ import signal
 import subprocess
 import time
 
-from conftest import REPO, executable
+from conftest import REPO, executable, killable_env
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import pytest
@@ -233,7 +233,8 @@ def _start_recording_node(path, *extra, **popen):
 def test_kill_9_leaves_a_file_readable_up_to_its_last_flush(tmp_path):
     path = tmp_path / 'killed.mcap'
     proc = _start_recording_node(path, '-p', 'sim.time_mode:=realtime',
-                                 '-p', 'sim.duration:=0.0', '-p', 'record.flush_interval:=0.5')
+                                 '-p', 'sim.duration:=0.0', '-p', 'record.flush_interval:=0.5',
+                                 env=killable_env())
     wait_for_growth(proc, path, 130_000)  # flushed chunks of about 2 s simulated (38 kB/s)
     proc.send_signal(signal.SIGKILL)
     proc.communicate(timeout=30)

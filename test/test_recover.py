@@ -5,7 +5,7 @@ import signal
 import subprocess
 import time
 
-from conftest import REPO
+from conftest import REPO, killable_env
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 import pytest
@@ -35,7 +35,8 @@ def killed(tmp_path_factory):
     path = tmp_path_factory.mktemp('killed') / 'killed.mcap'
     proc = start('zipline_sim', '--ros-args', '--params-file', CONFIG,
                  '-p', f'record.path:={path}', '-p', 'sim.time_mode:=realtime',
-                 '-p', 'sim.duration:=0.0', '-p', 'record.flush_interval:=0.5')
+                 '-p', 'sim.duration:=0.0', '-p', 'record.flush_interval:=0.5',
+                 env=killable_env())
     # Kill once a few chunks are on disk (start-up time varies with the machine's load).
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:

@@ -97,7 +97,7 @@ def test_parameters_set_while_playing_are_applied_or_refused_with_the_reason(rec
             assert future.result().values[0].double_value == 50.0
             assert future.result().values[1].string_value == str(recording)
             assert pause.wait_for_service(timeout_sec=20)
-            call_answered(ex, pause, SetBool.Request(data=False))
+            call_answered(ex, pause, SetBool.Request(data=False), process=proc)
             node.destroy_node()
         # 2 s at x50 play in 0.04 s of schedule: the live rate is in force (at x1 the wait
         # below would need 2 s per pass; no timing is asserted, only that it ends).

@@ -48,7 +48,7 @@ def test_replay_at_rate_4_delivers_the_recorded_messages_in_order(tmp_path):
             assert pause.wait_for_service(timeout_sec=20)
             spin_until(ex, lambda: node.count_publishers('/trolley/pose') > 0
                        and node.count_publishers('/clock') > 0, timeout=20)
-            call_answered(ex, pause, SetBool.Request(data=False))
+            call_answered(ex, pause, SetBool.Request(data=False), process=proc)
             spin_until(ex, lambda: len(poses) == 201 and len(tensions) == 201, timeout=30)
             assert proc.wait(timeout=30) == 0
         finally:
