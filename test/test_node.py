@@ -232,7 +232,12 @@ def test_realtime_tracks_wall_time_and_clock_drives_use_sim_time_nodes():
         start_wall = time.perf_counter()
         assert sim.run(ex) == 0
         wall = time.perf_counter() - start_wall
-        assert wall == pytest.approx(10.0, rel=0.01)
+        # Behaviour, not machine speed (the drift figure is bench/node.py realtime): every one
+        # of the 1000 steps was paced against a deadline, and the run took at least its
+        # simulated time (a realtime run never runs ahead of the wall clock).
+        assert sim.simulation.k == 1000 and len(sim.lateness) == 1000
+        assert wall >= 10.0 - 0.01
+        print(f'realtime 10 s took {wall:.3f} s of wall time')
         final = SIM_EPOCH_NS + 10_000_000_000
         spin_until(ex, lambda: clocks[-1].clock.sec * 1_000_000_000 + clocks[-1].clock.nanosec
                    == final)

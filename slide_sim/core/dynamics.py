@@ -246,10 +246,3 @@ def anchor_forces(a, f, P):
     inv1 = tension / l1 if l1 > 0.0 else 0.0
     inv2 = tension / l2 if l2 > 0.0 else 0.0
     return a * inv1, -f * inv1, (a - P[P_SPAN]) * inv2, -(f - P[P_H]) * inv2
-
-
-def dissipated_power(t: float, y: np.ndarray, P: np.ndarray, U: np.ndarray) -> float:
-    """Power drawn from the mechanical energy by brake, friction, damping, drag and devices, W."""
-    dy = np.empty(N_Y)
-    rhs(t, y, P, U, dy)
-    return float(dy[Y_WORK])

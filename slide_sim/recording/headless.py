@@ -73,7 +73,6 @@ def record_run(params: Params, out: str | None, events=(), expected=None,
     run.schedule(events)
     state = StateMessages(params['frame_id'])
     markers = CableMarkers(params['frame_id'], run.sim)
-    marker_every = max(1, int(round(params['sim.rate'] / topics.MARKER_RATE)))
     recording = (RunRecording(params, time_mode, writer, out, include_diagnostics=False,
                               namespace=namespace, relative_names=relative_names)
                  if out else None)
@@ -91,7 +90,7 @@ def record_run(params: Params, out: str | None, events=(), expected=None,
         ns = state.fill(run.sim)
         if recording is not None:
             recording.step(ns, run.t, state_msgs,
-                           markers.fill(state) if run.k % marker_every == 0 else None)
+                           markers.fill(state) if run.k % markers.every == 0 else None)
         if expected is not None and ns in expected:
             result.compared += 1
             result.identical += expected[ns] == pose_values(state.trolley_pose.pose)

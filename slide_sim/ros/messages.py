@@ -218,6 +218,8 @@ class CableMarkers:
 
     def __init__(self, frame_id: str, sim):
         self._sim = sim
+        # Steps between two marker arrays (sim.rate applies on reset: fixed for a run).
+        self.every = max(1, int(round(sim.params['sim.rate'] / MARKER_RATE)))
         span, h = sim.span, sim.height_difference
         self.array = MarkerArray()
         kinds = (('supports', Marker.SPHERE_LIST, (0.6, 0.6, 0.6), 1.0),

@@ -390,8 +390,7 @@ class ZiplineSim(Node):
     def _publish_state(self) -> None:
         sim = self.simulation
         ns = self._state.fill(sim.sim)
-        every = max(1, int(round(sim.params['sim.rate'] / topics.MARKER_RATE)))
-        markers = self._markers.fill(self._state) if sim.k % every == 0 else None
+        markers = self._markers.fill(self._state) if sim.k % self._markers.every == 0 else None
         rec = self._recording
         if rec is None:
             datas = self._encoder.encode(self._state_msgs)
