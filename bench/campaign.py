@@ -25,6 +25,7 @@ from slide_sim.campaign.ride import run_case
 from slide_sim.control.braking_curve import for_ride
 from slide_sim.core.params import Params
 from slide_sim.core.params_file import load_params_file
+from slide_sim.core.run import Run
 from slide_sim.core.scenarios import resolve
 
 CPU_PER_CASE: dict[str, list[float]] = {}
@@ -46,17 +47,25 @@ def spec(cases: int, rate: float, controller: bool = False) -> campaign.Campaign
     return campaign.parse(doc)
 
 
-def core_ride(rate: float, controller: bool, n: int) -> float:
+def core_ride(rate: float, controller: bool, n: int, ticks: bool = False, **more) -> float:
     values = load_params_file(resolve('paper_long_mass'))
-    values.update({'resistance.drag_area': 0.5, 'sim.rate': rate, 'brake.max_force': 3000.0})
+    values.update({'resistance.drag_area': 0.5, 'sim.rate': rate, 'brake.max_force': 3000.0,
+                   **more})
     params = Params(values)
     settings = CONTROLLER['settings']
     factory = for_ride if controller else None
-    run_case(params, 60.0, False, factory, settings)  # warm
+
+    def ride():
+        if ticks:  # as the node steps it
+            Run(params.replace({'sim.duration': 60.0})).run_to_end(ticks=True).summary()
+        else:
+            run_case(params, 60.0, False, factory, settings)
+
+    ride()  # warm
     times, cpu = [], []
     for _ in range(n):
         start, c0 = time.perf_counter(), time.process_time()
-        run_case(params, 60.0, False, factory, settings)
+        ride()
         times.append(time.perf_counter() - start)
         cpu.append(time.process_time() - c0)
     return statistics.median(times), statistics.median(cpu)
@@ -100,11 +109,18 @@ def main() -> None:
     parts = set(args.parts.split(','))
     print(f'# {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}'
           f', load average {os.getloadavg()[0]:.1f} at start; medians of {args.repeat}')
-    for rate, ctl in ((100.0, False), (10.0, False), (100.0, True)) if 'core' in parts else ():
-        t, c = core_ride(rate, ctl, 5 * args.repeat)
-        what = 'example controller in-process' if ctl else 'no controller'
-        print(f'core, one 60 s ride, {what}, {rate:g} Hz tick: wall {t * 1e3:.2f} ms, CPU '
-              f'{c * 1e3:.2f} ms -> {1 / c:.0f} rides per CPU second')
+    if 'core' in parts:
+        # A ride without a controller is one call (issue 18); read out on the 100 Hz grid, and
+        # on a 1 Hz grid: about the integration alone, the reference of the 2x target.
+        rows = [('no controller, one call, figures sampled at 100 Hz', 100.0, False, {}),
+                ('no controller, one call, figures sampled at 1 Hz', 100.0, False,
+                 {'integrator.sample_rate': 1.0}),
+                ('no controller, 100 Hz ticks', 100.0, False, {'ticks': True}),
+                ('example controller in-process, 100 Hz ticks', 100.0, True, {})]
+        for what, rate, ctl, more in rows:
+            t, c = core_ride(rate, ctl, 5 * args.repeat, **more)
+            print(f'core, one 60 s ride, {what}: wall {t * 1e3:.2f} ms, CPU '
+                  f'{c * 1e3:.2f} ms -> {1 / c:.0f} rides per CPU second')
     for rate in (100.0, 10.0) if 'pool' in parts else ():
         s = spec(args.cases, rate)
         one, two = [], []

@@ -53,7 +53,7 @@ def newton_counts(states, P, counts):
 
 
 def ticks(params):
-    sim = run(params, DURATION, 100.0)
+    sim = run(params, DURATION, 100.0, ticks=True)
     return sim.summary()
 
 

@@ -43,7 +43,7 @@ times = []
 for _ in range(repeat):
     start = time.process_time()
     if mode == 'ticks':
-        sim = run(params, 60.0, 100.0)
+        sim = run(params, 60.0, 100.0, ticks=True)
     else:  # the integrator alone, one call: no per-tick Python overhead
         sim = Simulator(params)
         sim.step(60.0)

@@ -35,7 +35,7 @@ GUSTY = {**CROSS, 'wind.gust': 'eog', 'wind.gust_time': 20.0, 'wind.gust_directi
 
 
 def ticks(params):
-    return run(params, DURATION, 100.0).summary()
+    return run(params, DURATION, 100.0, ticks=True).summary()
 
 
 def one_call(params):

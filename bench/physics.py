@@ -69,7 +69,7 @@ def baseline(params, rtol, atol):
 
 def core_ticks(params):
     """Step the core as the node does: 6000 ticks of 10 ms, extremes kept inside."""
-    sim = run(params, DURATION, 100.0)
+    sim = run(params, DURATION, 100.0, ticks=True)
     return np.array(sim.state.kinematics()[:6]), sim.summary()['max_speed_kmh']
 
 
@@ -82,7 +82,7 @@ def core_one_call(params):
 
 def device_ride(params):
     """Step the default ride as the node does (arrest device, EAD, end stop when enabled)."""
-    sim = run(params, DURATION, 100.0)
+    sim = run(params, DURATION, 100.0, ticks=True)
     return np.array(sim.state.kinematics()[:6]), sim.summary()['max_speed_kmh']
 
 

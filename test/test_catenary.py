@@ -501,7 +501,7 @@ def test_reading_the_cable_between_ticks_does_not_change_the_ride():
     # The warm start lives in P: energy, support forces and shape work on a copy, so a node
     # that reads them every tick and a headless reproduction that does not stay identical.
     p = paper_line()
-    quiet = run(p, 5.0, 100.0)
+    quiet = run(p, 5.0, 100.0, ticks=True)  # tick by tick too, reading nothing
 
     def read(sim):
         sim.energy()

@@ -29,7 +29,8 @@ def _controller(context, **values):
 
 
 def test_until_arrival_ends_with_the_step_in_which_the_core_arrives():
-    core = run(PARAMS, 120.0, RATE, stop_on_arrival=True)  # stops at the exact arrival
+    # Stops at the exact arrival; stepped tick by tick, as the node steps.
+    core = run(PARAMS, 120.0, RATE, stop_on_arrival=True, ticks=True)
     assert core.arrived and 10.0 < core.t < 120.0
     with closed_loop(dict(PARAMS)) as loop:
         # The example controller told never to brake: it answers every lockstep step with

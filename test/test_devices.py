@@ -135,9 +135,9 @@ def test_damped_arrestor_balances_its_energy():
     assert x < v0 * math.sqrt(m / k)  # damping shortens the stroke
     work = sim.dissipated_work()
     assert work > 0.3 * 0.5 * m * v0 * v0 and s['energy_drift_rel'] < 1e-9
-    # All the work is the arrestor's: the per-device sum (trapezoid over the accepted steps,
-    # second order) agrees with the integrated state W.
-    assert s['devices']['arrestor']['work_j'] == pytest.approx(work, rel=1e-3)
+    # All the work is the arrestor's: the per-device sum (Gauss-Legendre over the steps,
+    # which are cut where it engages) agrees with the integrated state W.
+    assert s['devices']['arrestor']['work_j'] == pytest.approx(work, rel=1e-7)
     # And the books: what is left is kinetic plus the spring's energy, nothing else.
     assert sim.energy() + work == pytest.approx(e0, rel=1e-9)
 

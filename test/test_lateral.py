@@ -202,9 +202,11 @@ def test_energy_balance_with_wind_gusts_turbulence_and_devices_over_60_s():
 def test_with_nothing_across_the_line_the_3d_model_is_the_planar_one(name, stop):
     # (The paper's pendulum up to its arrival: beyond, the rider loops around the support, a
     # motion so sensitive that rounding alone parts two runs by 1e-8 within the minute.)
-    planar = Run(scenario(name, sim__stop_on_arrival=stop)).run_to_end().summary()
+    # Stepped in ticks, as the node steps: the open-loop path's long steps let the two
+    # models' different rounding grow to a few 1e-9 by the end of a hard arrest.
+    planar = Run(scenario(name, sim__stop_on_arrival=stop)).run_to_end(ticks=True).summary()
     lateral = Run(scenario(name, model__lateral='on',
-                           sim__stop_on_arrival=stop)).run_to_end().summary()
+                           sim__stop_on_arrival=stop)).run_to_end(ticks=True).summary()
     assert lateral['lateral_model'] and not planar['lateral_model']
     for key in ('max_speed_kmh', 'rider_max_speed_kmh', 'max_tension_n', 'final_position_m',
                 'theta_max_rad', 'theta_min_rad', 'rider_peak_acceleration_g',

@@ -34,8 +34,12 @@ from slide_sim.ros.zipline_sim import ZiplineSim
 
 
 def run_core(params):
-    """Return the trolley's final position of ``params`` run headless by the core."""
-    return Run(params).run_to_end().state.a
+    """Return the trolley's final position of ``params`` run headless by the core.
+
+    Stepped tick by tick, as the node steps: the open-loop path's long steps would agree
+    only to the integrator's accuracy, and these tests compare to the bit.
+    """
+    return Run(params).run_to_end(ticks=True).state.a
 
 CONFIG = os.path.join(REPO, 'config', 'zipline.yaml')
 PAPER = os.path.join(REPO, 'config', 'paper_long_mass.yaml')

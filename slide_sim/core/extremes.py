@@ -12,9 +12,18 @@ body it measures (issue 17):
   does not swing with the pendulum: it is the speed that carries the energy into a device, and
   the one the unprefixed speed figures and the criteria use.
 
-Engagement and crossing instants inside a step are located by linear interpolation between
-the two accepted states (a step is at most one tick, 10 ms at the shipped rate); the arrival
-at the lower support is located by the integrator itself, to its accuracy.
+The read-outs sample the trajectory on a fixed grid of times, ``t = k / integrator.sample_rate``
+(:func:`fold_sample`), not at the integrator's accepted steps: the integrator evaluates its
+dense output (Hairer's 7th-order interpolant of DOP853) at every grid time inside a step.  So a
+ride integrated in one call and the same ride stepped in 6000 ticks give the same figures, to
+the integrator's accuracy, and a recording at the same rate samples the same instants.
+Peaks, the at-rest windows, the time above the acceleration level and the onset rate
+(between consecutive samples) are grid figures.  Integrals are not sampled: each device's
+dissipated work is integrated over every step (:func:`fold_work`, Gauss-Legendre on the
+dense output).  Instants are located: the arrival at the lower support by the integrator
+itself (:func:`fold_arrival`), a device's engagement in the dense output of the step that
+crosses its position (:func:`fold_engagement`); passing the upper support is interpolated
+between samples.
 """
 
 import math
@@ -25,6 +34,7 @@ from slide_sim.core import devices as dev
 from slide_sim.core._jit import njit
 from slide_sim.core.dynamics import (
     N_Y,
+    N_Y3,
     P_H,
     P_LP,
     P_M,
@@ -56,6 +66,7 @@ P_LEVEL = SLOT['criteria.acceleration_level_g']
 P_LZ_START = SLOT['landing.start']
 P_LZ_END = SLOT['landing.end']
 P_HOLD = SLOT['landing.hold_time']
+P_SAMPLE_RATE = SLOT['integrator.sample_rate']
 # Index of the mount choices as packed in P (params: lower_support, upper_support, foundation).
 MOUNT_LOWER, MOUNT_UPPER, MOUNT_FOUNDATION = range(3)
 
@@ -71,17 +82,15 @@ MOUNT_LOWER, MOUNT_UPPER, MOUNT_FOUNDATION = range(3)
  X_PHI_MAX, X_Y_MAX, X_YB_MAX, X_ACC_LAT, X_PREV_AY, X_AY, X_BY) = range(58)
 # Per device, a block of XD_N entries from X_DEV + XD_N * device (``devices.DEVICE_NAMES``
 # order): the engagement time, the trolley's, the combined and the rider's speed then, the
-# largest stroke and force, and the dissipated work (trapezoid over accepted steps).
+# largest stroke and force, and the dissipated work (:func:`fold_work`, over every step).
 XD_T_ARR, XD_V_ARR, XD_V_CM, XD_V_BODY, XD_STROKE, XD_FORCE, XD_WORK = range(7)
 XD_N = 7
 X_DEV = X_BY + 1
-# Then the previous step's dissipated power of each device (for the trapezoid).
-X_PREV_PD = X_DEV + XD_N * dev.N_DEV
 # Then the clearance envelope: the rider's centre of mass, its least and largest y and z (world
 # frame, z up) in each of N_BINS bins of x along the span (a bin a rider never reaches keeps
 # +-inf).
 N_BINS = 120
-X_ENV = X_PREV_PD + dev.N_DEV
+X_ENV = X_DEV + XD_N * dev.N_DEV
 ENV_Y_MIN, ENV_Y_MAX, ENV_Z_MIN, ENV_Z_MAX = range(4)
 # Then per obstacle the least clearance of the rider to it and the rider's x then.
 N_OBST = 3
@@ -90,7 +99,12 @@ OB_SLOTS = np.array([[SLOT[f'obstacle{i}.{key}'] for key in ('enabled', 'x', 'y'
                      for i in range(1, N_OBST + 1)], dtype=np.int64)
 P_RIDER_RADIUS = SLOT['obstacles.rider_radius']
 X_CLEAR = X_ENV + 4 * N_BINS
-N_X = X_CLEAR + 2 * N_OBST
+# Then the sampling: the time and index of the last sample taken and its state (N_Y3 entries;
+# a planar run uses the first N_Y).
+X_SAMPLE_T = X_CLEAR + 2 * N_OBST
+X_SAMPLE_K = X_SAMPLE_T + 1
+X_SAMPLE_Y = X_SAMPLE_K + 1
+N_X = X_SAMPLE_Y + N_Y3
 
 # Side of a passed support in X_PASS_SIDE.
 PASSED_LOWER, PASSED_UPPER = 1.0, -1.0
@@ -123,8 +137,8 @@ def _fresh() -> np.ndarray:
         ext[base + XD_V_ARR] = np.nan
         ext[base + XD_V_CM] = np.nan
         ext[base + XD_V_BODY] = np.nan
-    ext[X_PREV_PD:X_ENV] = np.nan
     ext[X_CLEAR:X_CLEAR + 2 * N_OBST] = np.inf
+    ext[X_SAMPLE_T:] = 0.0
     for i in range(N_BINS):
         base = X_ENV + 4 * i
         ext[base + ENV_Y_MIN] = ext[base + ENV_Z_MIN] = np.inf
@@ -206,8 +220,14 @@ def fold_arrival(ext, y, P):
 @njit
 def fold_state(ext, y, dy, tension, P):
     """Fold the state ``y`` (with derivative ``dy`` and tension) into the extremes."""
+    _fold_peaks(ext, y, dy, tension, P, velocities(y, P), rider_acceleration(y, dy, P))
+
+
+@njit
+def _fold_peaks(ext, y, dy, tension, P, vel, acc3):
+    """:func:`fold_state` given the state's ``velocities`` and rider acceleration."""
     u, v = y[Y_U], y[Y_V]
-    speed, body_speed, cm_speed, ub, yb, vb = velocities(y, P)
+    speed, body_speed, cm_speed, ub, yb, vb = vel
     th = y[Y_TH]
     g = G0
     ext[X_SPEED] = max(ext[X_SPEED], speed)
@@ -225,7 +245,7 @@ def fold_state(ext, y, dy, tension, P):
         ext[X_DECEL] = max(ext[X_DECEL], -power / speed / g)
     if body_speed > 1e-9:
         # The rider's deceleration along its own path: -(r_p'' . r_p') / |r_p'|, world frame.
-        ax, ay, az = rider_acceleration(y, dy, P)
+        ax, ay, az = acc3
         along = ax * ub - az * vb
         if lateral:
             along += ay * yb
@@ -243,20 +263,38 @@ def fold_state(ext, y, dy, tension, P):
 
 
 @njit
-def _fold_device(ext, d, row, s, h, t0, a0, a, pos, v0, v1):
-    """One device's entry, stroke, force and work over the step (s: where pos lies in it)."""
+def _fold_device(ext, d, row):
+    """One device's largest stroke and force."""
     base = X_DEV + XD_N * d
-    if a0 < pos <= a and not math.isfinite(ext[base + XD_T_ARR]) and math.isfinite(pos):
-        ext[base + XD_T_ARR] = t0 + s * h
-        ext[base + XD_V_ARR] = v0[0] + s * (v1[0] - v0[0])
-        ext[base + XD_V_BODY] = v0[1] + s * (v1[1] - v0[1])
-        ext[base + XD_V_CM] = v0[2] + s * (v1[2] - v0[2])
     ext[base + XD_STROKE] = max(ext[base + XD_STROKE], row[dev.R_X])
     ext[base + XD_FORCE] = max(ext[base + XD_FORCE], math.hypot(row[dev.R_FA], row[dev.R_FF]))
-    pd_prev = ext[X_PREV_PD + d]
-    if math.isfinite(pd_prev):
-        ext[base + XD_WORK] += 0.5 * h * (pd_prev + row[dev.R_PD])
-    ext[X_PREV_PD + d] = row[dev.R_PD]
+
+
+@njit
+def fold_work(ext, h, weight, a, u, v, P):
+    """Add ``weight * h`` times each device's dissipated power at (a, u, v) to its work.
+
+    The integrator calls it at the Gauss-Legendre nodes of each step it takes among the
+    devices (the steps are cut where a device engages, so the power is smooth in each):
+    the work is the integral of the power to the integrator's order, whatever the cut.
+    """
+    for d in range(dev.N_DEV):
+        pd = dev.device_row(d, a, u, v, P)[dev.R_PD]
+        if pd != 0.0:
+            ext[X_DEV + XD_N * d + XD_WORK] += weight * h * pd
+
+
+@njit
+def fold_engagement(ext, d, t, y, P):
+    """Record device ``d``'s engagement at ``t`` (state ``y`` there), if it is the first."""
+    base = X_DEV + XD_N * d
+    if math.isfinite(ext[base + XD_T_ARR]):
+        return
+    vt, vb, vcm, _, _, _ = velocities(y, P)
+    ext[base + XD_T_ARR] = t
+    ext[base + XD_V_ARR] = vt
+    ext[base + XD_V_BODY] = vb
+    ext[base + XD_V_CM] = vcm
 
 
 @njit
@@ -300,7 +338,7 @@ def _fold_rest(ext, t, a, P):
 
 
 @njit
-def _fold_passed(ext, t0, a0, t, a, v0, v1, span):
+def _fold_passed(ext, t0, y0, t, a, v1, span, P):
     """Record the first time the trolley goes beyond a support (lower: a > span, upper: a < 0).
 
     A run stopped at the located arrival ends a rounding error from ``span``; beyond 1e-9 of
@@ -320,6 +358,8 @@ def _fold_passed(ext, t0, a0, t, a, v0, v1, span):
         edge, side = 0.0, PASSED_UPPER
     else:
         return
+    a0 = y0[Y_A]
+    v0 = velocities(y0, P)
     s = (edge - a0) / (a - a0) if a != a0 else 1.0
     ext[X_PASS_T] = t0 + s * (t - t0)
     ext[X_PASS_V] = v0[2] + s * (v1[2] - v0[2])
@@ -329,16 +369,20 @@ def _fold_passed(ext, t0, a0, t, a, v0, v1, span):
 
 @njit
 def fold_step(ext, t0, y0, t, y, dy, P, starts):
-    """Fold the accepted step from (t0, y0) to (t, y) into the end-of-line read-outs.
+    """Fold the interval from the sample (t0, y0) to the sample (t, y) into the read-outs.
 
     ``dy`` is the derivative at ``y``; ``starts`` the devices' engagement positions
     (:func:`slide_sim.core.devices.device_starts`).
     """
-    a0, a = y0[Y_A], y[Y_A]
+    _fold_interval(ext, t0, y0, t, y, P, starts, velocities(y, P), rider_acceleration(y, dy, P))
+
+
+@njit
+def _fold_interval(ext, t0, y0, t, y, P, starts, v1, acc3):
+    """:func:`fold_step` given the new state's ``velocities`` and rider acceleration."""
+    a = y[Y_A]
     h = t - t0
     g = G0
-    v0 = velocities(y0, P)
-    v1 = velocities(y, P)
     first = starts[0]
     for d in range(1, dev.N_DEV):
         first = min(first, starts[d])
@@ -351,10 +395,8 @@ def fold_step(ext, t0, y0, t, y, dy, P, starts):
     # Short of the first device every reading is zero: most of a ride costs nothing here.
     if a > first:
         for d in range(dev.N_DEV):
-            pos = starts[d]
-            s = (pos - a0) / (a - a0) if a != a0 else 1.0
             row = dev.device_row(d, a, y[Y_U], y[Y_V], P)
-            _fold_device(ext, d, row, s, h, t0, a0, a, pos, v0, v1)
+            _fold_device(ext, d, row)
             mount = P[dev.DEV_MOUNT[d]]
             if mount == MOUNT_LOWER:  # world frame: force on the trolley (F_a, -F_f)
                 sbx += row[dev.R_FA]
@@ -362,16 +404,14 @@ def fold_step(ext, t0, y0, t, y, dy, P, starts):
             elif mount == MOUNT_UPPER:
                 sax -= row[dev.R_FA]
                 saz += row[dev.R_FF]
-    else:
-        ext[X_PREV_PD:X_PREV_PD + dev.N_DEV] = 0.0
     if a > ext[X_A_MAX]:
         ext[X_A_MAX] = a
         ext[X_A_MIN_AFTER] = a
     else:
         ext[X_A_MIN_AFTER] = min(ext[X_A_MIN_AFTER], a)
     _fold_rest(ext, t, a, P)
-    _fold_passed(ext, t0, a0, t, a, v0, v1, P[P_SPAN])
-    ax, ay, az = rider_acceleration(y, dy, P)
+    _fold_passed(ext, t0, y0, t, a, v1, P[P_SPAN], P)
+    ax, ay, az = acc3
     if y.shape[0] > N_Y:
         acc = math.sqrt(ax * ax + ay * ay + az * az) / g
         ext[X_ACC_LAT] = max(ext[X_ACC_LAT], abs(ay) / g)
@@ -411,3 +451,47 @@ def fold_step(ext, t0, y0, t, y, dy, P, starts):
         ext[X_ANCHOR_B] = max(ext[X_ANCHOR_B], math.hypot(fbx, fbz))
         ext[X_STRUCT_A] = max(ext[X_STRUCT_A], math.hypot(sax, saz))
         ext[X_STRUCT_B] = max(ext[X_STRUCT_B], math.hypot(sbx, sbz))
+
+
+@njit
+def sample_time(k, P):
+    """Return the time of sample ``k``, ``k / integrator.sample_rate``, as a tick's end is."""
+    return k * (1.0 / P[P_SAMPLE_RATE])
+
+
+@njit
+def start_samples(ext, t, y, dy, tension, P):
+    """Take the first sample at ``t`` (a reset, or a new entry speed) and aim at the next."""
+    fold_state(ext, y, dy, tension, P)
+    n = y.shape[0]
+    ext[X_SAMPLE_Y:X_SAMPLE_Y + n] = y
+    ext[X_SAMPLE_T] = t
+    k = math.floor(t * P[P_SAMPLE_RATE])
+    while sample_time(k, P) > t:
+        k -= 1
+    while sample_time(k, P) <= t:
+        k += 1
+    ext[X_SAMPLE_K] = k
+
+
+@njit
+def next_sample_time(ext, P):
+    """Return the time of the next sample to take."""
+    return sample_time(ext[X_SAMPLE_K], P)
+
+
+@njit
+def fold_sample(ext, t, y, dy, tension, P, starts):
+    """Fold the state ``y`` at the sample time ``t`` (derivative ``dy``, tension) in.
+
+    The interval since the previous sample folds into the totals and the windows
+    (:func:`fold_step`), the state into the peaks (:func:`fold_state`).
+    """
+    n = y.shape[0]
+    vel = velocities(y, P)
+    acc3 = rider_acceleration(y, dy, P)
+    _fold_interval(ext, ext[X_SAMPLE_T], ext[X_SAMPLE_Y:X_SAMPLE_Y + n], t, y, P, starts, vel,
+                   acc3)
+    _fold_peaks(ext, y, dy, tension, P, vel, acc3)
+    ext[X_SAMPLE_Y:X_SAMPLE_Y + n] = y
+    ext[X_SAMPLE_T] = t

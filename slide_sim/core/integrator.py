@@ -4,9 +4,13 @@ One call of :func:`advance` integrates from ``t`` to ``t_end`` under a brake inp
 the interval (zero-order hold), with error control as in Hairer, Norsett & Wanner, *Solving
 ODEs I*, section II.10: the 5th- and 3rd-order error estimates are blended, and the step is
 scaled by ``0.9 * err**(-1/8)`` within [0.2, 10].  The Butcher tableau is the published one,
-read from scipy.  While it integrates, it folds every accepted step into the run's
-read-outs (:mod:`slide_sim.core.extremes`) and locates the arrival at the lower support
-(``a = span``) to the integrator's accuracy, by regula falsi on the step length.
+read from scipy.  While it integrates, it samples the run's read-outs
+(:mod:`slide_sim.core.extremes`) at the fixed times ``k / integrator.sample_rate`` that fall
+inside each accepted step, from the method's dense output (Hairer's 7th-order interpolant,
+``contd8``: three more stages per step, computed only for a step that holds a sample or an
+instant to locate); it locates the arrival at the lower support (``a = span``) to the
+integrator's accuracy by regula falsi on the step length, and a device's engagement in the
+dense output.
 """
 
 import importlib.util
@@ -17,14 +21,21 @@ import numpy as np
 
 from slide_sim.core import extremes as xt
 from slide_sim.core._jit import njit
-from slide_sim.core.devices import N_DEV, device_starts
+from slide_sim.core.devices import N_DEV, P_ENG, device_starts
 from slide_sim.core.dynamics import (
     N_Y,
+    P_H,
+    P_LEN,
+    P_MU,
     P_SPAN,
     U_CMD,
     U_F0,
     U_T0,
     Y_A,
+    Y_F,
+    Y_U,
+    Y_V,
+    Y_Y,
     brake_force,
     rhs,
 )
@@ -49,7 +60,12 @@ def _dop853_tables():
 _dop = _dop853_tables()
 
 N_STAGES = _dop.N_STAGES
+N_STAGES_EXTENDED = _dop.N_STAGES_EXTENDED
+N_DENSE = _dop.INTERPOLATOR_POWER
 _A = np.ascontiguousarray(_dop.A[:N_STAGES, :N_STAGES])
+_A_EXTRA = np.ascontiguousarray(_dop.A[N_STAGES + 1:])
+_C_EXTRA = np.ascontiguousarray(_dop.C[N_STAGES + 1:])
+_D = np.ascontiguousarray(_dop.D)
 _B = np.ascontiguousarray(_dop.B)
 _C = np.ascontiguousarray(_dop.C[:N_STAGES])
 _E3 = np.ascontiguousarray(_dop.E3)
@@ -67,8 +83,12 @@ STATUS_TEXT = {
 
 
 def work_array(n: int = N_Y) -> np.ndarray:
-    """Scratch space for the stages of an ``n``-state model, reused so a step allocates nothing."""
-    return np.zeros((N_STAGES + 1, n))
+    """Scratch space for the stages of an ``n``-state model, reused so a step allocates nothing.
+
+    Rows 0..N_STAGES are the step's stages (row N_STAGES: f at the new state), the next three
+    the dense output's extra stages.
+    """
+    return np.zeros((N_STAGES_EXTENDED, n))
 
 
 @njit
@@ -113,6 +133,191 @@ def _error_norm(K, h, y, y_new, rtol, atol):
     if e5 == 0.0 and e3 == 0.0:
         return 0.0
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * N_Y)
+
+
+@njit
+def _dense_prepare(t, y, y_new, h, P, U, K, F, tmp):
+    """Fill F (N_DENSE x n) with the step's interpolant from (t, y) to (t + h, y_new).
+
+    Hairer, Norsett & Wanner, *Solving ODEs I*, II.6 and the ``contd8`` of their DOP853 code:
+    three more stages (rows N_STAGES + 1.. of K), then seven coefficient vectors of the
+    polynomial in x = (t' - t) / h evaluated by :func:`_dense_eval`.
+    """
+    n = y.shape[0]
+    for e in range(N_STAGES_EXTENDED - N_STAGES - 1):
+        s = N_STAGES + 1 + e
+        for i in range(n):
+            acc = 0.0
+            for j in range(s):
+                acc += _A_EXTRA[e, j] * K[j, i]
+            tmp[i] = y[i] + h * acc
+        rhs(t + _C_EXTRA[e] * h, tmp, P, U, K[s])
+    for i in range(n):
+        d = y_new[i] - y[i]
+        F[0, i] = d
+        F[1, i] = h * K[0, i] - d
+        F[2, i] = 2.0 * d - h * (K[N_STAGES, i] + K[0, i])
+        for r in range(N_DENSE - 3):
+            acc = 0.0
+            for j in range(N_STAGES_EXTENDED):
+                acc += _D[r, j] * K[j, i]
+            F[3 + r, i] = h * acc
+
+
+@njit
+def _dense_eval(x, y, F, out):
+    """Evaluate the interpolant at x in [0, 1]: y + x(F0 + (1-x)(F1 + x(F2 + ...)))."""
+    n = y.shape[0]
+    for i in range(n):
+        acc = 0.0
+        for r in range(N_DENSE - 1, -1, -1):
+            acc += F[r, i]
+            acc *= x if r % 2 == 0 else 1.0 - x
+        out[i] = y[i] + acc
+
+
+@njit
+def _stretch(z, P):
+    """Return the massless cable's elongation ``L1 + L2 - L`` at the state z (< 0: slack)."""
+    a, f = z[Y_A], z[Y_F]
+    yl = z[Y_Y] if z.shape[0] > N_Y else 0.0
+    d2a, d2f = P[P_SPAN] - a, P[P_H] - f
+    return (math.sqrt(a * a + yl * yl + f * f) + math.sqrt(d2a * d2a + yl * yl + d2f * d2f)
+            - P[P_LEN])
+
+
+@njit
+def _gauge(z, index, target, P):
+    """Return what a crossing is found on: ``z[index] - target``, or the cable's elongation.
+
+    ``index`` < 0 asks for the elongation (:func:`_stretch`).
+    """
+    if index < 0:
+        return _stretch(z, P)
+    return z[index] - target
+
+
+@njit
+def _dense_root(y, F, index, target, P, out):
+    """Return the x in [0, 1] at which :func:`_gauge` of the interpolant crosses 0.
+
+    It is on one side at x = 0 and on the other (or at 0) at x = 1; Illinois regula falsi,
+    to 1e-14 of the step.  ``out`` holds the state there.
+    """
+    _dense_eval(1.0, y, F, out)
+    lo, g_lo = 0.0, _gauge(y, index, target, P)
+    hi, g_hi = 1.0, _gauge(out, index, target, P)
+    x = hi
+    side = 0
+    for _ in range(100):
+        if g_hi == g_lo or hi - lo < 1e-14:
+            break
+        x = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+        _dense_eval(x, y, F, out)
+        g = _gauge(out, index, target, P)
+        if g == 0.0:
+            return x
+        if (g < 0.0) == (g_lo < 0.0):
+            lo, g_lo = x, g
+            if side == -1:
+                g_hi *= 0.5
+            side = -1
+        else:
+            hi, g_hi = x, g
+            if side == 1:
+                g_lo *= 0.5
+            side = 1
+    _dense_eval(x, y, F, out)
+    return x
+
+
+@njit
+def _switch_cut(t, y, y_new, h, P, U, K, F, tmp, out, starts):
+    """Return where in the step (t, y) -> y_new of length h the force first switches.
+
+    A switch is the trolley crossing a device's engagement (its start, or the end of its ramp
+    over ``devices.engagement_distance``) or a massless cable going slack or taut.
+
+    Returns the fraction x of the step (1.0: no switch inside it).  The force is only C1 (a
+    device) or C0 (the cable) there, which an error estimate made for a smooth right-hand
+    side can miss in a long step (the rebound through a preloaded device drifted the energy
+    by 1e-6 in one call): the step is cut at the switch, so each step sees one side.
+    """
+    a0, a1 = y[Y_A], y_new[Y_A]
+    lo, hi = min(a0, a1), max(a0, a1)
+    eng = P[P_ENG]
+    x_cut = 1.0
+    dense = False
+    for d in range(N_DEV):
+        for q in (starts[d], starts[d] + eng):
+            if lo < q < hi:
+                if not dense:
+                    _dense_prepare(t, y, y_new, h, P, U, K, F, tmp)
+                    dense = True
+                x_cut = min(x_cut, _dense_root(y, F, Y_A, q, P, out))
+    if P[P_MU] == 0.0 and (_stretch(y, P) > 0.0) != (_stretch(y_new, P) > 0.0):
+        if not dense:
+            _dense_prepare(t, y, y_new, h, P, U, K, F, tmp)
+        x_cut = min(x_cut, _dense_root(y, F, -1, 0.0, P, out))
+    # Just past the switch, and never a cut of a step already ending at one.
+    if x_cut < 1.0 - 1e-6 and x_cut * h > 1e-9 * max(1.0, abs(t)):
+        return x_cut * (1.0 + 1e-7)
+    return 1.0
+
+
+# Gauss-Legendre nodes and weights on [0, 1], three points (exact for degree 5).
+_GL_X = (0.5 - math.sqrt(15.0) / 10.0, 0.5, 0.5 + math.sqrt(15.0) / 10.0)
+_GL_W = (5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0)
+
+
+@njit
+def _fold_work(ext, t, y, h, y_new, frac, P, U, K, F, dense, tmp, out, first):
+    """Integrate the devices' dissipated power over the first ``frac`` of the step.
+
+    Three-point Gauss-Legendre on the dense output; nothing to do short of the first device
+    (``first``: its engagement position).  Returns whether the dense output is built.
+    """
+    if max(y[Y_A], y_new[Y_A]) <= first:
+        return dense
+    if not dense:
+        _dense_prepare(t, y, y_new, h, P, U, K, F, tmp)
+        dense = True
+    for i in range(3):
+        _dense_eval(_GL_X[i] * frac, y, F, out)
+        xt.fold_work(ext, h * frac, _GL_W[i], out[Y_A], out[Y_U], out[Y_V], P)
+    return dense
+
+
+@njit
+def _fold_samples(ext, t, y, h, t_new, y_new, f_new, tension_new, t_upto, P, U, K, F, dense,
+                  starts, ys, dys):
+    """Fold every sample time in (t, t_upto] of the step (t, y) -> (t_new, y_new) of length h.
+
+    A sample at the step's end takes the step's own state (and ``f_new``, the derivative
+    there); one inside it the dense output (built once, ``dense`` says whether it is built).
+    Every sample's derivative and tension come from the right-hand side at its state, the
+    last one evaluated before it is folded (a cable with weight leaves its solution there).
+    Returns whether the dense output is built.
+    """
+    ts = xt.next_sample_time(ext, P)
+    while ts <= t_upto:
+        if ts == t_new and not dense:
+            xt.fold_sample(ext, ts, y_new, f_new, tension_new, P, starts)
+        else:
+            if ts == t_new:
+                # The dense stages moved the catenary's warm start (the anchors read it):
+                # evaluate the step's end again.
+                ys[:] = y_new
+            else:
+                if not dense:
+                    _dense_prepare(t, y, y_new, h, P, U, K, F, dys)
+                    dense = True
+                _dense_eval((ts - t) / h, y, F, ys)
+            tension = rhs(ts, ys, P, U, dys)
+            xt.fold_sample(ext, ts, ys, dys, tension, P, starts)
+        ext[xt.X_SAMPLE_K] += 1.0
+        ts = xt.next_sample_time(ext, P)
+    return dense
 
 
 @njit
@@ -162,8 +367,11 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
     y_new = np.empty(n)
     dy = np.empty(n)
     y_arr = np.empty(n)
+    ys = np.empty(n)
+    F = np.empty((N_DENSE, n))
     starts = np.empty(N_DEV)
     device_starts(P, starts)
+    first = starts.min()
     span = P[P_SPAN]
     tension = rhs(t, y, P, U, K[0])
     for i in range(n):
@@ -194,33 +402,53 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
             rejected = True
             ext[X_REJ_STEPS] += 1.0
             continue
+        cut = _switch_cut(t, y, y_new, h_try, P, U, K, F, dy, ys, starts)
+        if cut < 1.0:
+            h = h_try * cut  # again, to just past the device's engagement
+            continue
         factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / 8.0))
         if rejected:
             factor = min(1.0, factor)
         rejected = False
         ext[X_ACC_STEPS] += 1.0
+        t_new = t_end if last else t + h_try
+        dense = False
+        # A device engaged in this step: its instant and speeds from the dense output.
+        for d in range(N_DEV):
+            pos = starts[d]
+            if (y[Y_A] < pos <= y_new[Y_A] and math.isfinite(pos)
+                    and not math.isfinite(ext[xt.X_DEV + xt.XD_N * d + xt.XD_T_ARR])):
+                if not dense:
+                    _dense_prepare(t, y, y_new, h_try, P, U, K, F, dy)
+                    dense = True
+                x = _dense_root(y, F, Y_A, pos, P, ys)
+                xt.fold_engagement(ext, d, t + x * h_try, ys, P)
         if y[Y_A] < span <= y_new[Y_A] and not math.isfinite(ext[X_T_ARR]):
             s = _locate_arrival(t, y, h_try, P, U, K[0], span, y_arr)
             ext[X_T_ARR] = t + s
             xt.fold_arrival(ext, y_arr, P)
             if stop_at_arrival:
+                # The samples before the arrival, then the arrival itself as the last one.
+                dense = _fold_work(ext, t, y, h_try, y_new, s / h_try, P, U, K, F, dense, dy,
+                                   ys, first)
+                _fold_samples(ext, t, y, h_try, t_new, y_new, K[N_STAGES], tension, t + s,
+                              P, U, K, F, dense, starts, ys, dy)
                 tension = rhs(t + s, y_arr, P, U, dy)
-                xt.fold_state(ext, y_arr, dy, tension, P)
-                xt.fold_step(ext, t, y, t + s, y_arr, dy, P, starts)
+                xt.fold_sample(ext, t + s, y_arr, dy, tension, P, starts)
                 y[:] = y_arr
                 return ARRIVED, t + s, h
-        t_old = t
+            rhs(t_new, y_new, P, U, dy)  # the catenary's warm start back at the step's end
+        dense = _fold_work(ext, t, y, h_try, y_new, 1.0, P, U, K, F, dense, dy, ys, first)
+        _fold_samples(ext, t, y, h_try, t_new, y_new, K[N_STAGES], tension, t_new, P, U, K,
+                      F, dense, starts, ys, dy)
         if last:
-            t = t_end
             # Keep the unclipped proposal so that the next call starts from a good step.
             h = max(h, h_try * factor)
         else:
-            t += h_try
             h = h_try * factor
-        xt.fold_step(ext, t_old, y, t, y_new, K[N_STAGES], P, starts)
+        t = t_new
         y[:] = y_new
         K[0, :] = K[N_STAGES]
-        xt.fold_state(ext, y, K[0], tension, P)
     return OK, t, h
 
 

@@ -25,9 +25,19 @@ A run holds
 
 * the scheduled events of a reproduction (commands and parameter changes at the simulated
   time at which they took effect), applied before the step that starts at their stamp.
+
+An open-loop run to its end (:meth:`Run.run_to_end` with nobody watching the steps: no
+controller, no events, no command faults, no position stop) needs no ticks: nothing can change
+the command between the instants at which the brake's fault or its command timeout strike, so
+it is integrated in one call per stretch between them (at most 60 s of simulated time each)
+and its step count set to the ticks it stands for.  The run's figures are sampled on a fixed
+grid from the integrator's dense output (:mod:`slide_sim.core.extremes`), so they agree with
+the same run stepped tick by tick to the integrator's accuracy.  A campaign ride and ``slide_sim
+simulate`` without ``--out`` take this path; the node and a recording step ticks.
 """
 
 from dataclasses import dataclass
+import math
 from typing import Any, Callable, Iterable, Mapping
 
 from slide_sim.core.brake_input import BrakeInput
@@ -234,12 +244,21 @@ class Run:
         elif position > 0.0 and self.sim.state.a >= position:
             self.stop_reason = POSITION
 
-    def run_to_end(self, on_step: Callable[['Run'], None] | None = None) -> 'Run':
-        """Step until a stop rule ends the run; ``on_step`` sees the start and every step."""
+    def run_to_end(self, on_step: Callable[['Run'], None] | None = None,
+                   ticks: bool = False) -> 'Run':
+        """Step until a stop rule ends the run; ``on_step`` sees the start and every step.
+
+        An open-loop run nobody watches is integrated in stretches instead of ticks (see the
+        module's docstring) unless ``ticks`` asks for the node's tick-by-tick stepping.
+        """
         if not (self._params['sim.duration'] > 0.0 or self._params['sim.stop_on_arrival']
                 or self._params['sim.stop_at_position'] > 0.0):
             raise ValueError('a run to the end needs sim.duration > 0, sim.stop_on_arrival or '
                              'sim.stop_at_position > 0; otherwise it never ends')
+        if on_step is None and not ticks and self._open_loop():
+            while not self.done:
+                self._stretch()
+            return self
         if on_step is not None:
             on_step(self)
         while not self.done:
@@ -247,6 +266,54 @@ class Run:
             if on_step is not None:
                 on_step(self)
         return self
+
+    # Most ticks one open-loop call stands for, in simulated seconds.
+    STRETCH_S = 60.0
+
+    def _open_loop(self) -> bool:
+        """Tell whether nothing but the clock changes the command: no ticks are needed."""
+        p = self._params
+        return (self._controller is None and not self._events and self.on_event is None
+                and not self.command_faults.enabled and p['sim.stop_at_position'] == 0.0)
+
+    def _first_tick_from(self, t: float, strict: bool) -> int:
+        """Return the first tick index k with k * dt >= t (> t when ``strict``), as ticks do."""
+        dt = self.dt
+        k = max(self.k, math.floor(t / dt))
+        while (k * dt <= t) if strict else (k * dt < t):
+            k += 1
+        return k
+
+    def _stretch(self) -> None:
+        """Integrate the open-loop run from tick k to the next instant its command may change.
+
+        Those instants are where :meth:`step` would see something new: the tick at which the
+        brake fault strikes (:class:`slide_sim.core.faults.BrakeFault`, the first tick that
+        starts at or after ``brake.fault_time``) and the one at which the command times out
+        (:meth:`BrakeInput.effective`); the run's end bounds the stretch too.
+        """
+        p = self._params
+        rate = p['sim.rate']
+        ends = [self.k + max(1, round(self.STRETCH_S * rate))]
+        if p['sim.duration'] > 0.0:
+            ends.append(round(p['sim.duration'] * rate))
+        if p['brake.fault'] != 'none':
+            ends.append(self._first_tick_from(p['brake.fault_time'], strict=False))
+        if p['brake.command_timeout'] > 0.0:
+            ends.append(self._first_tick_from(self.brake.time + p['brake.command_timeout'],
+                                              strict=True))
+        k_end = min(k for k in ends if k > self.k)
+        try:
+            arrived = self.sim.step_to(k_end * self.dt, self.command(),
+                                       stop_at_arrival=p['sim.stop_on_arrival'],
+                                       ticks=k_end - self.k)
+        except IntegrationError as exc:
+            self.fail(str(exc))
+            raise
+        # The ticks the stretch stands for: stopped at the arrival, the tick that holds it.
+        self.k = min(k_end, self._first_tick_from(self.sim.t, strict=False)) if arrived \
+            else k_end
+        self._check_stop(arrived)
 
     def reset(self) -> None:
         """Start again at t = 0 with the pending parameters (raises before anything changes)."""
@@ -263,16 +330,17 @@ class Run:
 
 
 def run(params: Params, duration: float, rate: float, stop_on_arrival: bool = False,
-        brake: Controller | None = None, on_sample: Callable[[Simulator], None] | None = None
-        ) -> Simulator:
+        brake: Controller | None = None, on_sample: Callable[[Simulator], None] | None = None,
+        ticks: bool = False) -> Simulator:
     """Run headless for ``duration`` s at ``rate`` ticks per second; return the simulator.
 
     A convenience over :class:`Run` for scripts and tests: ``brake(t, sim)`` gives the
-    command for each tick (default 0 N); ``on_sample(sim)`` sees the start and every tick.
+    command for each tick (default 0 N); ``on_sample(sim)`` sees the start and every tick;
+    ``ticks`` steps tick by tick even when neither is given (:meth:`Run.run_to_end`).
     """
     params = params.replace({'sim.duration': duration, 'sim.rate': rate,
                              'sim.stop_on_arrival': stop_on_arrival,
                              'sim.stop_at_position': 0.0})
     r = Run(params, controller=brake)
-    r.run_to_end(None if on_sample is None else lambda r: on_sample(r.sim))
+    r.run_to_end(None if on_sample is None else lambda r: on_sample(r.sim), ticks=ticks)
     return r.sim

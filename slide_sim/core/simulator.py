@@ -76,7 +76,7 @@ class Simulator:
         self._ext = xt.new_extremes()
         tension = dyn.rhs(0.0, self._y, self._P, self._U, self._dy)
         self._ctl[itg.C_TENSION] = tension
-        xt.fold_state(self._ext, self._y, self._dy, tension, self._P)
+        xt.start_samples(self._ext, 0.0, self._y, self._dy, tension, self._P)
         self._e0 = float(dyn.energy(self._y, self._P))
         self._brake_fault = BrakeFault(params)
         self._readings = np.zeros((dev.N_DEV, dev.N_R))
@@ -91,7 +91,7 @@ class Simulator:
         self._ext = xt.new_extremes()
         tension = dyn.rhs(self._t, self._y, self._P, self._U, self._dy)
         self._ctl[itg.C_TENSION] = tension
-        xt.fold_state(self._ext, self._y, self._dy, tension, self._P)
+        xt.start_samples(self._ext, self._t, self._y, self._dy, tension, self._P)
         self._e0 = float(dyn.energy(self._y, self._P)) + self.dissipated_work()
 
     def update(self, params: Params) -> None:
@@ -116,8 +116,12 @@ class Simulator:
         return self.step_to(self._t + dt, brake_command, stop_at_arrival)
 
     def step_to(self, t_end: float, brake_command: float = 0.0,
-                stop_at_arrival: bool = False) -> bool:
-        """Advance to the time ``t_end`` (> t); otherwise as :meth:`step`."""
+                stop_at_arrival: bool = False, ticks: int = 1) -> bool:
+        """Advance to the time ``t_end`` (> t); otherwise as :meth:`step`.
+
+        ``ticks`` is how many ticks the interval stands for (one call over an open-loop
+        stretch of a run): the step budget is ``integrator.max_steps`` per tick.
+        """
         if not (t_end > self._t and math.isfinite(t_end)):
             raise ValueError(f't_end = {t_end!r} s: a step must end after t = {self._t!r} s')
         if not valid_command(brake_command):
@@ -128,14 +132,17 @@ class Simulator:
         ctl[itg.C_CMD], self._U[dyn.U_TAU] = self._brake_fault.apply(
             self._t, command, self._U[dyn.U_F0], self._params['brake.time_constant'])
         ctl[itg.C_STOP] = 1.0 if stop_at_arrival else 0.0
+        max_steps = self._params['integrator.max_steps']
+        ctl[itg.C_MAX_STEPS] = max_steps * ticks
         started = time.perf_counter()
         status = itg.tick(self._y, self._P, self._U, ctl, self._K, self._ext, self._dy)
         if status != itg.OK and status != itg.ARRIVED:
             budget = ''
             if status == itg.TOO_MANY_STEPS:  # the work of one tick is bounded: say by what
-                budget = (f': integrator.max_steps = {self._params["integrator.max_steps"]} '
-                          f'internal steps, {time.perf_counter() - started:.3g} s of wall '
-                          'time, did not reach the end of the tick')
+                what = 'the tick' if ticks == 1 else f'the {ticks} ticks of this call'
+                budget = (f': integrator.max_steps = {max_steps} internal steps per tick, '
+                          f'{time.perf_counter() - started:.3g} s of wall time, did not '
+                          f'reach the end of {what}')
             raise IntegrationError(
                 f'integration failed at t = {ctl[itg.C_T_END]:.6g} s '
                 f'({itg.STATUS_TEXT[status]}{budget}); the state is kept at t = '
