@@ -213,6 +213,27 @@ def test_rerun_records_the_campaigns_ride(tmp_path):
     assert bad.returncode == 2 and 'no case of this spec' in bad.stderr
 
 
+def test_rerun_of_a_ride_without_a_controller_matches_its_row(tmp_path):
+    # The campaign integrated it in one call; the recording steps it tick by tick.  Its
+    # figures agree to the integrator's accuracy (not to the bit), and the rerun says so.
+    from slide_sim.campaign.ride import same_ride
+    doc = {k: v for k, v in SMALL.items() if k != 'controller'}
+    spec_path = write_spec(tmp_path, doc)
+    out = tmp_path / 'out'
+    assert cli(spec_path, '--out', str(out), '--serial').returncode == 0
+    case = pd.read_parquet(out / 'results.parquet').iloc[0]
+    result = cli(spec_path, '--rerun', case['case_id'], '--out', str(tmp_path / 'c.mcap'))
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout.splitlines()[-1])
+    assert summary['matches_campaign'] is True
+    assert summary['integrator_steps'] > 2 * case['integrator_steps']  # it was stepped
+    assert summary['max_speed_kmh'] == pytest.approx(case['max_speed_kmh'], rel=1e-6)
+    # The comparison is not blind: one figure 1e-5 off is another ride.
+    row = {'max_speed_kmh': 100.0, 'integrator_steps': 700}
+    assert same_ride(row, {'max_speed_kmh': 100.0 + 1e-7, 'integrator_steps': 6000})
+    assert not same_ride(row, {'max_speed_kmh': 100.001, 'integrator_steps': 700})
+
+
 @pytest.mark.parametrize('how', [[], ['--dask', 'local']], ids=['pool', 'dask'])
 def test_ctrl_c_keeps_everything_finished(tmp_path, how):
     out = tmp_path / 'out'

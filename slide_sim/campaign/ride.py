@@ -26,6 +26,32 @@ def flat_summary(summary: dict[str, Any]) -> dict[str, Any]:
     return flatten({k: v for k, v in summary.items() if k not in LINE_VERDICTS})
 
 
+# What the cut of a ride into integrator calls changes by its nature: the integrator's own
+# step counts and its error measure (docs/model.md, "Open-loop runs need no ticks").
+CUT_DEPENDENT = frozenset({'integrator_steps', 'rejected_steps', 'energy_drift_rel',
+                           'criteria.energy_balance.value'})
+
+
+def same_ride(a: dict[str, Any], b: dict[str, Any], rel: float = 1e-6) -> bool:
+    """Tell whether two flat summaries are one ride's: the same figures, each within ``rel``.
+
+    An open-loop campaign ride is integrated in stretches and its recording (``--rerun``)
+    tick by tick: their figures agree to the integrator's accuracy, not to the bit; the
+    counts and the error measure in ``CUT_DEPENDENT`` are left out.
+    """
+    if a.keys() != b.keys():
+        return False
+    for key, x in a.items():
+        y = b[key]
+        if key in CUT_DEPENDENT or x == y:
+            continue
+        if not (isinstance(x, float) and isinstance(y, float)):
+            return False
+        if not (abs(x - y) <= rel * max(abs(x), abs(y)) or (math.isnan(x) and math.isnan(y))):
+            return False
+    return True
+
+
 class CaseError(RuntimeError):
     """A case that could not run to its end (integration failure, a bad command)."""
 

@@ -271,9 +271,11 @@ def rerun(spec: CampaignSpec, case_id: str, out: str) -> dict:
     """Re-run one case with a recording to ``out`` (MCAP); return its summary.
 
     A controller's commands are taken from an in-process run first and replayed into the
-    recording step by step, so the recorded ride is the campaign's ride to the bit.
+    recording step by step, so the recorded ride is the campaign's ride to the bit.  A ride
+    without a controller, which the campaign integrated in stretches, is recorded tick by
+    tick: ``matches_campaign`` says its figures agree within 1e-6 (``ride.same_ride``).
     """
-    from slide_sim.campaign.ride import flat_summary
+    from slide_sim.campaign.ride import flat_summary, same_ride
     from slide_sim.core.run import Event
     from slide_sim.core.units import stamp_ns
     from slide_sim.recording.headless import record_run
@@ -292,7 +294,8 @@ def rerun(spec: CampaignSpec, case_id: str, out: str) -> dict:
     if result.recording_error:
         raise RuntimeError(result.recording_error)
     summary = flat_summary(result.run.summary())
-    summary['matches_campaign'] = summary == expected
+    summary['matches_campaign'] = (summary == expected if factory is not None
+                                   else same_ride(summary, expected))
     summary['case_id'] = case_id
     summary['out'] = result.path
     summary.update({f'param:{k}': v for k, v in case.varied.items()})
