@@ -70,20 +70,20 @@ def baseline(params, rtol, atol):
 def core_ticks(params):
     """Step the core as the node does: 6000 ticks of 10 ms, extremes kept inside."""
     sim = run(params, DURATION, 100.0, ticks=True)
-    return np.array(sim.state.kinematics()[:6]), sim.summary()['max_speed_kmh']
+    return np.array(sim.state.kinematics()[:6]), sim.summary()['trolley_max_speed_kmh']
 
 
 def core_one_call(params):
     """Ask the core for the whole interval in one call (pure integrator speed)."""
     sim = Simulator(params)
     sim.step(DURATION)
-    return np.array(sim.state.kinematics()[:6]), sim.summary()['max_speed_kmh']
+    return np.array(sim.state.kinematics()[:6]), sim.summary()['trolley_max_speed_kmh']
 
 
 def device_ride(params):
     """Step the default ride as the node does (arrest device, EAD, end stop when enabled)."""
     sim = run(params, DURATION, 100.0, ticks=True)
-    return np.array(sim.state.kinematics()[:6]), sim.summary()['max_speed_kmh']
+    return np.array(sim.state.kinematics()[:6]), sim.summary()['trolley_max_speed_kmh']
 
 
 def timed(func, *args, repeat):
