@@ -77,13 +77,24 @@ def _strtod(text: str):
     return value, ctypes.get_errno(), end.value
 
 
+def _strtol(text: str):
+    """libc strtol in base 0, as rcl reads an integer: '010' is octal 8."""
+    libc = ctypes.CDLL(ctypes.util.find_library('c'), use_errno=True)
+    libc.strtoll.restype = ctypes.c_longlong
+    libc.strtoll.argtypes = [ctypes.c_char_p, ctypes.POINTER(ctypes.c_char_p), ctypes.c_int]
+    end = ctypes.c_char_p()
+    ctypes.set_errno(0)
+    value = libc.strtoll(text.encode(), ctypes.byref(end), 0)
+    return value, ctypes.get_errno(), end.value
+
+
 @settings(max_examples=300, deadline=None)
 @given(st.from_regex(r'\A[+-]?(\d{1,4}(\.\d{0,3})?|\.\d{1,3})([eE][+-]?\d{1,3})?\Z'))
 def test_decimal_numbers_follow_strtod_with_its_range_errors(text):
     value, errno, rest = _strtod(text)
     got = rcl_scalar(text)
-    if isinstance(got, int):
-        assert float(got) == value and errno == 0
+    if isinstance(got, int):  # an integer is strtol's (base 0: a leading 0 is octal)
+        assert (got, 0, b'') == _strtol(text)
     elif errno or rest:
         assert got == text  # rcl keeps what strtod cannot take whole as a string
     else:

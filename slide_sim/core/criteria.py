@@ -257,6 +257,9 @@ def judge(criteria: list[Criterion], flat: Mapping[str, Any]) -> dict[str, dict]
                      'pass': c.verdict(flat)} for c in criteria}
 
 
+_LEAVES = frozenset({float, int, bool, str, type(None), list, tuple})
+
+
 def flatten(summary: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
     """Flatten the nested parts of a run summary to dotted keys (the criteria's figures).
 
@@ -265,7 +268,9 @@ def flatten(summary: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
     """
     out: dict[str, Any] = {}
     for key, value in summary.items():
-        if isinstance(value, Mapping):
+        # A dict or a number is told apart at once; the ABC check (slow) is for the rest.
+        if isinstance(value, dict) or (type(value) not in _LEAVES
+                                       and isinstance(value, Mapping)):
             out.update(flatten(value, f'{prefix}{key}.'))
         else:
             out[f'{prefix}{key}'] = value

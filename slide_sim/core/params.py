@@ -421,14 +421,7 @@ class Params(Mapping):
     """
 
     def __init__(self, values: Mapping[str, Any] | None = None):
-        merged = defaults()
-        for name, value in (values or {}).items():
-            spec = SPEC_BY_NAME.get(name)
-            if spec is None:
-                raise ParameterError(name, value, 'unknown parameter' + closest(name))
-            merged[name] = spec.coerce(value)
-        check_joint(merged)
-        self._values = merged
+        self._values = _validated(defaults(), values or {})
 
     def __getitem__(self, name: str) -> Any:
         return self._values[name]
@@ -440,8 +433,14 @@ class Params(Mapping):
         return len(self._values)
 
     def replace(self, updates: Mapping[str, Any]) -> 'Params':
-        """Return a new validated set with ``updates`` applied."""
-        return Params({**self._values, **updates})
+        """Return a new validated set with ``updates`` applied.
+
+        This set's values are valid already: only the updates are coerced (then the joint
+        rules checked), which a campaign case, built by two replaces, feels.
+        """
+        new = Params.__new__(Params)
+        new._values = _validated(dict(self._values), updates)
+        return new
 
     def physics(self) -> dict[str, Any]:
         """Return the physics parameters only."""
@@ -449,6 +448,17 @@ class Params(Mapping):
 
     def __repr__(self) -> str:
         return f'Params({self._values!r})'
+
+
+def _validated(merged: dict[str, Any], values: Mapping[str, Any]) -> dict[str, Any]:
+    """Coerce ``values`` into ``merged`` (valid values by name), check the joint rules."""
+    for name, value in values.items():
+        spec = SPEC_BY_NAME.get(name)
+        if spec is None:
+            raise ParameterError(name, value, 'unknown parameter' + closest(name))
+        merged[name] = spec.coerce(value)
+    check_joint(merged)
+    return merged
 
 
 def closest(name: str, known: Iterable[str] | None = None) -> str:
