@@ -78,7 +78,7 @@ def _strtod(text: str):
 
 
 def _strtol(text: str):
-    """libc strtol in base 0, as rcl reads an integer: '010' is octal 8."""
+    """Return libc's strtoll in base 0, as rcl reads an integer: '010' is octal 8."""
     libc = ctypes.CDLL(ctypes.util.find_library('c'), use_errno=True)
     libc.strtoll.restype = ctypes.c_longlong
     libc.strtoll.argtypes = [ctypes.c_char_p, ctypes.POINTER(ctypes.c_char_p), ctypes.c_int]
