@@ -17,7 +17,6 @@ from dataclasses import dataclass, field
 import math
 
 import numpy as np
-from scipy import optimize, stats
 
 from slide_sim.calibrate.errors import CalibrationError
 from slide_sim.calibrate.evaluate import Evaluator
@@ -187,6 +186,9 @@ def fit(ev: Evaluator, bounds: dict[str, tuple[float, float]] | None = None,
         r0 = last['r'] if known else residuals_of(preds.pop(0))
         return np.column_stack([(residuals_of(preds[j]) - r0) / h[j] for j in range(p)])
 
+    # scipy.optimize and scipy.stats cost 1 s to import: only a fit loads them, not every
+    # command whose parser names this module's choices.
+    from scipy import optimize, stats
     result = optimize.least_squares(fun, x0, jac=jac, bounds=(lows, highs), x_scale=scale,
                                     loss=loss, f_scale=f_scale, method='trf', ftol=1e-8,
                                     xtol=1e-8, gtol=1e-8, max_nfev=max_nfev)
