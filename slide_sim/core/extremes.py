@@ -1,7 +1,8 @@
-"""The run's read-outs, folded in at every accepted integrator step: one float array ``ext``.
+"""The run's read-outs, folded in at every sample of the trajectory: one float array ``ext``.
 
-The integrator (:func:`slide_sim.core.integrator.advance`) calls :func:`fold_state` with each
-accepted state and :func:`fold_step` with each accepted step; :mod:`slide_sim.core.loads`
+The integrator (:func:`slide_sim.core.integrator.advance`) calls :func:`fold_sample` with the
+state at each sample time, :func:`fold_engagement` and :func:`fold_arrival` at the located
+instants and :func:`fold_work` at the quadrature nodes of each step; :mod:`slide_sim.core.loads`
 turns the array into the summary.  Everything a designer signs with is named here for the
 body it measures (issue 17):
 
@@ -368,18 +369,12 @@ def _fold_passed(ext, t0, y0, t, a, v1, span, P):
 
 
 @njit
-def fold_step(ext, t0, y0, t, y, dy, P, starts):
+def _fold_interval(ext, t0, y0, t, y, P, starts, v1, acc3):
     """Fold the interval from the sample (t0, y0) to the sample (t, y) into the read-outs.
 
-    ``dy`` is the derivative at ``y``; ``starts`` the devices' engagement positions
-    (:func:`slide_sim.core.devices.device_starts`).
+    ``v1`` and ``acc3`` are the new state's ``velocities`` and rider acceleration; ``starts``
+    the devices' engagement positions (:func:`slide_sim.core.devices.device_starts`).
     """
-    _fold_interval(ext, t0, y0, t, y, P, starts, velocities(y, P), rider_acceleration(y, dy, P))
-
-
-@njit
-def _fold_interval(ext, t0, y0, t, y, P, starts, v1, acc3):
-    """:func:`fold_step` given the new state's ``velocities`` and rider acceleration."""
     a = y[Y_A]
     h = t - t0
     g = G0
@@ -485,7 +480,7 @@ def fold_sample(ext, t, y, dy, tension, P, starts):
     """Fold the state ``y`` at the sample time ``t`` (derivative ``dy``, tension) in.
 
     The interval since the previous sample folds into the totals and the windows
-    (:func:`fold_step`), the state into the peaks (:func:`fold_state`).
+    (:func:`_fold_interval`), the state into the peaks (:func:`fold_state`).
     """
     n = y.shape[0]
     vel = velocities(y, P)

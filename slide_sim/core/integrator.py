@@ -404,7 +404,7 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
             continue
         cut = _switch_cut(t, y, y_new, h_try, P, U, K, F, dy, ys, starts)
         if cut < 1.0:
-            h = h_try * cut  # again, to just past the device's engagement
+            h = h_try * cut  # again, to just past the switch (_switch_cut)
             continue
         factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / 8.0))
         if rejected:

@@ -174,7 +174,7 @@ def summary(ext, params, P, y, t: float, drift: float, scale: float) -> dict[str
         'rider_time_above_level_s': float(ext[xt.X_T_ABOVE]),
         'rider_max_onset_rate_gps': float(ext[xt.X_JERK]),
         # Loads on the structures: the cable's force on each anchor, and with the reactions
-        # of the devices mounted on that support (see extremes.fold_step).
+        # of the devices mounted on that support (see extremes._fold_interval).
         'anchor_a_peak_x_n': float(ext[xt.X_AX]),
         'anchor_a_peak_z_n': float(ext[xt.X_AZ]),
         'anchor_b_peak_x_n': float(ext[xt.X_BX]),
