@@ -85,6 +85,11 @@ def _replay_delivers(path, topic, *args):
             pause = node.create_client(SetBool, '/zipline_replay/pause')
             assert pause.wait_for_service(timeout_sec=20)
             spin_until(ex, lambda: node.count_publishers(topic) > 0, timeout=20)
+            # Seeing its publisher does not say the replay has matched our subscription: a
+            # replay unpaused before that plays its 101 messages to nobody (it happened in CI
+            # under load). A reply to a "stay paused" says it has discovered this node's
+            # readers (the subscription was announced before the client's reply reader).
+            call_answered(ex, pause, SetBool.Request(data=True), process=proc)
             # The unpause has taken effect once poses flow (its reply may be lost, and the
             # replay ends when it has played).
             call_answered(ex, pause, SetBool.Request(data=False), process=proc,
