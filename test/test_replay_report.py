@@ -48,6 +48,9 @@ def test_replay_at_rate_4_delivers_the_recorded_messages_in_order(tmp_path):
             assert pause.wait_for_service(timeout_sec=20)
             spin_until(ex, lambda: node.count_publishers('/trolley/pose') > 0
                        and node.count_publishers('/clock') > 0, timeout=20)
+            # Answered while it stays paused: the replay has discovered our subscriptions
+            # (seeing its publishers does not say so; test_recording_names).
+            call_answered(ex, pause, SetBool.Request(data=True), process=proc)
             call_answered(ex, pause, SetBool.Request(data=False), process=proc)
             spin_until(ex, lambda: len(poses) == 201 and len(tensions) == 201, timeout=30)
             assert proc.wait(timeout=30) == 0
