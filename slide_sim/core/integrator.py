@@ -238,7 +238,8 @@ def _switch_cut(t, y, y_new, h, P, U, K, F, tmp, out, starts):
     A switch is the trolley crossing a device's engagement (its start, or the end of its ramp
     over ``devices.engagement_distance``) or a massless cable going slack or taut.
 
-    Returns the fraction x of the step (1.0: no switch inside it).  The force is only C1 (a
+    Returns the fraction x of the step (1.0: no switch inside it) and whether it built the
+    step's dense output in F (so the caller need not build it again).  The force is only C1 (a
     device) or C0 (the cable) there, which an error estimate made for a smooth right-hand
     side can miss in a long step (the rebound through a preloaded device drifted the energy
     by 1e-6 in one call): the step is cut at the switch, so each step sees one side.
@@ -258,11 +259,12 @@ def _switch_cut(t, y, y_new, h, P, U, K, F, tmp, out, starts):
     if P[P_MU] == 0.0 and (_stretch(y, P) > 0.0) != (_stretch(y_new, P) > 0.0):
         if not dense:
             _dense_prepare(t, y, y_new, h, P, U, K, F, tmp)
+            dense = True
         x_cut = min(x_cut, _dense_root(y, F, -1, 0.0, P, out))
     # Just past the switch, and never a cut of a step already ending at one.
     if x_cut < 1.0 - 1e-6 and x_cut * h > 1e-9 * max(1.0, abs(t)):
-        return x_cut * (1.0 + 1e-7)
-    return 1.0
+        return x_cut * (1.0 + 1e-7), dense
+    return 1.0, dense
 
 
 # Gauss-Legendre nodes and weights on [0, 1], three points (exact for degree 5).
@@ -301,12 +303,12 @@ def _fold_samples(ext, t, y, h, t_new, y_new, f_new, tension_new, t_upto, P, U, 
     """
     ts = xt.next_sample_time(ext, P)
     while ts <= t_upto:
-        if ts == t_new and not dense:
+        if ts == t_new and not (dense and P[P_MU] > 0.0):
             xt.fold_sample(ext, ts, y_new, f_new, tension_new, P, starts)
         else:
             if ts == t_new:
                 # The dense stages moved the catenary's warm start (the anchors read it):
-                # evaluate the step's end again.
+                # evaluate the step's end again (a massless cable reads none).
                 ys[:] = y_new
             else:
                 if not dense:
@@ -402,7 +404,7 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
             rejected = True
             ext[X_REJ_STEPS] += 1.0
             continue
-        cut = _switch_cut(t, y, y_new, h_try, P, U, K, F, dy, ys, starts)
+        cut, dense = _switch_cut(t, y, y_new, h_try, P, U, K, F, dy, ys, starts)
         if cut < 1.0:
             h = h_try * cut  # again, to just past the switch (_switch_cut)
             continue
@@ -412,7 +414,6 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
         rejected = False
         ext[X_ACC_STEPS] += 1.0
         t_new = t_end if last else t + h_try
-        dense = False
         # A device engaged in this step: its instant and speeds from the dense output.
         for d in range(N_DEV):
             pos = starts[d]
