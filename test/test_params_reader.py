@@ -14,7 +14,7 @@ import os
 import subprocess
 
 from conftest import executable
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 import pytest
 from rclpy.node import Node
@@ -90,6 +90,8 @@ def _strtol(text: str):
 
 @settings(max_examples=300, deadline=None)
 @given(st.from_regex(r'\A[+-]?(\d{1,4}(\.\d{0,3})?|\.\d{1,3})([eE][+-]?\d{1,3})?\Z'))
+@example('010')   # octal 8 for rcl (strtol base 0): the case hypothesis once found
+@example('-0755')
 def test_decimal_numbers_follow_strtod_with_its_range_errors(text):
     value, errno, rest = _strtod(text)
     got = rcl_scalar(text)
