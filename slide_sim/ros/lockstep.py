@@ -8,7 +8,11 @@ Discovery must not cost a step. DDS matches a controller's endpoints one by one,
 state published before a reader matched is lost to that reader (volatile). So while it waits
 for an answer the simulator sends the pending state again, the same bytes with the same
 stamp, when a state topic gained a reader since the publish and every ``RESEND_PERIOD`` s
-without an answer. A controller answers each stamp once (the example controller and
+without an answer. A new reader is told by the publishers' matched events
+(:meth:`Lockstep.reader_matched`, served by the executor during the wait), not by counting
+every state topic's readers at every step: that polling cost 13 calls a step, and in-process
+13 more at every pass of the wait, about a sixth of an in-process step (bench/RESULTS.md).
+A controller answers each stamp once (the example controller and
 ``slide_sim.testing``'s harness do), so a copy it already answered is not answered twice
 and the one-to-one pairing of states and commands holds.
 """
@@ -45,7 +49,7 @@ class Lockstep:
         self.timeouts = 0
         self.resent = 0
         self.partner_seen = False
-        self._matched: list[int] | None = None
+        self._joined = False        # a state topic gained a reader since the state went out
 
     def restart(self) -> None:
         """Start a new run (its start or a reset): no answer pending, no timeouts counted."""
@@ -56,16 +60,21 @@ class Lockstep:
     def _readers(self) -> list[int]:
         return [p.get_subscription_count() for p in self._pubs]
 
-    def before_publish(self, time_mode: str = 'lockstep') -> None:
-        """Note the readers of the state topics before a state goes out (lockstep only).
-
-        Taken before the publish: a reader that matches between the two gets the state
-        and a second copy, one that matches after it gets the copy only.  In the other time
-        modes nothing waits for an answer, so the 13 reader counts a step are not taken.
-        """
-        if time_mode == 'lockstep':
-            self._matched = self._readers()
+    def before_publish(self) -> None:
+        """Note that a state goes out: no answer to it yet, no reader joined since."""
         self.fresh = False
+        self._joined = False
+
+    def reader_matched(self, info) -> None:
+        """Note that a state topic matched or lost a reader (its publisher's matched event).
+
+        ``info`` is rclpy's ``QoSPublisherMatchedInfo``. A reader that matched after the
+        state went out has missed it (volatile): the wait sends it again. One whose event is
+        served just after the publish although it matched just before gets a second copy,
+        which a controller that answers each stamp once ignores.
+        """
+        if info.current_count_change > 0:
+            self._joined = True
 
     def answered(self) -> None:
         """Note that a valid command arrived (the node's brake callback calls this)."""
@@ -113,27 +122,26 @@ class Lockstep:
         """
         start = time.perf_counter()
         deadline, resend_at = start + timeout, start + RESEND_PERIOD
-        waited = False  # the readers are checked from the second pass on: an answer that
-        while not self.fresh:  # comes in the first spin (the usual case) costs no check
+        waited = False  # a re-send is considered from the second pass on
+        while not self.fresh:
             now = time.perf_counter()
             if now >= deadline:
                 self.timeouts += 1
                 if self.partner_seen and not self._controller_present():
                     return GONE
                 return TIMEOUT
-            if waited:
-                readers = self._readers()
-                if now >= resend_at or (self._matched is not None
-                                        and readers != self._matched):
-                    self._matched = readers
-                    self._resend()
-                    self.resent += 1
-                    resend_at = now + RESEND_PERIOD
+            if waited and (self._joined or now >= resend_at):
+                self._joined = False
+                self._resend()
+                self.resent += 1
+                resend_at = now + RESEND_PERIOD
             waited = True
             # A constant timeout keeps the executor's ready set between calls, so it serves
             # every ready entity in turn without an extra wait per step (see serve).
             executor.spin_once(timeout_sec=LOCKSTEP_POLL)
-            if not self._keep_going():
+            # One callback a spin: a stop or a pause is seen in the pass that served it, so
+            # the pass that brought the answer need not ask again.
+            if not self.fresh and not self._keep_going():
                 return INTERRUPTED
         if not self.partner_seen and self._controller_present():
             self.partner_seen = True

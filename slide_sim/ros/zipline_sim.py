@@ -62,7 +62,9 @@ class ZiplineSim(Node):
         self._stop_requested = self._paused = False
         self._pacer = Pacer()
         self._step = None                      # the bytes of the state last published
-        self._out = Outputs(self)
+        # A state topic's new reader is told to the lockstep wait by its matched event.
+        self._out = Outputs(self, on_state_matched=lambda info: (
+            self.lockstep.reader_matched(info)))
         command = topics.TOPIC_BY_NAME[BRAKE_COMMAND]
         self._command_sub = self.create_subscription(command.kind, command.name,
                                                      self.brake_callback, command.qos())
@@ -220,10 +222,10 @@ class ZiplineSim(Node):
             self.get_logger().error('paused after the failure; call ~/reset to recover')
 
     def _publish_state(self) -> None:
-        """Encode (and record) the state, then publish the same bytes."""
-        self.lockstep.before_publish(self.simulation.params['sim.time_mode'])
-        self._step = self._emitter.emit(self.simulation)
-        self._out.send(self._step)
+        """Encode (and record) the state and publish the same bytes, the motion first."""
+        self.lockstep.before_publish()
+        self._step = self._emitter.emit(self.simulation, first=self._out.send_first)
+        self._out.send(self._step, start=self._step.handed_on)
         self.diagnostics.stepped()
 
     def _resend_state(self) -> None:
