@@ -13,6 +13,7 @@ import pytest
 from rosbags.typesys import Stores, get_typestore
 
 from slide_sim.core.run import Run
+from slide_sim.messages.state import MOTION
 from slide_sim.messages.markers import CableMarkers
 from slide_sim.recording import cdr
 from slide_sim.recording.emitter import StepEmitter
@@ -67,8 +68,14 @@ def test_the_state_bytes_packed_from_values_equal_the_message_objects_encoded(na
     tf = TfState(params['frame_id'])
     engaged = 0
     while True:
-        step = emitter.emit(run)
-        if run.k % 50 == 0 or run.done:
+        # Every other step hands the motion on first (the node's way): the same bytes.
+        handed = []
+        step = emitter.emit(run, first=handed.append if run.k % 2 else None)
+        if run.k % 2:
+            assert step.handed_on == len(MOTION) and handed == [step.state[:len(MOTION)]]
+        else:
+            assert step.handed_on == 0
+        if run.k % 50 == 0 or run.k % 50 == 1 or run.done:
             objects.fill(run.sim)
             assert step.state == [cdr.encode(m) for m in messages], (name, run.k)
             assert step.tf == tf.encode_state(objects.trolley_pose, objects.payload_pose)
@@ -77,6 +84,20 @@ def test_the_state_bytes_packed_from_values_equal_the_message_objects_encoded(na
             break
         run.step()
     assert engaged > 0
+
+
+def test_with_state_faults_nothing_is_handed_on_before_the_whole_state_is_read():
+    # The faulted copy a controller is shown needs the whole read; the truth is recorded.
+    params = scenario('zipline', sim__duration=1.0, faults__position_noise=0.05)
+    run = Run(params)
+    emitter = StepEmitter(run, faults=True)
+    handed = []
+    for _ in range(20):
+        step = emitter.emit(run, first=handed.append)
+        assert step.handed_on == 0
+        assert step.published[1] != step.state[1]  # the noisy trolley pose went out
+        run.step()
+    assert handed == []
 
 
 def test_a_template_refuses_a_field_the_message_does_not_hold():

@@ -93,9 +93,31 @@ class StateMessages:
         packs these (``cdr.StateEncoder.encode_values``) and :meth:`set_values` fills the
         message objects from the same values, so both carry the same numbers.
         """
+        return self.read_rest(sim, self.read_motion(sim))
+
+    def read_motion(self, sim) -> dict:
+        """Return the values of the :data:`MOTION` topics (and the swing angle) only.
+
+        The part of :meth:`read` a lockstep controller acts on, from one ``world()`` read:
+        the emitter encodes and hands these on before :meth:`read_rest` reads the loads.
+        """
         ns = stamp_ns(sim.t)
+        w = sim.state.world()
+        # Body centre of mass velocity, and the pendulum's rotation rate: together with the
+        # poses this is the whole state, so a recording holds it exactly.
+        return {
+            'ns': ns,
+            'clock': divmod(ns, 1_000_000_000),
+            'trolley_pose': w.trolley_position + w.trolley_orientation,
+            'trolley_twist': w.trolley_velocity + _ZERO3,
+            'payload_pose': w.body_position + w.body_orientation,
+            'payload_twist': w.body_velocity + w.body_angular_velocity,
+            'angle': (w.swing_angle,),
+        }
+
+    def read_rest(self, sim, v: dict) -> dict:
+        """Add the values of the other state topics to :meth:`read_motion`'s ``v``; return it."""
         s = sim.state
-        w = s.world()
         upper, lower = sim.anchor_forces()
         ax, ay, az = sim.body_acceleration()
         if self._device_names is None:  # the enabled devices do not change within a run
@@ -110,24 +132,14 @@ class StateMessages:
                        on[:, dev.R_FA].tolist())
         else:
             devices = ((), [], [], [])
-        # Body centre of mass velocity, and the pendulum's rotation rate: together with the
-        # poses this is the whole state, so a recording holds it exactly.
-        return {
-            'ns': ns,
-            'clock': divmod(ns, 1_000_000_000),
-            'trolley_pose': w.trolley_position + w.trolley_orientation,
-            'trolley_twist': w.trolley_velocity + _ZERO3,
-            'payload_pose': w.body_position + w.body_orientation,
-            'payload_twist': w.body_velocity + w.body_angular_velocity,
-            'tension': (s.tension,),
-            'angle': (w.swing_angle,),
-            'brake': (s.brake_force,),
-            'anchor_upper': (float(upper[0]), float(upper[1]), float(upper[2])) + _ZERO3,
-            'anchor_lower': (float(lower[0]), float(lower[1]), float(lower[2])) + _ZERO3,
-            'rider_acceleration': (float(ax), float(ay), float(az)) + _ZERO3,
-            'devices': devices,
-            'wind': sim.wind(),
-        }
+        v['tension'] = (s.tension,)
+        v['brake'] = (s.brake_force,)
+        v['anchor_upper'] = (float(upper[0]), float(upper[1]), float(upper[2])) + _ZERO3
+        v['anchor_lower'] = (float(lower[0]), float(lower[1]), float(lower[2])) + _ZERO3
+        v['rider_acceleration'] = (float(ax), float(ay), float(az)) + _ZERO3
+        v['devices'] = devices
+        v['wind'] = sim.wind()
+        return v
 
     def set_values(self, v: dict) -> int:
         """Fill the message objects from :meth:`read`'s values; return the stamp in ns."""
@@ -172,6 +184,13 @@ class StateMessages:
 
 
 _ZERO3 = (0.0, 0.0, 0.0)
+
+# The state topics that carry the motion, first in ``STATE_TOPICS`` (``Topic.state`` names):
+# /clock and the trolley's and the body's pose and twist. :meth:`StateMessages.read_motion`
+# reads them; the emitter hands their bytes on before it reads the rest.
+MOTION = ('clock', 'trolley_pose', 'trolley_twist', 'payload_pose', 'payload_twist')
+if tuple(t.state for t in STATE_TOPICS[:len(MOTION)]) != MOTION:  # pragma: no cover
+    raise ImportError('messages.topics: the motion topics must come first in STATE_TOPICS')
 
 
 # The state fields a controller reads, and their units (which fault noise applies: see

@@ -279,10 +279,14 @@ class StateEncoder:
     def encode(self, messages) -> list[bytes]:
         return [pack(msg) for pack, msg in zip(self._packers, messages, strict=True)]
 
-    def encode_values(self, values: dict) -> list[bytes]:
-        """Encode :meth:`slide_sim.messages.state.StateMessages.read`'s values, in order."""
+    def encode_values(self, values: dict, start: int = 0, stop: int | None = None
+                      ) -> list[bytes]:
+        """Encode :meth:`slide_sim.messages.state.StateMessages.read`'s values, in order.
+
+        ``start`` and ``stop`` slice the topics (the emitter encodes the motion first).
+        """
         sec, nanosec = values['clock']
-        return [fn(sec, nanosec, values[key]) for key, fn in self._by_key]
+        return [fn(sec, nanosec, values[key]) for key, fn in self._by_key[start:stop]]
 
 
 # --- tf2_msgs/TFMessage without the Python type -----------------------------------------

@@ -6,11 +6,12 @@ exactly the bytes it recorded.  An emitter belongs to one run (from its start or
 the enabled devices, the marker interval and the faults are fixed for a run.
 """
 
-from typing import NamedTuple
+from typing import Callable, NamedTuple
 
 from slide_sim.core.faults import StateFaults
 from slide_sim.messages.markers import CableMarkers
 from slide_sim.messages.state import (
+    MOTION,
     OBSERVED_UNITS,
     StateMessages,
     observed_values,
@@ -29,6 +30,7 @@ class StepBytes(NamedTuple):
     published: list[bytes]   # what a controller is shown: ``state``, or its faulted copy
     tf: bytes | None         # /tf, when asked for or recorded
     markers: bytes | None    # the MarkerArray, every ``markers_every`` steps
+    handed_on: int = 0       # the first ``published`` already given to ``emit``'s ``first``
 
 
 class MarkerBytes:
@@ -99,16 +101,31 @@ class StepEmitter:
         else:
             self._faults = None
 
-    def emit(self, run) -> StepBytes:
+    def emit(self, run, first: Callable[[list[bytes]], None] | None = None) -> StepBytes:
         """Encode (and record) the state ``run`` is in now; return the bytes.
 
         One read of the state into plain values, packed straight into each message's bytes
         (the message objects of ``state`` are filled only for the faulted copy).
+
+        ``first``, if given, is called with the bytes of the :data:`MOTION` topics (/clock,
+        the trolley's and the body's pose and twist) as soon as they are encoded, before the
+        loads, the devices, /tf and the markers are read and encoded: the node publishes
+        them at once, so that a lockstep controller in another process works on the state
+        while the simulator encodes and publishes the rest. ``handed_on`` of the result says
+        how many went; with state faults none do (the faulted copy needs the whole read).
         """
-        v = self.values = self.state.read(run.sim)
+        state = self.state
+        v = state.read_motion(run.sim)
+        handed_on = 0
+        if first is not None and self._faults is None:
+            motion = self._encoder.encode_values(v, 0, len(MOTION))
+            first(motion)
+            handed_on = len(motion)
+        v = self.values = state.read_rest(run.sim, v)
+        data = (motion + self._encoder.encode_values(v, handed_on) if handed_on
+                else self._encoder.encode_values(v))
         ns = v['ns']
         sec, nanosec = v['clock']
-        data = self._encoder.encode_values(v)
         tf = (self._tf.encode_values(sec, nanosec, v['trolley_pose'], v['payload_pose'])
               if self._tf is not None else None)
         markers = (self._marker_bytes.encode(ns, v['trolley_pose'], v['payload_pose'])
@@ -116,7 +133,7 @@ class StepEmitter:
         if self.recording is not None:
             self.recording.step(ns, run.t, data, tf, markers)
         published = data if self._faults is None else self._faulted(run)
-        return StepBytes(ns, data, published, tf, markers)
+        return StepBytes(ns, data, published, tf, markers, handed_on)
 
     def _faulted(self, run) -> list[bytes]:
         """Return the state messages as the controller sees them: noisy, late (faults.*)."""
