@@ -158,7 +158,13 @@ def connect(order: str, steps: int = 50, brake: float = 300.0, timeout: float = 
             # The last state can be lost as the simulator exits (nothing waits for its
             # answer); the controller then waits for it: stop it, it prints what it had.
             ctl.send_signal(signal.SIGINT)
-            ctl_out, _ = ctl.communicate(timeout=30)
+            try:
+                ctl_out, _ = ctl.communicate(timeout=30)
+            except subprocess.TimeoutExpired:
+                # It has printed its rows and hangs in the DDS teardown (seen once, under a
+                # load average of 4): kill it; communicate keeps what it printed.
+                ctl.kill()
+                ctl_out, _ = ctl.communicate()
     finally:
         for p in procs:
             if p.poll() is None:

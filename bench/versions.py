@@ -4,9 +4,12 @@
 
 Runs one case at a time in a fresh process of each interpreter, alternated (so the load of a
 shared machine hits both alike), and prints the medians and their ratio. Cases: ``max``
-without a subscriber, ``max`` recording every topic, and ``lockstep`` with
-``test/scripted_controller.py`` in another process. The node's code is found by import, so
-the other install may be an older layout (``slide_sim.zipline_sim``).
+without a subscriber, ``max`` recording every topic, ``lockstep`` with
+``test/scripted_controller.py`` in another process, and the example ``brake_controller``
+in lockstep on the paper's line (``bench/closed_loop.py``'s ride): ``inproc`` in the
+simulator's executor, ``example`` in another process (the other install's own
+``brake_controller``). The node's code is found by import, so the other install may be an
+older layout (``slide_sim.zipline_sim``); the closed-loop cases need the layered one.
 """
 
 import argparse
@@ -57,8 +60,21 @@ node.destroy_node()
 rclpy.try_shutdown(context=ctx)
 """
 
+# The example controller's cases: bench/closed_loop.py's ride, in the interpreter under test.
+ONE_CLOSED_LOOP = r"""
+import sys
+sys.path.insert(0, sys.argv[2])
+import closed_loop
+print('WALL', closed_loop.once(sys.argv[1] == 'example', 'events'), 0)
+"""
+CLOSED_LOOP = ('inproc', 'example')
+
 
 def one(python: str, mode: str, record: str, config: str = CONFIG) -> float:
+    if mode in CLOSED_LOOP:
+        out = subprocess.run([python, '-c', ONE_CLOSED_LOOP, mode, HERE],
+                             capture_output=True, text=True, timeout=600)
+        return _wall(python, mode, out)
     controller = None
     if mode == 'lockstep':
         controller = subprocess.Popen([python, CONTROLLER, '6001'], stdout=subprocess.DEVNULL)
@@ -68,6 +84,10 @@ def one(python: str, mode: str, record: str, config: str = CONFIG) -> float:
     finally:
         if controller is not None:
             controller.wait(timeout=60)
+    return _wall(python, mode, out)
+
+
+def _wall(python: str, mode: str, out) -> float:
     line = [x for x in out.stdout.splitlines() if x.startswith('WALL')]
     if not line:
         raise RuntimeError(f'{python} {mode}: {out.stderr[-2000:]}')
@@ -92,7 +112,7 @@ def main() -> int:
     pythons = {'this': sys.executable, 'other': args.other}
     with tempfile.TemporaryDirectory() as tmp:
         for case in args.cases.split(','):
-            mode = 'lockstep' if case == 'lockstep' else 'max'
+            mode = case if case in ('lockstep', *CLOSED_LOOP) else 'max'
             walls = {name: [] for name in pythons}
             for i in range(args.repeat):
                 for name, python in pythons.items():
