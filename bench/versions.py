@@ -68,19 +68,24 @@ import closed_loop
 print('WALL', closed_loop.once(sys.argv[1] == 'example', 'events'), 0)
 """
 CLOSED_LOOP = ('inproc', 'example')
+# ``python -c`` puts the working directory first on sys.path: run from this repository, both
+# interpreters would import this tree's slide_sim, not their own installs. -P leaves it out
+# (and the runs start elsewhere besides).
+ISOLATED = ('-P', '-c')
+NEUTRAL = tempfile.gettempdir()
 
 
 def one(python: str, mode: str, record: str, config: str = CONFIG) -> float:
     if mode in CLOSED_LOOP:
-        out = subprocess.run([python, '-c', ONE_CLOSED_LOOP, mode, HERE],
-                             capture_output=True, text=True, timeout=600)
+        out = subprocess.run([python, *ISOLATED, ONE_CLOSED_LOOP, mode, HERE],
+                             capture_output=True, text=True, timeout=600, cwd=NEUTRAL)
         return _wall(python, mode, out)
     controller = None
     if mode == 'lockstep':
         controller = subprocess.Popen([python, CONTROLLER, '6001'], stdout=subprocess.DEVNULL)
     try:
-        out = subprocess.run([python, '-c', ONE_RUN, mode, config, record],
-                             capture_output=True, text=True, timeout=600)
+        out = subprocess.run([python, *ISOLATED, ONE_RUN, mode, config, record],
+                             capture_output=True, text=True, timeout=600, cwd=NEUTRAL)
     finally:
         if controller is not None:
             controller.wait(timeout=60)
@@ -110,6 +115,10 @@ def main() -> int:
     print(f'machine: {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}, '
           f'Python {platform.python_version()}')
     pythons = {'this': sys.executable, 'other': args.other}
+    for name, python in pythons.items():  # the install each one runs, to be sure
+        where = subprocess.run([python, *ISOLATED, 'import slide_sim; print(slide_sim.__file__)'],
+                               capture_output=True, text=True, cwd=NEUTRAL).stdout.strip()
+        print(f'{name}: {python} runs {os.path.dirname(where)}')
     with tempfile.TemporaryDirectory() as tmp:
         for case in args.cases.split(','):
             mode = case if case in ('lockstep', *CLOSED_LOOP) else 'max'
