@@ -147,3 +147,44 @@ def test_a_state_sent_again_is_not_answered_twice():
                 proc.kill()
             listener.node.destroy_node()
     assert len(answers) == 2, answers  # one per stamp
+
+
+def test_each_answer_is_the_laws_own_for_the_state_sent_whatever_the_frame_id():
+    # The node takes its inputs raw (CDR bytes, slide_sim.messages.stamped): each answer is
+    # what the law itself gives for the same stamp, x, vx and vz, in order (the law keeps
+    # an integrator), with frame ids of several lengths moving the floats' alignment.
+    from geometry_msgs.msg import PoseStamped, TwistStamped
+    from rclpy.parameter import Parameter
+
+    from slide_sim.control.braking_curve import BrakingCurve
+    from slide_sim.ros.brake_controller import BrakeController
+
+    states = [(k + 1, frame, 540.0 + 3.0 * k, 15.0 - k, -2.0 + 0.6 * k)
+              for k, frame in enumerate(['', 'w', 'world', 'map_frame', 'abcdefgh'])]
+    with ros_context() as ctx:
+        ctl = BrakeController(context=ctx, parameter_overrides=[
+            Parameter('use_sim_time', value=True), Parameter('zone.start', value=0.0)])
+        listener = Listener(ctx)
+        listener.ex.add_node(ctl)
+        pose_pub = listener.node.create_publisher(PoseStamped, '/trolley/pose', qos.state_qos())
+        twist_pub = listener.node.create_publisher(TwistStamped, '/trolley/twist',
+                                                   qos.state_qos())
+        listener.wait_connected()
+        spin_until(listener.ex, lambda: pose_pub.get_subscription_count() > 0
+                   and twist_pub.get_subscription_count() > 0, 30.0)
+        for i, (sec, frame, x, vx, vz) in enumerate(states):
+            pose, twist = PoseStamped(), TwistStamped()
+            pose.header.frame_id = twist.header.frame_id = frame
+            pose.header.stamp.sec = twist.header.stamp.sec = sec
+            pose.pose.position.x = x
+            twist.twist.linear.x, twist.twist.linear.z = vx, vz
+            pose_pub.publish(pose)
+            twist_pub.publish(twist)
+            spin_until(listener.ex, lambda n=i + 1: len(listener.commands) == n, 10.0)
+        law = BrakingCurve(dict(ctl.law.p))
+        expected = [law.command_ns(sec * 1_000_000_000, x, vx, vz)
+                    for sec, _, x, vx, vz in states]
+        ctl.destroy_node()
+        listener.node.destroy_node()
+    assert listener.commands == expected
+    assert len(set(expected)) == len(expected)  # the states differ enough to tell apart

@@ -13,8 +13,8 @@ import pytest
 from rosbags.typesys import Stores, get_typestore
 
 from slide_sim.core.run import Run
-from slide_sim.messages.state import MOTION
 from slide_sim.messages.markers import CableMarkers
+from slide_sim.messages.state import MOTION
 from slide_sim.recording import cdr
 from slide_sim.recording.emitter import StepEmitter
 

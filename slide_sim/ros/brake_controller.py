@@ -11,6 +11,11 @@ same stamp; a state the simulator sends again, with the stamp just answered, is 
 again), so in lockstep the closed loop is deterministic. An answer is held until its
 publisher has matched a subscriber: one published before would be lost at connect.
 
+It takes its two inputs raw (``raw=True``: the CDR bytes) and reads the stamp and the three
+numbers it needs with :func:`slide_sim.messages.stamped.stamped_floats`: rclpy's
+deserialisation of a stamped message costs about 25 µs, and in lockstep both are on every
+step's critical path. Bytes that do not read as the message are logged and ignored.
+
 Parameters apply live: ``ros2 param set`` rebuilds the law's parameters (its integrator state
 is kept), or is refused with the reason (a range, or ``zone.stop <= zone.start``).
 
@@ -37,6 +42,7 @@ from slide_sim.control.braking_curve import BrakingCurve
 from slide_sim.core.params import ParameterError
 from slide_sim.core.units import EXIT_BAD_INPUT, EXIT_OK
 from slide_sim.messages import qos
+from slide_sim.messages.stamped import stamped_floats
 from slide_sim.ros import ros_params, usage
 from slide_sim.ros.serve import StopSignals, make_executor
 from slide_sim.topic_names import BRAKE_COMMAND, TROLLEY_POSE, TROLLEY_TWIST
@@ -56,9 +62,9 @@ class BrakeController(Node):
         self._accepted = None             # the set the on-set callback just validated
         self._pub = self.create_publisher(Float64, BRAKE_COMMAND, qos.command_qos())
         self.create_subscription(PoseStamped, TROLLEY_POSE, self.pose_callback,
-                                 qos.state_qos())
+                                 qos.state_qos(), raw=True)
         self.create_subscription(TwistStamped, TROLLEY_TWIST, self.twist_callback,
-                                 qos.state_qos())
+                                 qos.state_qos(), raw=True)
         self.create_timer(0.1, self.watchdog_callback)  # on the node clock: simulated time
         # On the wall clock: a held answer must go out while simulated time stands still.
         self.create_timer(HOLD_PERIOD, self.held_callback,
@@ -111,17 +117,29 @@ class BrakeController(Node):
             self.get_logger().info(f'applied {names}; safe force {self.safe_force:.0f} N')
 
     # --- inputs -------------------------------------------------------------------------
-    @staticmethod
-    def _ns(stamp) -> int:
-        return stamp.sec * 1_000_000_000 + stamp.nanosec
+    def _read(self, data: bytes, count: int, topic: str):
+        """Return (stamp ns, the first ``count`` floats) of a raw input, or None (logged)."""
+        try:
+            return stamped_floats(data, count)
+        except ValueError as exc:
+            self.get_logger().warning(f'{topic}: message ignored: {exc}',
+                                      throttle_duration_sec=5.0)
+            return None
 
-    def pose_callback(self, msg: PoseStamped) -> None:
-        self._poses[self._ns(msg.header.stamp)] = msg.pose.position.x
-        self._answer()
+    def pose_callback(self, data: bytes) -> None:
+        """Take a trolley/pose (PoseStamped, CDR bytes): its position x."""
+        read = self._read(data, 1, TROLLEY_POSE)
+        if read is not None:
+            self._poses[read[0]] = read[1][0]
+            self._answer()
 
-    def twist_callback(self, msg: TwistStamped) -> None:
-        self._twists[self._ns(msg.header.stamp)] = (msg.twist.linear.x, msg.twist.linear.z)
-        self._answer()
+    def twist_callback(self, data: bytes) -> None:
+        """Take a trolley/twist (TwistStamped, CDR bytes): its linear x and z."""
+        read = self._read(data, 3, TROLLEY_TWIST)
+        if read is not None:
+            ns, (vx, _, vz) = read
+            self._twists[ns] = (vx, vz)
+            self._answer()
 
     def _answer(self) -> None:
         """Answer every stamp for which both the pose and the twist have arrived, in order."""

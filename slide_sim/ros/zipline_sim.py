@@ -62,9 +62,7 @@ class ZiplineSim(Node):
         self._stop_requested = self._paused = False
         self._pacer = Pacer()
         self._step = None                      # the bytes of the state last published
-        # A state topic's new reader is told to the lockstep wait by its matched event.
-        self._out = Outputs(self, on_state_matched=lambda info: (
-            self.lockstep.reader_matched(info)))
+        self._out = Outputs(self, lambda info: self.lockstep.reader_matched(info))
         command = topics.TOPIC_BY_NAME[BRAKE_COMMAND]
         self._command_sub = self.create_subscription(command.kind, command.name,
                                                      self.brake_callback, command.qos())
