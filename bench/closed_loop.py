@@ -161,8 +161,8 @@ def connect(order: str, steps: int = 50, brake: float = 300.0, timeout: float = 
             try:
                 ctl_out, _ = ctl.communicate(timeout=30)
             except subprocess.TimeoutExpired:
-                # It has printed its rows and hangs in the DDS teardown (seen once, under a
-                # load average of 4): kill it; communicate keeps what it printed.
+                # It has printed its rows (in its finally) and hangs on its way out (seen
+                # once, with a benchmark beside the tests): kill it; communicate keeps them.
                 ctl.kill()
                 ctl_out, _ = ctl.communicate()
     finally:
