@@ -57,6 +57,27 @@ class Listener:
     def get_double(self, name):
         return self.call(self.get, GetParameters.Request(names=[name])).values[0].double_value
 
+    def state_publishers(self):
+        """Publish trolley/pose and trolley/twist from here; wait until both are matched."""
+        from geometry_msgs.msg import PoseStamped, TwistStamped
+        self.pose_pub = self.node.create_publisher(PoseStamped, '/trolley/pose',
+                                                   qos.state_qos())
+        self.twist_pub = self.node.create_publisher(TwistStamped, '/trolley/twist',
+                                                    qos.state_qos())
+        spin_until(self.ex, lambda: self.pose_pub.get_subscription_count() > 0
+                   and self.twist_pub.get_subscription_count() > 0, 30.0)
+
+    def send_state(self, sec, x, vx, vz=0.0, frame=''):
+        """Publish one state: the pose (x) and the twist (vx, vz) of stamp ``sec``."""
+        from geometry_msgs.msg import PoseStamped, TwistStamped
+        pose, twist = PoseStamped(), TwistStamped()
+        pose.header.frame_id = twist.header.frame_id = frame
+        pose.header.stamp.sec = twist.header.stamp.sec = sec
+        pose.pose.position.x = x
+        twist.twist.linear.x, twist.twist.linear.z = vx, vz
+        self.pose_pub.publish(pose)
+        self.twist_pub.publish(twist)
+
 
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_a_signal_publishes_the_safe_force_before_the_context_goes(signum):
@@ -109,28 +130,14 @@ def test_param_set_applies_live_and_a_bad_one_is_refused_with_its_reason():
 def test_a_state_sent_again_is_not_answered_twice():
     # The simulator re-sends the pending state (same stamp) while it waits in lockstep; a
     # second answer would be taken for the next step's and break the one-to-one pairing.
-    from geometry_msgs.msg import PoseStamped, TwistStamped
-
     with ros_context() as ctx:
         listener = Listener(ctx)
-        pose_pub = listener.node.create_publisher(PoseStamped, '/trolley/pose', qos.state_qos())
-        twist_pub = listener.node.create_publisher(TwistStamped, '/trolley/twist',
-                                                   qos.state_qos())
         proc = start('brake_controller', '--ros-args', '-p', 'zone.start:=0.0',
                      '-p', 'use_sim_time:=true')  # no /clock: the watchdog stays quiet
         try:
             listener.wait_connected()
-            spin_until(listener.ex, lambda: pose_pub.get_subscription_count() > 0
-                       and twist_pub.get_subscription_count() > 0, 30.0)
-
-            def send(sec, x, speed):
-                pose, twist = PoseStamped(), TwistStamped()
-                pose.header.stamp.sec = twist.header.stamp.sec = sec
-                pose.pose.position.x = x
-                twist.twist.linear.x = speed
-                pose_pub.publish(pose)
-                twist_pub.publish(twist)
-
+            listener.state_publishers()
+            send = listener.send_state
             send(1, 400.0, 20.0)
             spin_until(listener.ex, lambda: len(listener.commands) == 1, 10.0)
             send(1, 400.0, 20.0)            # the same state again, twice
@@ -153,7 +160,6 @@ def test_each_answer_is_the_laws_own_for_the_state_sent_whatever_the_frame_id():
     # The node takes its inputs raw (CDR bytes, slide_sim.messages.stamped): each answer is
     # what the law itself gives for the same stamp, x, vx and vz, in order (the law keeps
     # an integrator), with frame ids of several lengths moving the floats' alignment.
-    from geometry_msgs.msg import PoseStamped, TwistStamped
     from rclpy.parameter import Parameter
 
     from slide_sim.control.braking_curve import BrakingCurve
@@ -166,20 +172,10 @@ def test_each_answer_is_the_laws_own_for_the_state_sent_whatever_the_frame_id():
             Parameter('use_sim_time', value=True), Parameter('zone.start', value=0.0)])
         listener = Listener(ctx)
         listener.ex.add_node(ctl)
-        pose_pub = listener.node.create_publisher(PoseStamped, '/trolley/pose', qos.state_qos())
-        twist_pub = listener.node.create_publisher(TwistStamped, '/trolley/twist',
-                                                   qos.state_qos())
         listener.wait_connected()
-        spin_until(listener.ex, lambda: pose_pub.get_subscription_count() > 0
-                   and twist_pub.get_subscription_count() > 0, 30.0)
+        listener.state_publishers()
         for i, (sec, frame, x, vx, vz) in enumerate(states):
-            pose, twist = PoseStamped(), TwistStamped()
-            pose.header.frame_id = twist.header.frame_id = frame
-            pose.header.stamp.sec = twist.header.stamp.sec = sec
-            pose.pose.position.x = x
-            twist.twist.linear.x, twist.twist.linear.z = vx, vz
-            pose_pub.publish(pose)
-            twist_pub.publish(twist)
+            listener.send_state(sec, x, vx, vz, frame)
             spin_until(listener.ex, lambda n=i + 1: len(listener.commands) == n, 10.0)
         law = BrakingCurve(dict(ctl.law.p))
         expected = [law.command_ns(sec * 1_000_000_000, x, vx, vz)
