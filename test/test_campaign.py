@@ -81,6 +81,29 @@ def test_serial_pool_and_dask_give_identical_tables(tmp_path):
     assert serial.table['rider_deceleration'].all()
 
 
+def test_batches_are_sized_from_a_warm_ride_where_the_ride_time_sets_them(monkeypatch):
+    # The probe is the process's first ride, slowed by the kernels' load: a cold time that
+    # would set the batch size (a second here: one case a batch) is replaced by a second,
+    # warm ride's; where the balance bound sets the size anyway, no second ride is run.
+    from slide_sim.campaign import execute, runner
+    spec = campaign.parse({**SMALL, 'controller': None})
+    warm = []
+    real = runner.probe
+
+    def probe(s):
+        summary, seconds = real(s)
+        warm.append(seconds)
+        return summary, seconds
+
+    monkeypatch.setattr(runner, 'probe', probe)
+    size = runner._batch_size(spec, 10_000, 2, 1.0)
+    assert len(warm) == 1 and size == execute.batch_size(10_000, 2, warm[0])
+    assert execute.batch_size(10_000, 2, 1.0) == 1 < size
+    warm.clear()
+    assert runner._batch_size(spec, 12, 2, 0.1) == execute.batch_size(12, 2, 0.1) == 2
+    assert warm == []
+
+
 def test_resume_after_kill_9_loses_only_cases_in_flight_and_duplicates_none(tmp_path):
     doc = {**SMALL, 'controller': None, 'duration': 60.0, 'samples': 8,
            'criteria': {'arrival_speed': {}}}

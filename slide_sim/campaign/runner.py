@@ -59,6 +59,21 @@ def probe(spec: CampaignSpec) -> tuple[dict, float]:
     return summary, time.perf_counter() - start
 
 
+def _batch_size(spec: CampaignSpec, n_cases: int, workers: int, probe_seconds: float) -> int:
+    """Cases per task, from the time of a warm ride where that time sets the size.
+
+    The probe is this process's first ride: its time holds the kernels' load from numba's
+    cache and the controller's import (53 ms against 5.3 ms for the paper's line), and
+    batches sized from it were ten times too small (8 cases, 1 250 tasks for 10 000 cases: on
+    Dask the per-task round trips cost a third more time than the pool).  Where the cold time
+    already gives the balance bound, the warm one would too, and no second ride is run.
+    """
+    size = execute.batch_size(n_cases, workers, probe_seconds)
+    if size < execute.batch_size(n_cases, workers, 0.0):  # set by the time: time a warm ride
+        size = execute.batch_size(n_cases, workers, probe(spec)[1])
+    return size
+
+
 def prepare(spec: CampaignSpec) -> tuple[list[Case], dict, float]:
     """Everything checked before any case runs: the cases, the figures, the criteria."""
     cases = generate(spec)
@@ -210,7 +225,7 @@ def run(spec: CampaignSpec, out: str, workers: int | None = None, dask: str | No
     todo = [c for c in cases if c.case_id not in journal.ids]
     skipped = len(cases) - len(todo)
     workers = workers or execute.default_workers()
-    size = batch or execute.batch_size(len(todo), 1 if serial else workers, seconds)
+    size = batch or _batch_size(spec, len(todo), 1 if serial else workers, seconds)
     work = execute.batches(todo, size)
     payload = spec.payload()
     bar = None
