@@ -125,6 +125,18 @@ def pool(payload, work, sink, workers: int, started=None) -> None:
         ex.shutdown(wait=True, cancel_futures=True)
 
 
+# The LocalCluster's housekeeping, where it only served a dashboard this cluster does not
+# serve (dashboard_address=None).  By default every worker's statistical profiler samples the
+# stacks of its threads every 10 ms, and every server (the scheduler, the nannies, the
+# workers, the client) checks its event loop every 20 ms and the machine every 0.5 s: on two
+# cores that is CPU taken from the rides (this process's CPU during 3 000 rides halved, 1.2 ->
+# 0.6 s; bench/RESULTS.md).  The memory monitor, which enforces the workers' memory limit, is
+# left as it is.  A cluster of one's own (--dask tcp://...) keeps its own configuration.
+LOCAL_CLUSTER_CONFIG = {'distributed.worker.profile.enabled': False,
+                        'distributed.admin.tick.interval': '1s',
+                        'distributed.admin.system-monitor.interval': '5s'}
+
+
 def dask(payload, work, sink, address: str, workers: int, started=None) -> None:
     """Run on Dask: ``local`` (a LocalCluster of worker processes) or a scheduler address."""
     try:
@@ -134,15 +146,17 @@ def dask(payload, work, sink, address: str, workers: int, started=None) -> None:
                            '"dask[distributed]"') from None
     cluster = None
     if address == 'local':
+        import dask
         # Started with SIGINT ignored, the worker processes inherit that: Ctrl-C (sent to the
         # whole process group) reaches this process only, which stops the cluster in order.
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=40)
+            with dask.config.set(LOCAL_CLUSTER_CONFIG):  # the nannies hand it to the workers
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                                       processes=True, dashboard_address=None, silence_logs=40)
+                client = Client(cluster)
         finally:
             signal.signal(signal.SIGINT, previous)
-        client = Client(cluster)
     else:
         try:
             client = Client(address, timeout=f'{CONNECT_SECONDS}s')
