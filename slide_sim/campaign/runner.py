@@ -64,9 +64,9 @@ def _batch_size(spec: CampaignSpec, n_cases: int, workers: int, probe_seconds: f
 
     The probe is this process's first ride: its time holds the kernels' load from numba's
     cache and the controller's import (53 ms against 5.3 ms for the paper's line), and
-    batches sized from it were ten times too small (8 cases, 1 250 tasks for 10 000 cases: on
-    Dask the per-task round trips cost a third more time than the pool).  Where the cold time
-    already gives the balance bound, the warm one would too, and no second ride is run.
+    batches sized from it were ten times too small: 1 250 tasks of 8 cases for 10 000 cases,
+    each a round trip to a worker, where 106 of 95 do.  Where the cold time already gives the
+    balance bound, the warm one would too, and no second ride is run.
     """
     size = execute.batch_size(n_cases, workers, probe_seconds)
     if size < execute.batch_size(n_cases, workers, 0.0):  # set by the time: time a warm ride
