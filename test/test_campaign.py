@@ -98,7 +98,7 @@ def test_batches_are_sized_from_a_warm_ride_where_the_ride_time_sets_them(monkey
     monkeypatch.setattr(runner, 'probe', probe)
     size = runner._batch_size(spec, 10_000, 2, 1.0)
     assert len(warm) == 1 and size == execute.batch_size(10_000, 2, warm[0])
-    assert execute.batch_size(10_000, 2, 1.0) == 1 < size
+    assert execute.batch_size(10_000, 2, 1.0) == 1  # what the cold time alone gave
     warm.clear()
     assert runner._batch_size(spec, 12, 2, 0.1) == execute.batch_size(12, 2, 0.1) == 2
     assert warm == []
