@@ -107,9 +107,12 @@ def main() -> int:
     parser.add_argument('--other', required=True, help="the other install's python")
     parser.add_argument('--repeat', type=int, default=5)
     parser.add_argument('--cases', default='max,record,lockstep')
-    parser.add_argument('--other-config', default=CONFIG,
+    parser.add_argument('--config', default=CONFIG,
+                        help="the ride's params file for this tree (default: "
+                             "config/zipline.yaml)")
+    parser.add_argument('--other-config', default=None,
                         help="the ride's params file for the other install (an older tree may "
-                             "not know this tree's parameters; default: this tree's)")
+                             "not know this tree's parameters; default: --config)")
     args = parser.parse_args()
     print(f'load average before: {os.getloadavg()[0]:.2f}')
     print(f'machine: {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}, '
@@ -126,7 +129,8 @@ def main() -> int:
             for i in range(args.repeat):
                 for name, python in pythons.items():
                     record = os.path.join(tmp, f'{name}{i}.mcap') if case == 'record' else ''
-                    config = args.other_config if name == 'other' else CONFIG
+                    config = (args.other_config or args.config) if name == 'other' \
+                        else args.config
                     walls[name].append(one(python, mode, record, config))
             med = {name: statistics.median(v) for name, v in walls.items()}
             print(f'{case:<9} this: median {med["this"]:.3f} s -> RTF {60 / med["this"]:.1f}'
