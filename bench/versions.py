@@ -129,8 +129,8 @@ def main() -> int:
             for i in range(args.repeat):
                 for name, python in pythons.items():
                     record = os.path.join(tmp, f'{name}{i}.mcap') if case == 'record' else ''
-                    config = (args.other_config or args.config) if name == 'other' \
-                        else args.config
+                    config = os.path.abspath((args.other_config or args.config)
+                                             if name == 'other' else args.config)
                     walls[name].append(one(python, mode, record, config))
             med = {name: statistics.median(v) for name, v in walls.items()}
             print(f'{case:<9} this: median {med["this"]:.3f} s -> RTF {60 / med["this"]:.1f}'
