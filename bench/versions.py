@@ -122,6 +122,8 @@ def main() -> int:
         where = subprocess.run([python, *ISOLATED, 'import slide_sim; print(slide_sim.__file__)'],
                                capture_output=True, text=True, cwd=NEUTRAL).stdout.strip()
         print(f'{name}: {python} runs {os.path.dirname(where)}')
+    configs = {'this': os.path.abspath(args.config),  # the runs start in the temp directory
+               'other': os.path.abspath(args.other_config or args.config)}
     with tempfile.TemporaryDirectory() as tmp:
         for case in args.cases.split(','):
             mode = case if case in ('lockstep', *CLOSED_LOOP) else 'max'
@@ -129,9 +131,7 @@ def main() -> int:
             for i in range(args.repeat):
                 for name, python in pythons.items():
                     record = os.path.join(tmp, f'{name}{i}.mcap') if case == 'record' else ''
-                    config = os.path.abspath((args.other_config or args.config)
-                                             if name == 'other' else args.config)
-                    walls[name].append(one(python, mode, record, config))
+                    walls[name].append(one(python, mode, record, configs[name]))
             med = {name: statistics.median(v) for name, v in walls.items()}
             print(f'{case:<9} this: median {med["this"]:.3f} s -> RTF {60 / med["this"]:.1f}'
                   f' | other: median {med["other"]:.3f} s -> RTF {60 / med["other"]:.1f}'
