@@ -8,6 +8,7 @@ import json
 import os
 import signal
 import subprocess
+import sys
 import time
 
 from conftest import executable
@@ -257,13 +258,23 @@ def test_rerun_of_a_ride_without_a_controller_matches_its_row(tmp_path):
     assert not same_ride(row, {'max_speed_kmh': 100.001, 'integrator_steps': 700})
 
 
-@pytest.mark.parametrize('how', [[], ['--dask', 'local']], ids=['pool', 'dask'])
-def test_ctrl_c_keeps_everything_finished(tmp_path, how):
+# The command line itself, with the Dask workers' heartbeat every 1 ms instead of 0.5 s: a
+# heartbeat in flight when the cluster closes is then likely (a traceback on stderr in 4 of 10
+# Ctrl-C's before the workers were quieted and the press held out of distributed's sync()).
+RACY_HEARTBEAT = ('import sys, distributed.scheduler as s; s.heartbeat_interval = lambda n: '
+                  '0.001; from slide_sim.cli import main; sys.exit(main(sys.argv[1:]))')
+
+
+@pytest.mark.parametrize('command, how', [
+    ([SLIDE_SIM], []), ([SLIDE_SIM], ['--dask', 'local']),
+    ([sys.executable, '-c', RACY_HEARTBEAT], ['--dask', 'local'])],
+    ids=['pool', 'dask', 'dask-1ms-heartbeat'])
+def test_ctrl_c_keeps_everything_finished(tmp_path, command, how):
     out = tmp_path / 'out'
     journal = out / JOURNAL
-    proc = subprocess.Popen([SLIDE_SIM, 'campaign', 'paper_envelope', '--out', str(out),
+    proc = subprocess.Popen([*command, 'campaign', 'paper_envelope', '--out', str(out),
                              '--workers', '2', '--batch-size', '2', *how],
-                            start_new_session=True, stdout=subprocess.PIPE,
+                            start_new_session=True, stdout=subprocess.PIPE, cwd=tmp_path,
                             stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 300
     while not (journal.exists() and journal.read_bytes().count(b'\n') >= 4):
@@ -278,3 +289,54 @@ def test_ctrl_c_keeps_everything_finished(tmp_path, how):
     assert kept < 108
     table = pd.read_parquet(out / 'results.parquet')
     assert len(table) == kept and table['case_id'].is_unique
+
+
+def test_a_ctrl_c_inside_a_dask_call_is_raised_at_the_wait_for_the_next_batch():
+    # Raised inside distributed's sync() (future.result(), scatter...), a KeyboardInterrupt
+    # makes its event loop log a NameError traceback; so the press is held until the wait.
+    from slide_sim.campaign.execute import _held_ctrl_c
+    before = signal.getsignal(signal.SIGINT)
+    with _held_ctrl_c() as points:
+        try:                                     # (not left to stop the whole test run)
+            os.kill(os.getpid(), signal.SIGINT)  # as if during future.result()
+            for _ in range(100):                 # the handler runs here, between bytecodes
+                time.sleep(0.001)
+        except KeyboardInterrupt:
+            pytest.fail('Ctrl-C was raised inside the call, not held for the wait')
+        with pytest.raises(KeyboardInterrupt):
+            points.next(iter([1]))
+        assert points.next(iter([2])) == 2       # that press is spent
+
+    def slow_wait():                             # as_completed blocking on the next batch
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(30)
+        yield 3
+
+    with _held_ctrl_c() as points:
+        start = time.monotonic()
+        with pytest.raises(KeyboardInterrupt):
+            points.next(slow_wait())
+        assert time.monotonic() - start < 5      # at once, not after the wait
+    assert signal.getsignal(signal.SIGINT) is before
+
+
+def test_the_workers_of_our_own_local_cluster_log_nothing(capfd):
+    # Their failures reach the client (a row's error, a future's exception); what they log
+    # goes to this command's stderr, and at close it is a heartbeat's traceback.
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    from slide_sim.campaign.execute import _quiet_worker_logs
+
+    def log(text):
+        logging.getLogger('distributed.worker').error(text)
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        client.run(log, 'slide_sim-before-the-plugin')
+        client.register_plugin(_quiet_worker_logs(), name='quiet')
+        client.run(log, 'slide_sim-after-the-plugin')
+    err = capfd.readouterr().err
+    assert 'slide_sim-before-the-plugin' in err  # the worker's stderr is this one's
+    assert 'slide_sim-after-the-plugin' not in err

@@ -8,10 +8,12 @@ starts a LocalCluster of worker processes, ``tcp://host:port`` joins a running s
 """
 
 import concurrent.futures as cf
+from contextlib import contextmanager
 import logging
 import multiprocessing
 import os
 import signal
+import threading
 import traceback
 
 from slide_sim.campaign.cases import case_params
@@ -137,6 +139,94 @@ LOCAL_CLUSTER_CONFIG = {'distributed.worker.profile.enabled': False,
                         'distributed.admin.system-monitor.interval': '5s'}
 
 
+# The loggers that print a traceback when a connection closes under them (see the end of dask).
+NOISY_LOGGERS = ('distributed', 'tornado', 'asyncio')
+
+
+def _quiet_worker_logs():
+    """Return a plugin that keeps our own LocalCluster's workers from logging below CRITICAL.
+
+    They are this command's own processes.  Whatever fails in them reaches the client: a case's
+    error in its row, a task's exception or a lost worker (KilledWorker) from its future, so
+    their logs add nothing.  And while the cluster closes, a worker's heartbeat can meet the
+    scheduler's closed connection; it logs that as an error with two tracebacks, on this
+    command's stderr (4 of 10 Ctrl-C's with a 5 ms heartbeat; docs/RELIABILITY.md).
+    """
+    from distributed import WorkerPlugin
+
+    class QuietLogs(WorkerPlugin):
+        def setup(self, worker):
+            for name in NOISY_LOGGERS:
+                logging.getLogger(name).setLevel(logging.CRITICAL)
+
+    return QuietLogs()
+
+
+class _SafePoints:
+    """Ctrl-C during a Dask run raises only where the main thread waits for the next batch.
+
+    distributed's blocking calls (``future.result()``, ``scatter``...) are its ``sync()``: a
+    KeyboardInterrupt raised inside one, before its coroutine has started, makes the event
+    loop's thread log ``NameError: cannot access free variable 'future'`` with a traceback
+    (distributed 2026.11.0, ``utils.sync.cancel``; 1 of 10 Ctrl-C's).  So the press is held
+    and raised at the next wait on ``as_completed``, a plain threading wait.  A batch's rows
+    are then written whole before the run stops.  Later presses are held too: the cluster is
+    closed in order, as the command line holds them while the results are written.
+    """
+
+    def __init__(self):
+        self.pending = False
+        self.waiting = False
+
+    def handler(self, signum, frame):
+        if self.waiting:
+            self.waiting = False
+            raise KeyboardInterrupt
+        self.pending = True
+
+    def next(self, iterator):
+        """``next(iterator, None)``, where a press (now or held) raises KeyboardInterrupt."""
+        self.waiting = True
+        try:
+            if self.pending:
+                self.pending = False
+                raise KeyboardInterrupt
+            return next(iterator, None)
+        finally:
+            self.waiting = False
+
+
+@contextmanager
+def _held_ctrl_c():
+    """Make a :class:`_SafePoints` this block's SIGINT handler (main thread only; else None)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield None
+        return
+    points = _SafePoints()
+    previous = signal.signal(signal.SIGINT, points.handler)
+    try:
+        yield points
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _close_quietly(client, cluster) -> None:
+    # Closing (after Ctrl-C above all) makes distributed's and tornado's callbacks log the
+    # cancelled connections as errors with a traceback: noise, not a fault of the run.
+    quiet = [logging.getLogger(n) for n in NOISY_LOGGERS]
+    levels = [log.level for log in quiet]
+    for log in quiet:
+        log.setLevel(logging.CRITICAL)
+    try:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    finally:
+        for log, level in zip(quiet, levels, strict=True):
+            log.setLevel(level)
+
+
 def dask(payload, work, sink, address: str, workers: int, started=None) -> None:
     """Run on Dask: ``local`` (a LocalCluster of worker processes) or a scheduler address."""
     try:
@@ -155,6 +245,9 @@ def dask(payload, work, sink, address: str, workers: int, started=None) -> None:
                 cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
                                        processes=True, dashboard_address=None, silence_logs=40)
                 client = Client(cluster)
+        except BaseException:
+            _close_quietly(None, cluster)
+            raise
         finally:
             signal.signal(signal.SIGINT, previous)
     else:
@@ -164,34 +257,29 @@ def dask(payload, work, sink, address: str, workers: int, started=None) -> None:
             raise SpecError(f'--dask {address}: no Dask scheduler answered there within '
                             f'{CONNECT_SECONDS} s ({type(exc).__name__}: {exc}); start one '
                             '(dask scheduler) or use --dask local') from None
-    try:
-        n_workers = max(1, len(client.scheduler_info().get('workers', {})) or workers)
-        if started is not None:
-            started()
-        remote = client.scatter(payload, broadcast=True)
-        todo = iter(work)
-        running = as_completed()
-        for batch in todo:
-            running.add(client.submit(run_batch, remote, batch, pure=False))
-            if running.count() >= WINDOW * n_workers:
-                break
-        for future in running:
-            sink(future.result())
-            future.release()
-            batch = next(todo, None)
-            if batch is not None:
-                running.add(client.submit(run_batch, remote, batch, pure=False))
-    finally:
-        # Closing (after Ctrl-C above all) makes distributed's and tornado's callbacks log the
-        # cancelled connections as errors with a traceback: noise, not a fault of the run.
-        quiet = [logging.getLogger(n) for n in ('distributed', 'tornado', 'asyncio')]
-        levels = [log.level for log in quiet]
-        for log in quiet:
-            log.setLevel(logging.CRITICAL)
+    with _held_ctrl_c() as points:
         try:
-            client.close()
             if cluster is not None:
-                cluster.close()
+                client.register_plugin(_quiet_worker_logs(), name='slide_sim-quiet-logs')
+            n_workers = max(1, len(client.scheduler_info().get('workers', {})) or workers)
+            if started is not None:
+                started()
+            remote = client.scatter(payload, broadcast=True)
+            todo = iter(work)
+            running = as_completed()
+            for batch in todo:
+                running.add(client.submit(run_batch, remote, batch, pure=False))
+                if running.count() >= WINDOW * n_workers:
+                    break
+            done = iter(running)
+            while True:
+                future = next(done, None) if points is None else points.next(done)
+                if future is None:
+                    break
+                sink(future.result())
+                future.release()
+                batch = next(todo, None)
+                if batch is not None:
+                    running.add(client.submit(run_batch, remote, batch, pure=False))
         finally:
-            for log, level in zip(quiet, levels, strict=True):
-                log.setLevel(level)
+            _close_quietly(client, cluster)
