@@ -161,11 +161,12 @@ def test_the_pool_workers_end_with_a_parent_killed_with_sigkill(tmp_path):
     assert not alive, f'workers {alive} outlived their parent'
 
 
-def test_ctrl_c_twice_still_writes_the_summary_and_the_report(tmp_path):
+@pytest.mark.parametrize('how', [[], ['--dask', 'local']], ids=['pool', 'dask'])
+def test_ctrl_c_twice_still_writes_the_summary_and_the_report(tmp_path, how):
     out = tmp_path / 'out'
     journal = out / JOURNAL
     proc = subprocess.Popen([SLIDE_SIM, 'campaign', 'paper_envelope', '--out', str(out),
-                             '--workers', '2', '--batch-size', '2'],
+                             '--workers', '2', '--batch-size', '2', *how],
                             start_new_session=True, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 300

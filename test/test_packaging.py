@@ -148,5 +148,7 @@ def test_package_xml_declares_every_package_the_code_imports(repo):
     local = {os.path.basename(p)[:-3] for p in glob.glob(os.path.join(repo, 'test', '*.py'))}
     local |= {os.path.basename(p)[:-3] for p in glob.glob(os.path.join(repo, 'bench', '*.py'))}
     tests = glob.glob(os.path.join(repo, 'test', '*.py'))
-    missing = {m for m in _imported(tests) - local if _PYTHON_KEYS.get(m, m) not in test_keys}
+    # The code's own keyless imports come to the tests the way they come to the code.
+    missing = {m for m in _imported(tests) - local - _NO_ROSDEP_KEY
+               if _PYTHON_KEYS.get(m, m) not in test_keys}
     assert not missing, f'package.xml lacks test_depend for {sorted(missing)}'

@@ -163,34 +163,44 @@ def _quiet_worker_logs():
 
 
 class _SafePoints:
-    """Ctrl-C during a Dask run raises only where the main thread waits for the next batch.
+    """Ctrl-C during a Dask run takes effect only where the main thread waits for a batch.
 
     distributed's blocking calls (``future.result()``, ``scatter``...) are its ``sync()``: a
     KeyboardInterrupt raised inside one, before its coroutine has started, makes the event
     loop's thread log ``NameError: cannot access free variable 'future'`` with a traceback
-    (distributed 2026.11.0, ``utils.sync.cancel``; 1 of 10 Ctrl-C's).  So the press is held
-    and raised at the next wait on ``as_completed``, a plain threading wait.  A batch's rows
-    are then written whole before the run stops.  Later presses are held too: the cluster is
-    closed in order, as the command line holds them while the results are written.
+    (distributed 2026.11.0, ``utils.sync.cancel``; 1 of 10 Ctrl-C's).  So a press is held
+    and handed to the handler this one replaced (``previous``: the command line's, which
+    raises at the first press and holds the later ones while the results are written) at the
+    next wait on ``as_completed``, a plain threading wait.  Later presses are held until the
+    cluster is closed.
     """
 
-    def __init__(self):
+    def __init__(self, previous):
+        self.previous = previous
         self.pending = False
         self.waiting = False
 
     def handler(self, signum, frame):
         if self.waiting:
             self.waiting = False
+            self._hand_on(signum, frame)
+        else:
+            self.pending = True
+
+    def _hand_on(self, signum, frame):
+        if callable(self.previous):
+            self.previous(signum, frame)   # the command line's, or Python's: raises
+        elif self.previous != signal.SIG_IGN:
             raise KeyboardInterrupt
-        self.pending = True
 
     def next(self, iterator):
-        """``next(iterator, None)``, where a press (now or held) raises KeyboardInterrupt."""
+        """Return ``next(iterator, None)``; a press, now or held, is handed on first."""
         self.waiting = True
         try:
             if self.pending:
                 self.pending = False
-                raise KeyboardInterrupt
+                self.waiting = False
+                self._hand_on(signal.SIGINT, None)
             return next(iterator, None)
         finally:
             self.waiting = False
@@ -202,12 +212,12 @@ def _held_ctrl_c():
     if threading.current_thread() is not threading.main_thread():
         yield None
         return
-    points = _SafePoints()
-    previous = signal.signal(signal.SIGINT, points.handler)
+    points = _SafePoints(signal.getsignal(signal.SIGINT))
+    signal.signal(signal.SIGINT, points.handler)
     try:
         yield points
     finally:
-        signal.signal(signal.SIGINT, previous)
+        signal.signal(signal.SIGINT, points.previous)
 
 
 def _close_quietly(client, cluster) -> None:
