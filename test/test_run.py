@@ -66,6 +66,20 @@ def test_live_parameters_apply_now_and_the_rest_on_reset():
     assert run.pending['body.mass'] == 90.0  # a refused change leaves everything
 
 
+def test_a_live_brake_limit_and_lag_clamp_the_next_tick():
+    # The simulator reads them once per change, not every tick: a change must reach the tick.
+    run = Run(fast_line(sim__duration=1.0, brake__time_constant=0.0, brake__max_force=3000.0))
+    run.offer_command(2500.0)
+    run.step()
+    assert run.sim.brake_force == pytest.approx(2500.0)
+    run.set_parameters({'brake.max_force': 1000.0})
+    run.step()
+    assert run.sim.brake_force == pytest.approx(1000.0)       # clamped from this tick on
+    run.set_parameters({'brake.max_force': 3000.0, 'brake.time_constant': 10.0})
+    run.step()                                                 # lags 10 s toward 2500 N
+    assert 1000.0 < run.sim.brake_force < 1100.0
+
+
 def test_a_longer_duration_set_live_lets_a_finished_run_go_on():
     run = Run(fast_line(sim__duration=0.05)).run_to_end()
     assert run.done

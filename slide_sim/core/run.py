@@ -89,6 +89,16 @@ class Run:
         self.failure: str | None = None
         self._events: list[Event] = []
         self._next_event = 0
+        self._take_tick_values()
+
+    def _take_tick_values(self) -> None:
+        # What every tick reads of the parameters in force, read once per change of them.
+        p = self._params
+        self._dt = 1.0 / p['sim.rate']
+        self._stop_on_arrival = p['sim.stop_on_arrival']
+        duration = p['sim.duration']
+        self._end_tick = round(duration * p['sim.rate']) if duration > 0.0 else None
+        self._stop_position = p['sim.stop_at_position']
 
     # --- parameters ---------------------------------------------------------------------
     @property
@@ -103,7 +113,7 @@ class Run:
 
     @property
     def dt(self) -> float:
-        return 1.0 / self._params['sim.rate']
+        return self._dt
 
     def validate(self, updates: Mapping[str, Any]) -> Params:
         """Return the parameter set ``updates`` would make; raise ParameterError if refused.
@@ -131,6 +141,7 @@ class Run:
                     and candidate[n] != self._pending[n]]
         self._pending = candidate
         self._params = in_force(self._params, candidate)
+        self._take_tick_values()
         self.sim.update(candidate)
         if self.stop_reason in (DURATION, POSITION):
             self.stop_reason = None   # a longer duration (or a further position) goes on
@@ -222,10 +233,9 @@ class Run:
             self._sent = None
             if arrived is not None:
                 self.brake.offer(arrived, self.sim.t)
-        p = self._params
         try:
-            arrived = self.sim.step_to((self.k + 1) * self.dt, self.command(),
-                                       stop_at_arrival=p['sim.stop_on_arrival'])
+            arrived = self.sim.step_to((self.k + 1) * self._dt, self.command(),
+                                       stop_at_arrival=self._stop_on_arrival)
         except IntegrationError as exc:
             self.fail(str(exc))
             raise
@@ -234,12 +244,10 @@ class Run:
         return self.done
 
     def _check_stop(self, arrived: bool) -> None:
-        p = self._params
-        duration = p['sim.duration']
-        position = p['sim.stop_at_position']
+        position = self._stop_position
         if arrived:
             self.stop_reason = ARRIVAL
-        elif duration > 0.0 and self.k >= round(duration * p['sim.rate']):
+        elif self._end_tick is not None and self.k >= self._end_tick:
             self.stop_reason = DURATION
         elif position > 0.0 and self.sim.state.a >= position:
             self.stop_reason = POSITION

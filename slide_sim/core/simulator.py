@@ -80,6 +80,16 @@ class Simulator:
         self._e0 = float(dyn.energy(self._y, self._P))
         self._brake_fault = BrakeFault(params)
         self._readings = np.zeros((dev.N_DEV, dev.N_R))
+        self._take_tick_values()
+
+    def _take_tick_values(self) -> None:
+        # What every tick reads of the parameters in force, read once per change of them
+        # (reset, update): a Params lookup costs about as much as a tenth of a tick.
+        p = self._params
+        self._max_force = p['brake.max_force']
+        self._tau = p['brake.time_constant']
+        self._max_steps = p['integrator.max_steps']
+        self._fault_free = self._brake_fault.kind == 'none'
 
     def set_velocity(self, u: float, v: float) -> None:
         """Give the trolley the velocity (u, v) now, m/s (an entry speed into the devices).
@@ -100,6 +110,7 @@ class Simulator:
         self._params = self._params.replace({n: params[n] for n in LIVE_PHYSICS})
         self._P[:] = dyn.pack(self._params)
         self._U[dyn.U_TAU] = self._params['brake.time_constant']
+        self._take_tick_values()
         self._ctl[itg.C_TENSION] = dyn.rhs(self._t, self._y, self._P, self._U, self._dy)
 
     # --- stepping ---------------------------------------------------------------------
@@ -128,11 +139,14 @@ class Simulator:
             raise ValueError(f'brake command {brake_command!r} N: allowed is {ALLOWED_COMMAND}')
         ctl = self._ctl
         ctl[itg.C_T_END] = t_end
-        command = min(float(brake_command), self._params['brake.max_force'])
-        ctl[itg.C_CMD], self._U[dyn.U_TAU] = self._brake_fault.apply(
-            self._t, command, self._U[dyn.U_F0], self._params['brake.time_constant'])
+        command = min(float(brake_command), self._max_force)
+        if self._fault_free:  # what BrakeFault.apply returns then; U_TAU is already tau
+            ctl[itg.C_CMD] = command
+        else:
+            ctl[itg.C_CMD], self._U[dyn.U_TAU] = self._brake_fault.apply(
+                self._t, command, self._U[dyn.U_F0], self._tau)
         ctl[itg.C_STOP] = 1.0 if stop_at_arrival else 0.0
-        max_steps = self._params['integrator.max_steps']
+        max_steps = self._max_steps
         ctl[itg.C_MAX_STEPS] = max_steps * ticks
         started = time.perf_counter()
         status = itg.tick(self._y, self._P, self._U, ctl, self._K, self._ext, self._dy)
