@@ -83,6 +83,7 @@ class Run:
         # Transport faults on the command (faults.command_*): what the controller sent in a
         # step reaches the brake input through them, once per step, seeded.
         self.command_faults = CommandFaults.from_params(params)
+        self._faults_on = self.command_faults.enabled  # fixed until the next start
         self._sent: float | None = None
         self.k = 0
         self.stop_reason: str | None = None
@@ -159,7 +160,7 @@ class Run:
         With command faults on, a valid command is held until the step starts and then
         passes through them (it may arrive later, or never).
         """
-        if not self.command_faults.enabled:
+        if not self._faults_on:
             return self.brake.offer(value, self.sim.t)
         if not self.brake.valid(value):
             return self.brake.offer(value, self.sim.t)  # refused and counted
@@ -228,7 +229,7 @@ class Run:
             self._apply_due_events()
         if self._controller is not None:
             self.offer_command(self._controller(self.sim.t, self.sim))
-        if self.command_faults.enabled:
+        if self._faults_on:
             arrived = self.command_faults.receive(self._sent)
             self._sent = None
             if arrived is not None:

@@ -110,21 +110,22 @@ class State:
         return self._sim.brake_force
 
     # --- the ROS frame (REP 103, z up) -------------------------------------------------
+    # Read straight, not through a, u and v: a controller reads these every tick.
     @property
     def x(self) -> float:
-        return self.a
+        return float(self._sim._y[dyn.Y_A])
 
     @property
     def z(self) -> float:
-        return -self.f
+        return -float(self._sim._y[dyn.Y_F])
 
     @property
     def vx(self) -> float:
-        return self.u
+        return float(self._sim._y[dyn.Y_U])
 
     @property
     def vz(self) -> float:
-        return -self.v
+        return -float(self._sim._y[dyn.Y_V])
 
     @property
     def body_x(self) -> float:
