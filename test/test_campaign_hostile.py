@@ -88,6 +88,22 @@ def test_an_out_holding_another_specs_results_is_refused_unless_replace(tmp_path
     assert json.loads((out / 'summary.json').read_text())['name'] == 'other'
 
 
+def test_a_report_figure_that_is_no_figure_is_refused_and_nothing_is_moved(tmp_path):
+    # A typo in report.figures was left out of envelope.png without a word.
+    out = tmp_path / 'out'
+    assert cli(write_spec(tmp_path, BASE, 'a.yaml'), '--out', out, '--serial').returncode == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    other = {**BASE, 'name': 'other', 'axes': {'body.mass': {'values': [100.0, 110.0]}},
+             'report': {'x': 'body.mass', 'figures': ['max_speed_kmh', 'arival_speed_kmh']}}
+    spec = write_spec(tmp_path, other, 'b.yaml')
+    refused(cli(spec, '--out', out, '--serial', '--replace'),
+            "report.figures: 'arival_speed_kmh' not in this ride's summary")
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # nothing moved
+    with pytest.raises(campaign.SpecError, match='arrival_speed_kmh, '):  # the list of names
+        campaign.run(campaign.parse(other), str(tmp_path / 'new'), serial=True)
+    assert not (tmp_path / 'new').exists()
+
+
 def test_an_unreachable_dask_scheduler_is_named(tmp_path):
     out = cli(write_spec(tmp_path, BASE), '--out', tmp_path / 'out', '--dask',
               'tcp://127.0.0.1:1', timeout=180)

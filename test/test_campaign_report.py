@@ -76,6 +76,11 @@ def test_the_envelope_plots_the_criteria_figures_and_maps_each_criterion(done):
     # A figure of your choice, by its column name.
     chosen = campaign.parse({**SPEC, 'report': {'figures': ['max_tension_n']}})
     assert report.plotted_figures(chosen, result.table) == ['max_tension_n']
+    # An axis is a column too; a column that is no number is named under the title.
+    chosen = campaign.parse({**SPEC, 'report': {'figures': [
+        'max_tension_n', 'resistance.wind_speed', 'devices.arrest.mount']}})
+    assert report._figures(chosen, result.table) == (
+        ['max_tension_n', 'resistance.wind_speed'], ['devices.arrest.mount is not a number'])
 
 
 def test_report_labels_carry_units_and_the_wind_convention():

@@ -192,8 +192,9 @@ def _figures(spec, df) -> tuple[list[str], list[str]]:
     an axis (``rider_mass_kg`` against ``body.mass``).
     """
     chosen = spec.report.get('figures')
-    if chosen:
-        return [f for f in chosen if f in df and _plottable(df[f])], []
+    if chosen:  # each one a column (checked before the rides): say which are no numbers
+        return ([f for f in chosen if f in df and _plottable(df[f])],
+                [f'{f} is not a number' for f in chosen if f in df and not _plottable(df[f])])
     chosen, notes = [], []
     axes = [a.name for a in spec.axes if a.name in df]
     for rule in crit.from_payload(spec.criteria):

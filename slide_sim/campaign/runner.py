@@ -74,16 +74,27 @@ def _batch_size(spec: CampaignSpec, n_cases: int, workers: int, probe_seconds: f
     return size
 
 
-def prepare(spec: CampaignSpec) -> tuple[list[Case], dict, float]:
-    """Everything checked before any case runs: the cases, the figures, the criteria."""
-    cases = generate(spec)
+def checked_probe(spec: CampaignSpec) -> tuple[dict, float]:
+    """Run the probe ride and check every figure the spec names against its summary.
+
+    The criteria's figures and ``report.figures``: a name that is not a figure of this ride
+    (a typo) is refused here, before any case runs, not left out of the report unsaid.
+    Returns the probe's summary and its time (s).
+    """
     summary, seconds = probe(spec)
     crit.check_figures(spec.criteria, summary.keys())
-    missing = [f for f in spec.report.get('figures') or () if f not in summary]
+    # report.figures may name any numeric column of results.csv: a figure or an axis.
+    columns = set(summary) | {a.name for a in spec.axes} | {'case_index'}
+    missing = [f for f in spec.report.get('figures') or () if f not in columns]
     if missing:
         raise SpecError(f'report.figures: {", ".join(map(repr, missing))} not in this ride\'s '
-                        f'summary; the figures are: {", ".join(sorted(summary))}')
-    return cases, summary, seconds
+                        f'summary nor an axis; the figures are: {", ".join(sorted(summary))}')
+    return summary, seconds
+
+
+def prepare(spec: CampaignSpec) -> tuple[list[Case], dict, float]:
+    """Everything checked before any case runs: the cases, the figures, the criteria."""
+    return (generate(spec), *checked_probe(spec))
 
 
 # What a campaign writes into its folder (moved aside as a whole by ``replace``).
@@ -218,9 +229,11 @@ def run(spec: CampaignSpec, out: str, workers: int | None = None, dask: str | No
     start = time.perf_counter()
     check_out(out)
     cases = generate(spec)
-    replaced = check_results_are_ours(out, cases, replace)
-    summary, seconds = probe(spec)
-    crit.check_figures(spec.criteria, summary.keys())
+    if not replace:  # refused before any ride
+        check_results_are_ours(out, cases)
+    summary, seconds = checked_probe(spec)
+    # With --replace the old outputs are moved only once the spec has passed every check.
+    replaced = check_results_are_ours(out, cases, True) if replace else None
     journal = Journal(out, required=[a.name for a in spec.axes])
     todo = [c for c in cases if c.case_id not in journal.ids]
     skipped = len(cases) - len(todo)
