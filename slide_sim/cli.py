@@ -355,8 +355,6 @@ def _campaign_command(args) -> int:
             return 0
         if not args.out:
             raise campaign.SpecError('--out DIR: the folder for the results is required')
-        if args.workers is not None and args.workers < 1:
-            raise campaign.SpecError(f'--workers {args.workers}: allowed is an integer >= 1')
         if args.dask and not (args.dask == 'local' or args.dask.startswith(('tcp://', 'tls://'))):
             raise campaign.SpecError(f'--dask {args.dask!r}: allowed is local or '
                                      'tcp://HOST:PORT')
@@ -411,8 +409,12 @@ def _calibrate(args) -> int:
     from slide_sim.calibrate.fit import FitError
     start = time.perf_counter()
     try:
-        if args.workers is not None and args.workers < 1:
-            raise CalibrationError(f'--workers {args.workers}: allowed is an integer >= 1')
+        if args.workers is not None:
+            from slide_sim.campaign.execute import check_workers
+            try:
+                check_workers(args.workers)
+            except ValueError as exc:
+                raise CalibrationError(str(exc)) from None
         bounds = {}
         for text in args.bound or []:
             name, sep, rng = text.partition('=')

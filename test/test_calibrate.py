@@ -250,7 +250,9 @@ def test_the_cli_refuses_bad_input_with_exit_2_and_no_traceback(tmp_path):
     for args, message in [(['--fit', 'body.mass'], sets_it),
                           (['--fit', 'sim.rate'], "--fit 'sim.rate': allowed is a physics"),
                           (['--fit', 'resistance.rolling', '--bound',
-                            'resistance.rolling=0.2:0.1'], 'allowed is low < high')]:
+                            'resistance.rolling=0.2:0.1'], 'allowed is low < high'),
+                          (['--fit', 'resistance.rolling', '--workers', '100000'],
+                           '--workers 100000: allowed is an integer from 1 to')]:
         out = subprocess.run([executable('slide_sim'), 'calibrate', LINE, good, *args,
                               '--out', str(tmp_path / 'out')],
                              capture_output=True, text=True, timeout=300)

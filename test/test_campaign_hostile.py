@@ -104,6 +104,17 @@ def test_a_report_figure_that_is_no_figure_is_refused_and_nothing_is_moved(tmp_p
     assert not (tmp_path / 'new').exists()
 
 
+@pytest.mark.parametrize('n', ['0', '-1', '100000'])
+def test_a_worker_count_beyond_the_machine_is_refused_before_any_ride(tmp_path, n):
+    # A forking pool starts every worker at once: 100000 was 100000 processes.
+    doc = {**BASE, 'duration': 1e7}  # the probe ride would take hours
+    out = tmp_path / 'out'
+    result = cli(write_spec(tmp_path, doc), '--out', out, '--workers', n, timeout=120)
+    limit = 4 * len(os.sched_getaffinity(0))
+    refused(result, f'--workers {n}: allowed is an integer from 1 to {limit} (4 x the')
+    assert not out.exists()
+
+
 def test_an_unreachable_dask_scheduler_is_named(tmp_path):
     out = cli(write_spec(tmp_path, BASE), '--out', tmp_path / 'out', '--dask',
               'tcp://127.0.0.1:1', timeout=180)

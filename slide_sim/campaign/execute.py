@@ -65,6 +65,24 @@ def default_workers() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else os.cpu_count()
 
 
+WORKERS_PER_CORE = 4  # the most workers a local pool or LocalCluster starts per core
+
+
+def check_workers(n) -> None:
+    """Refuse a worker count that is not 1 to ``WORKERS_PER_CORE`` times the cores here.
+
+    Each worker is a process, and a pool that forks starts them all at once: ``--workers
+    100000`` forked 100 000 processes.  More workers than cores only compete for them.
+    Raises ValueError with the reason.
+    """
+    cores = default_workers()
+    limit = WORKERS_PER_CORE * cores
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= limit:
+        raise ValueError(f'--workers {n!r}: allowed is an integer from 1 to {limit} '
+                         f'({WORKERS_PER_CORE} x the {cores} cores here: each worker is a '
+                         'process, and more of them than cores only compete for the cores)')
+
+
 def serial(payload, work, sink) -> None:
     for batch in work:
         sink(run_batch(payload, batch))
@@ -101,8 +119,14 @@ def _context():
     return multiprocessing.get_context('fork' if 'fork' in methods else 'spawn')
 
 
+def _needed(workers: int, work) -> int:
+    """Return how many worker processes to start: no more than there are batches to run."""
+    return max(1, min(workers, len(work))) if hasattr(work, '__len__') else workers
+
+
 def pool(payload, work, sink, workers: int, started=None) -> None:
     """Run on a local process pool; results are sunk as batches finish, in any order."""
+    workers = _needed(workers, work)
     ctx = _context()
     ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_start,
                                 initargs=(os.getpid(),))
@@ -252,7 +276,7 @@ def dask(payload, work, sink, address: str, workers: int, started=None) -> None:
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:
             with dask.config.set(LOCAL_CLUSTER_CONFIG):  # the nannies hand it to the workers
-                cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                cluster = LocalCluster(n_workers=_needed(workers, work), threads_per_worker=1,
                                        processes=True, dashboard_address=None, silence_logs=40)
                 client = Client(cluster)
         except BaseException:

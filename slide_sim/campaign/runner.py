@@ -227,6 +227,11 @@ def run(spec: CampaignSpec, out: str, workers: int | None = None, dask: str | No
     ``replace`` (:func:`check_results_are_ours`).
     """
     start = time.perf_counter()
+    if workers is not None:
+        try:
+            execute.check_workers(workers)
+        except ValueError as exc:
+            raise SpecError(str(exc)) from None
     check_out(out)
     cases = generate(spec)
     if not replace:  # refused before any ride
