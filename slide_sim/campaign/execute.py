@@ -232,11 +232,16 @@ class _SafePoints:
 
 @contextmanager
 def _held_ctrl_c():
-    """Make a :class:`_SafePoints` this block's SIGINT handler (main thread only; else None)."""
-    if threading.current_thread() is not threading.main_thread():
+    """Make a :class:`_SafePoints` this block's SIGINT handler (main thread only; else None).
+
+    Nothing is changed where the handler in place was not set from Python (``getsignal``
+    gives None): it could not be put back.
+    """
+    previous = signal.getsignal(signal.SIGINT)
+    if threading.current_thread() is not threading.main_thread() or previous is None:
         yield None
         return
-    points = _SafePoints(signal.getsignal(signal.SIGINT))
+    points = _SafePoints(previous)
     signal.signal(signal.SIGINT, points.handler)
     try:
         yield points
