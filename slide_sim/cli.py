@@ -411,10 +411,7 @@ def _calibrate(args) -> int:
     try:
         if args.workers is not None:
             from slide_sim.campaign.execute import check_workers
-            try:
-                check_workers(args.workers)
-            except ValueError as exc:
-                raise CalibrationError(str(exc)) from None
+            check_workers(args.workers, CalibrationError)
         bounds = {}
         for text in args.bound or []:
             name, sep, rng = text.partition('=')

@@ -307,16 +307,18 @@ def test_a_ctrl_c_inside_a_dask_call_is_raised_at_the_wait_for_the_next_batch():
             points.next(iter([1]))
         assert points.next(iter([2])) == 2       # that press is spent
 
+    waited = []
+
     def slow_wait():                             # as_completed blocking on the next batch
         os.kill(os.getpid(), signal.SIGINT)
         time.sleep(30)
+        waited.append(True)
         yield 3
 
     with _held_ctrl_c() as points:
-        start = time.monotonic()
         with pytest.raises(KeyboardInterrupt):
             points.next(slow_wait())
-        assert time.monotonic() - start < 5      # at once, not after the wait
+        assert not waited                        # raised in the wait, not after it
     assert signal.getsignal(signal.SIGINT) is before
 
 

@@ -18,10 +18,10 @@ direction, the largest mean wind every rider passes: a spec's ``wind_limit:`` se
 """
 
 from slide_sim.campaign.errors import SpecError
-from slide_sim.campaign.runner import CampaignResult, find_case, prepare, rerun, run
+from slide_sim.campaign.runner import CampaignResult, find_case, rerun, run
 from slide_sim.campaign.spec import CampaignSpec, load, parse
 from slide_sim.core.criteria import LIBRARY as CRITERIA
 from slide_sim.core.criteria import Criterion
 
 __all__ = ['CRITERIA', 'CampaignResult', 'CampaignSpec', 'Criterion', 'SpecError',
-           'find_case', 'load', 'parse', 'prepare', 'rerun', 'run']
+           'find_case', 'load', 'parse', 'rerun', 'run']

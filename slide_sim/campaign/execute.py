@@ -68,17 +68,17 @@ def default_workers() -> int:
 WORKERS_PER_CORE = 4  # the most workers a local pool or LocalCluster starts per core
 
 
-def check_workers(n) -> None:
+def check_workers(n, error: type[ValueError] = ValueError) -> None:
     """Refuse a worker count that is not 1 to ``WORKERS_PER_CORE`` times the cores here.
 
     Each worker is a process, and a pool that forks starts them all at once: ``--workers
     100000`` forked 100 000 processes.  More workers than cores only compete for them.
-    Raises ValueError with the reason.
+    Raises ``error`` (the caller's kind of bad input) with the reason.
     """
     cores = default_workers()
     limit = WORKERS_PER_CORE * cores
     if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= limit:
-        raise ValueError(f'--workers {n!r}: allowed is an integer from 1 to {limit} '
+        raise error(f'--workers {n!r}: allowed is an integer from 1 to {limit} '
                          f'({WORKERS_PER_CORE} x the {cores} cores here: each worker is a '
                          'process, and more of them than cores only compete for the cores)')
 
@@ -119,9 +119,9 @@ def _context():
     return multiprocessing.get_context('fork' if 'fork' in methods else 'spawn')
 
 
-def _needed(workers: int, work) -> int:
+def _needed(workers: int, work: list) -> int:
     """Return how many worker processes to start: no more than there are batches to run."""
-    return max(1, min(workers, len(work))) if hasattr(work, '__len__') else workers
+    return max(1, min(workers, len(work)))
 
 
 def pool(payload, work, sink, workers: int, started=None) -> None:
@@ -232,16 +232,17 @@ class _SafePoints:
 
 @contextmanager
 def _held_ctrl_c():
-    """Make a :class:`_SafePoints` this block's SIGINT handler (main thread only; else None).
+    """Make a :class:`_SafePoints` this block's SIGINT handler, where that can be done.
 
-    Nothing is changed where the handler in place was not set from Python (``getsignal``
-    gives None): it could not be put back.
+    Not in a thread other than the main one, nor where the handler in place was not set from
+    Python (``getsignal`` gives None: it could not be put back).  There the points are not
+    installed: nothing is ever held, and their ``next`` is plain ``next``.
     """
     previous = signal.getsignal(signal.SIGINT)
-    if threading.current_thread() is not threading.main_thread() or previous is None:
-        yield None
-        return
     points = _SafePoints(previous)
+    if threading.current_thread() is not threading.main_thread() or previous is None:
+        yield points
+        return
     signal.signal(signal.SIGINT, points.handler)
     try:
         yield points
@@ -312,7 +313,7 @@ def dask(payload, work, sink, address: str, workers: int, started=None) -> None:
                     break
             done = iter(running)
             while True:
-                future = next(done, None) if points is None else points.next(done)
+                future = points.next(done)
                 if future is None:
                     break
                 sink(future.result())

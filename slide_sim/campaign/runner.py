@@ -92,11 +92,6 @@ def checked_probe(spec: CampaignSpec) -> tuple[dict, float]:
     return summary, seconds
 
 
-def prepare(spec: CampaignSpec) -> tuple[list[Case], dict, float]:
-    """Everything checked before any case runs: the cases, the figures, the criteria."""
-    return (generate(spec), *checked_probe(spec))
-
-
 # What a campaign writes into its folder (moved aside as a whole by ``replace``).
 OUTPUTS = (JOURNAL, 'results.parquet', 'results.csv', 'summary.json', 'report.html',
            'envelope.png', 'pass_map.png', 'failures.csv', wind_limit.CSV, wind_limit.PNG)
@@ -228,10 +223,7 @@ def run(spec: CampaignSpec, out: str, workers: int | None = None, dask: str | No
     """
     start = time.perf_counter()
     if workers is not None:
-        try:
-            execute.check_workers(workers)
-        except ValueError as exc:
-            raise SpecError(str(exc)) from None
+        execute.check_workers(workers, SpecError)
     check_out(out)
     cases = generate(spec)
     if not replace:  # refused before any ride

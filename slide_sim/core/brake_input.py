@@ -64,10 +64,15 @@ class BrakeFault:
         self.active = False
         self.frozen = 0.0
 
+    @property
+    def inert(self) -> bool:
+        """No fault is set: :meth:`apply` returns the command and the time constant as given."""
+        return self.kind == 'none'
+
     def apply(self, t: float, command: float, force_now: float, tau: float
               ) -> tuple[float, float]:
         """Return the ``(command, time constant)`` the actuator follows over the tick from t."""
-        if self.kind == 'none' or t < self.time:
+        if self.inert or t < self.time:
             return command, tau
         if not self.active:
             self.active = True

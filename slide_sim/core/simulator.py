@@ -89,7 +89,7 @@ class Simulator:
         self._max_force = p['brake.max_force']
         self._tau = p['brake.time_constant']
         self._max_steps = p['integrator.max_steps']
-        self._fault_free = self._brake_fault.kind == 'none'
+        self._fault_free = self._brake_fault.inert
 
     def set_velocity(self, u: float, v: float) -> None:
         """Give the trolley the velocity (u, v) now, m/s (an entry speed into the devices).
