@@ -155,12 +155,13 @@ def bench_bytes(repeat: int, steps: int = 2000) -> None:
         emitter.emit(run)
         state = emitter.state
         ns = state.fill(run.sim)
-        assert emitter._marker_bytes.encode(ns, state) == cdr.encode(reference.fill(state))
+        poses = (emitter.values['trolley_pose'], emitter.values['payload_pose'])
+        assert emitter._marker_bytes.encode(ns, *poses) == cdr.encode(reference.fill(state))
         timings = {'template': [], 'schema encoder': [], 'whole step (emit)': []}
         for _ in range(repeat):
             start = time.perf_counter()
             for _ in range(200):
-                emitter._marker_bytes.encode(ns, state)
+                emitter._marker_bytes.encode(ns, *poses)
             timings['template'].append((time.perf_counter() - start) / 200)
             start = time.perf_counter()
             for _ in range(200):

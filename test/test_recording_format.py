@@ -10,6 +10,8 @@ import subprocess
 
 from conftest import REPO
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import pytest
@@ -277,3 +279,32 @@ def test_the_shipped_foxglove_layout_follows_the_rider_and_plots_recorded_fields
         assert isinstance(msg, float), value
     frames = {t.child_frame_id for t in first['/tf'].transforms}
     assert RIDER_FRAME in frames and set(three_d['topics']) <= set(first)
+
+
+_TEXT = st.text(st.characters(blacklist_categories=('Cs',), blacklist_characters='\0'),
+                max_size=12)
+
+
+@settings(max_examples=300, deadline=None)
+@given(frame=_TEXT, sec=st.integers(-2**31, 2**31 - 1), nanosec=st.integers(0, 2**32 - 1),
+       statuses=st.lists(st.tuples(st.sampled_from([DiagnosticStatus.OK, DiagnosticStatus.WARN,
+                                                     DiagnosticStatus.ERROR,
+                                                     DiagnosticStatus.STALE]),
+                                   _TEXT, _TEXT, _TEXT,
+                                   st.lists(st.tuples(_TEXT, _TEXT), max_size=4)),
+                         max_size=3))
+def test_a_diagnostic_array_is_written_as_the_schema_encoder_writes_it(frame, sec, nanosec,
+                                                                        statuses):
+    # The field-by-field writer against mcap-ros2-support's schema-driven encoder (the
+    # reference it replaced), and read back by rclpy and rosbags with nothing left over.
+    array = DiagnosticArray(status=[
+        DiagnosticStatus(level=level, name=name, message=message, hardware_id=hw,
+                         values=[KeyValue(key=k, value=v) for k, v in values])
+        for level, name, message, hw, values in statuses])
+    array.header.frame_id = frame
+    array.header.stamp.sec, array.header.stamp.nanosec = sec, nanosec
+    data = cdr.encode(array)
+    name = 'diagnostic_msgs/msg/DiagnosticArray'
+    assert data == cdr.dynamic_encoder(name)(cdr.plain(array))
+    assert deserialize_message(data, DiagnosticArray) == array
+    assert_exact_cdr(name, data)

@@ -234,6 +234,14 @@ class Simulator:
         """Work done against brake, friction, damping and drag since the reset, J."""
         return float(self._y[dyn.Y_WORK])
 
+    def energy_drift(self) -> tuple[float, float]:
+        """Return ``(energy_drift_rel, E_scale)`` now, as :meth:`summary` defines them.
+
+        Without the rest of the summary: /diagnostics reads it every simulated second.
+        """
+        scale = max(float(self._ext[xt.X_KE]), total_weight(self._params) * 1.0)
+        return abs(self.energy() - self._e0 + self.dissipated_work()) / scale, scale
+
     def summary(self) -> dict:
         """Run summary: extremes over the whole simulated interval and the energy balance.
 
@@ -241,10 +249,8 @@ class Simulator:
         work and ``E_scale`` the largest kinetic energy of the run (at least the work of
         lifting the total weight by 1 m).
         """
-        p = self._params
-        scale = max(float(self._ext[xt.X_KE]), total_weight(p) * 1.0)
-        drift = abs(self.energy() - self._e0 + self.dissipated_work()) / scale
-        s = loads.summary(self._ext, p, self._P, self._y, self._t, drift, scale)
+        drift, scale = self.energy_drift()
+        s = loads.summary(self._ext, self._params, self._P, self._y, self._t, drift, scale)
         s['initial_tension_n'] = self.initial_tension
         s['cable_length_m'] = float(self._P[dyn.P_LEN])  # unstretched, at the ride temperature
         s['dissipated_work_j'] = self.dissipated_work()

@@ -13,6 +13,9 @@ and a payload ends at its last field.
   the header, as CDR counts), padding written as zeros (``x``).  A frame id is part of the
   layout, so a struct is built once per frame id.  This is also the cheap way to publish
   (``bench/cdr.py``).
+* diagnostic_msgs/DiagnosticArray, whose strings vary, is written field by field
+  (``_diagnostic_array``): the same bytes as the schema-driven encoder, in a quarter of its
+  time.
 * Every other type goes through mcap-ros2-support's schema-driven encoder, built from the
   same full ``.msg`` text the file carries (:mod:`slide_sim.recording.message_definitions`);
   it writes zero padding.  It accepts message objects and plain dicts alike, which is how
@@ -189,6 +192,55 @@ class _JointState:
         return pack_values
 
 
+class _Writer:
+    """Appends CDR fields to a buffer, aligning each to its size (relative to the header)."""
+
+    __slots__ = ('out',)
+
+    def __init__(self):
+        self.out = bytearray(HEADER)
+
+    def u32(self, n: int) -> None:
+        out = self.out
+        out += b'\0' * (-(len(out) - 4) % 4)
+        out += _U32.pack(n)
+
+    def string(self, text: str) -> None:
+        data = text.encode('utf-8')
+        self.u32(len(data) + 1)
+        self.out += data
+        self.out += b'\0'
+
+
+_U32 = struct.Struct('<I')
+_STAMP = struct.Struct('<iI')
+
+
+def _diagnostic_array(msg) -> bytes:
+    """diagnostic_msgs/DiagnosticArray, written field by field: its strings vary per status.
+
+    The schema-driven encoder took about 190 µs for the node's status of 16 values, which
+    goes out every simulated second; this writes the same bytes (checked against it in the
+    tests) in about 50 µs.
+    """
+    w = _Writer()
+    header = msg.header
+    w.out += _STAMP.pack(header.stamp.sec, header.stamp.nanosec)  # offset 0: aligned
+    w.string(header.frame_id)
+    w.u32(len(msg.status))
+    for status in msg.status:
+        level = status.level
+        w.out += level if isinstance(level, bytes) else bytes((level,))  # a byte: no alignment
+        w.string(status.name)
+        w.string(status.message)
+        w.string(status.hardware_id)
+        w.u32(len(status.values))
+        for kv in status.values:
+            w.string(kv.key)
+            w.string(kv.value)
+    return bytes(w.out)
+
+
 # Packers by type name, so that this module needs no message import to be loaded.
 _FIXED: dict[str, Callable[[Any], bytes]] = {
     'rosgraph_msgs/msg/Clock': _clock,
@@ -199,6 +251,7 @@ _FIXED: dict[str, Callable[[Any], bytes]] = {
     'geometry_msgs/msg/Vector3Stamped': _Stamped(3, _vector_values),
     'sensor_msgs/msg/JointState': _JointState(),
     'std_msgs/msg/Float64': _float64,
+    'diagnostic_msgs/msg/DiagnosticArray': _diagnostic_array,
 }
 _BY_CLASS: dict[type, Callable[[Any], bytes]] = {}
 _DYNAMIC: dict[str, Callable[[Any], bytes]] = {}

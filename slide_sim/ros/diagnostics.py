@@ -101,7 +101,7 @@ class Diagnostics:
             'sim_time_s': f'{run.t:.3f}',
             'time_mode': run.params['sim.time_mode'],
             'real_time_factor': f'{self._pacer.real_time_factor(run.t):.2f}',
-            'energy_drift_rel': f'{s.summary()["energy_drift_rel"]:.3e}',
+            'energy_drift_rel': f'{s.energy_drift()[0]:.3e}',
             'cable_slack': str(s.tension == 0.0),
             'arrived': str(s.arrived),
             'tension_n': f'{s.tension:.1f}',
