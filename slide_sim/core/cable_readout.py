@@ -30,8 +30,7 @@ def _solution(y, P):
             raise ValueError(f'the catenary cannot be solved at a = {a!r} m, '
                              f'y = {y[dyn.Y_Y]!r} m, f = {f!r} m')
     elif w > 0.0 and solve(a, f, span, h, length, ea, w, ws, 0) < 0:
-        raise ValueError(f'the catenary cannot be solved at a = {y[dyn.Y_A]!r} m, '
-                         f'f = {y[dyn.Y_F]!r} m')
+        raise ValueError(unsolved(y))
     return span, h, length, ea, w, ws
 
 
@@ -43,19 +42,43 @@ def support_forces(y, P) -> tuple[np.ndarray, np.ndarray]:
     ``T`` along each straight segment.  Their sum is minus the cable's pull on the trolley
     minus the cable's weight.
     """
-    span, h, length, ea, w, ws = _solution(y, P)
-    a, f = float(y[dyn.Y_A]), float(y[dyn.Y_F])
     if len(y) > dyn.N_Y:  # the 3D model
+        span, h, length, ea, w, ws = _solution(y, P)
+        a, f = float(y[dyn.Y_A]), float(y[dyn.Y_F])
         forces = (cat3.support_forces(a, float(y[dyn.Y_Y]), f, span, h, w, P[dyn.P_CABLE_Q],
                                       ws, 0) if w > 0.0 else dyn.support_forces3(y, P))
         return np.array(forces[:3]), np.array(forces[3:])
+    ok, forces = planar_support_forces(y, P, np.array(P[dyn.P_WARM:dyn.P_WARM + N_WARM]))
+    if not ok:
+        raise ValueError(unsolved(y))
+    return np.array(forces[:3]), np.array(forces[3:])
+
+
+def unsolved(y) -> str:
+    """Say that the catenary cannot be solved at the state ``y`` (a read-out's error)."""
+    return f'the catenary cannot be solved at a = {y[dyn.Y_A]!r} m, f = {y[dyn.Y_F]!r} m'
+
+
+@njit
+def planar_support_forces(y, P, ws):
+    """Return the planar cable's forces on A and B, world frame: ``(ok, (Ax, ..., Bz))``.
+
+    With weight: the end forces ``(H1, 0, V0_1)`` at A and ``(H2, 0, V0_2)`` at B of the
+    catenary solved at the state, from ``ws``, which the caller fills with a copy of the warm
+    start (reading never changes the next step); ``ok`` is False if it cannot be solved.
+    Massless: the tension along each straight segment.
+    """
+    span, h = P[dyn.P_SPAN], P[dyn.P_H]
+    w = P[dyn.P_MU] * P[dyn.P_G]
+    a, f = y[dyn.Y_A], y[dyn.Y_F]
     if w > 0.0:
-        return (np.array([ws[W_H1], 0.0, ws[W_V1]]), np.array([ws[W_H2], 0.0, ws[W_V2]]))
+        if solve(a, f, span, h, P[dyn.P_LEN], P[dyn.P_EA], w, ws, 0) < 0:
+            return False, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        return True, (ws[W_H1], 0.0, ws[W_V1], ws[W_H2], 0.0, ws[W_V2])
     tension, _, _, l1, l2, _ = dyn.cable_force(a, f, P)
-    inv1 = 1.0 / l1 if l1 > 0.0 else 0.0
-    inv2 = 1.0 / l2 if l2 > 0.0 else 0.0
-    return (tension * inv1 * np.array([a, 0.0, -f]),
-            tension * inv2 * np.array([a - span, 0.0, h - f]))
+    k1 = tension * (1.0 / l1 if l1 > 0.0 else 0.0)
+    k2 = tension * (1.0 / l2 if l2 > 0.0 else 0.0)
+    return True, (k1 * a, k1 * 0.0, k1 * -f, k2 * (a - span), k2 * 0.0, k2 * (h - f))
 
 
 @njit

@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-from slide_sim.core import cable_readout, loads
+from slide_sim.core import cable_readout, loads, readout
 from slide_sim.core import devices as dev
 from slide_sim.core import dynamics as dyn
 from slide_sim.core import extremes as xt
@@ -80,6 +80,8 @@ class Simulator:
         self._e0 = float(dyn.energy(self._y, self._P))
         self._brake_fault = BrakeFault(params)
         self._readings = np.zeros((dev.N_DEV, dev.N_R))
+        self._out = np.zeros(readout.N_OUT)
+        self._warm = np.zeros(readout.cat.N_WARM)
         self._take_tick_values()
 
     def _take_tick_values(self) -> None:
@@ -283,6 +285,17 @@ class Simulator:
         y = self._y
         dev.device_readings(y[dyn.Y_A], y[dyn.Y_U], y[dyn.Y_V], self._P, self._readings)
         return self._readings
+
+    def readout(self) -> np.ndarray:
+        """Everything a step publishes, now, as one array (:mod:`slide_sim.core.readout`).
+
+        One compiled call; the slots are ``readout.O_*``. The array is reused by the next
+        call. Raises ValueError if the cable of weight cannot be solved at the state.
+        """
+        if not readout.read(self._t, self._y, self._dy, self._P, self._U,
+                            self._ctl[itg.C_TENSION], self._warm, self._readings, self._out):
+            raise ValueError(cable_readout.unsolved(self._y))
+        return self._out
 
     def clearance_envelope(self) -> dict[str, list]:
         """Return the rider's clearance envelope so far (``loads.clearance_envelope``)."""

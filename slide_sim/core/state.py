@@ -28,7 +28,10 @@ The ROS frame (REP 103, z up) is x = a, y = 0, z = -f: ``x``, ``z``, ``vx``, ``v
 import math
 from typing import NamedTuple
 
+import numpy as np
+
 from slide_sim.core import dynamics as dyn
+from slide_sim.core import readout
 
 
 class State:
@@ -204,79 +207,15 @@ class World(NamedTuple):
     lateral_angle: float          # rad: across the line (0 in the planar model)
 
 
-def path_pitch(a: float, f: float, span: float, h: float) -> float:
-    """Pitch of the path tangent at the trolley (rad, about +y, positive nose down).
-
-    The tangent is perpendicular to the cable force (the bisector of the two cable
-    directions, the normal of the ellipse the trolley rides), pointing toward the lower
-    support; on the straight chord the two unit vectors cancel and the chord gives it.
-    """
-    l1 = math.hypot(a, f) or 1.0
-    l2 = math.hypot(span - a, h - f) or 1.0
-    na, nf = -a / l1 + (span - a) / l2, -f / l1 + (h - f) / l2
-    if abs(na) + abs(nf) < 1e-12:
-        ta, tf = span, h
-    else:
-        ta, tf = (nf, -na) if nf >= 0.0 else (-nf, na)
-    return math.atan2(tf, ta)
-
-
-def _qmul(q1, q2):
-    x1, y1, z1, w1 = q1
-    x2, y2, z2, w2 = q2
-    return (w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2, w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2, w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2)
-
-
-def _world_3d(state: 'State') -> World:
-    """Return the 3D model's state in the world frame (docs/model.md, "The line in 3D")."""
-    sim = state._sim
-    y = sim._y
-    P = sim._P
-    a, yl, f = float(y[dyn.Y_A]), float(y[dyn.Y_Y]), float(y[dyn.Y_F])
-    th, ph = float(y[dyn.Y_TH]), float(y[dyn.Y_PH])
-    om, oph = float(y[dyn.Y_OM]), float(y[dyn.Y_OPH])
-    lp = float(P[dyn.P_LP])
-    n = dyn.hanger(th, ph)
-    ub, yb, vb = (float(c) for c in dyn.body_velocity3(y, P))
-    # The path tangent: the chord's direction, less its part along the cable force (the
-    # normal of the spheroid the trolley rides); yaw then pitch, no roll.
-    span, h = sim.span, sim.height_difference
-    l1 = math.sqrt(a * a + yl * yl + f * f) or 1.0
-    l2 = math.sqrt((span - a) ** 2 + yl * yl + (h - f) ** 2) or 1.0
-    nx, ny, nz = -a / l1 + (span - a) / l2, -yl / l1 - yl / l2, f / l1 - (h - f) / l2
-    chord = math.hypot(span, h)
-    cx, cy, cz = span / chord, 0.0, -h / chord
-    norm = math.sqrt(nx * nx + ny * ny + nz * nz)
-    if norm > 1e-12:
-        nx, ny, nz = nx / norm, ny / norm, nz / norm
-        dot = cx * nx + cy * ny + cz * nz
-        cx, cy, cz = cx - dot * nx, cy - dot * ny, cz - dot * nz
-    yaw = math.atan2(cy, cx)
-    pitch = math.atan2(-cz, math.hypot(cx, cy))
-    trolley_q = _qmul((0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)),
-                      (0.0, math.sin(0.5 * pitch), 0.0, math.cos(0.5 * pitch)))
-    # The body: R = R_y(-theta) R_x(phi) in the world frame; its rate (phi' cos theta,
-    # -theta', phi' sin theta).
-    body_q = _qmul((0.0, math.sin(0.5 * -th), 0.0, math.cos(0.5 * -th)),
-                   (math.sin(0.5 * ph), 0.0, 0.0, math.cos(0.5 * ph)))
-    return World(state.t, (a, yl, -f),
-                 (float(y[dyn.Y_U]), float(y[dyn.Y_UY]), -float(y[dyn.Y_V])), trolley_q,
-                 (a + lp * n[0], yl + lp * n[1], -(f + lp * n[2])), (ub, yb, -vb), body_q,
-                 (oph * math.cos(th), -om, oph * math.sin(th)), th, ph)
-
-
 def world_state(state: 'State') -> World:
-    """Return ``state`` in the world frame (:class:`World`); see ``State.world``."""
+    """Return ``state`` in the world frame (:class:`World`); see ``State.world``.
+
+    Computed by :func:`slide_sim.core.readout.world_values`, the one definition the
+    per-step messages are read with too.
+    """
     sim = state._sim
-    if sim.lateral:
-        return _world_3d(state)
-    a, f, th, u, v, om, ba, bf, bu, bv = state.kinematics()
-    pitch = path_pitch(a, f, sim.span, sim.height_difference)
-    # Rotations about +y by an angle alpha are (0, sin(alpha / 2), 0, cos(alpha / 2)); the
-    # body's is by -theta (theta > 0 swings toward +x, i.e. its -z axis toward +x).
-    return World(state.t, (a, 0.0, -f), (u, 0.0, -v),
-                 (0.0, math.sin(0.5 * pitch), 0.0, math.cos(0.5 * pitch)),
-                 (ba, 0.0, -bf), (bu, 0.0, -bv),
-                 (0.0, math.sin(0.5 * -th), 0.0, math.cos(0.5 * -th)),
-                 (0.0, -om, 0.0), th, 0.0)
+    out = np.empty(readout.N_WORLD)
+    readout.world_values(sim._y, sim._P, out)
+    v = out.tolist()
+    return World(state.t, *(tuple(v[o:o + n]) for o, n in readout.WORLD_VECTORS),
+                 v[readout.O_SWING], v[readout.O_LATERAL])

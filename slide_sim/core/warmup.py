@@ -14,6 +14,7 @@ def compile_kernels() -> tuple[bool, float]:
     """Run a short ride that reaches every kernel; return (whether it compiled, seconds)."""
     from slide_sim.core.params import Params
     from slide_sim.core.run import run
+    from slide_sim.core.simulator import Simulator
 
     cached = _jit.is_cached()
     start = time.perf_counter()
@@ -22,4 +23,5 @@ def compile_kernels() -> tuple[bool, float]:
     run(Params({'body.pendulum_length': 1.0, 'body.radius_of_gyration': 1.0,
                 'brake.time_constant': 0.1}),
         0.05, 100.0, stop_on_arrival=True, brake=lambda t, sim: 10.0)
+    Simulator(Params({})).readout()  # the per-step read-out of the node's messages
     return (not cached), time.perf_counter() - start

@@ -25,6 +25,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from slide_sim.core import devices as dev
+from slide_sim.core import readout as ro
 from slide_sim.core.units import stamp_ns
 from slide_sim.messages.topics import STATE_TOPICS
 
@@ -80,7 +81,7 @@ class StateMessages:
                     self.rider_acceleration, self.devices, self.wind):
             msg.header.frame_id = frame_id
         self._device_names: tuple[str, ...] | None = None
-        self._device_rows: list[int] = []
+        self._slots: dict | None = None
         self.items = tuple((t.name, getattr(self, t.state)) for t in STATE_TOPICS)
 
     def read(self, sim) -> dict:
@@ -89,56 +90,56 @@ class StateMessages:
         Keyed by the ``StateMessages`` attribute of each topic (``Topic.state``): the float
         fields in message order (a pose's position then orientation, a twist's linear then
         angular, ...); ``clock`` is ``(sec, nanosec)``, ``devices`` ``(names, position,
-        velocity, effort)``; plus ``ns``, the stamp.  One pass over the state: the encoder
-        packs these (``cdr.StateEncoder.encode_values``) and :meth:`set_values` fills the
-        message objects from the same values, so both carry the same numbers.
+        velocity, effort)``; plus ``ns``, the stamp.  From the simulator's one read-out
+        (:meth:`Simulator.readout`) through :meth:`slots`, which the encoder's template
+        (``cdr.StepTemplate``) is built from too, so both carry the same numbers; and
+        :meth:`set_values` fills the message objects from these.
         """
-        return self.read_rest(sim, self.read_motion(sim))
+        return self.values_from(sim.readout(), stamp_ns(sim.t), self.slots(sim))
 
-    def read_motion(self, sim) -> dict:
-        """Return the values of the :data:`MOTION` topics (and the swing angle) only.
+    def slots(self, sim) -> dict:
+        """Where each value of :meth:`read` comes from: the read-out slots (``readout.O_*``).
 
-        The part of :meth:`read` a lockstep controller acts on, from one ``world()`` read:
-        the emitter encodes and hands these on before :meth:`read_rest` reads the loads.
+        The same keys and shapes as :meth:`read`'s values (``devices``: ``(names, stroke
+        slots, power slots, force slots)``; ``clock`` has none: it is the stamp). Fixed for
+        a run: the enabled devices do not change within one.
         """
-        ns = stamp_ns(sim.t)
-        w = sim.state.world()
-        # Body centre of mass velocity, and the pendulum's rotation rate: together with the
-        # poses this is the whole state, so a recording holds it exactly.
-        return {
-            'ns': ns,
-            'clock': divmod(ns, 1_000_000_000),
-            'trolley_pose': w.trolley_position + w.trolley_orientation,
-            'trolley_twist': w.trolley_velocity + _ZERO3,
-            'payload_pose': w.body_position + w.body_orientation,
-            'payload_twist': w.body_velocity + w.body_angular_velocity,
-            'angle': (w.swing_angle,),
-        }
-
-    def read_rest(self, sim, v: dict) -> dict:
-        """Add the values of the other state topics to :meth:`read_motion`'s ``v``; return it."""
-        s = sim.state
-        upper, lower = sim.anchor_forces()
-        ax, ay, az = sim.body_acceleration()
-        if self._device_names is None:  # the enabled devices do not change within a run
+        if self._slots is not None:
+            return self._slots
+        if self._device_names is None:
             readings = sim.device_readings()
             self._device_names = tuple(n for n, r in readings.items() if r.enabled)
-            self._device_rows = [dev.DEVICE_NAMES.index(n) for n in self._device_names]
             self.devices.name = list(self._device_names)
-        if self._device_names:
-            # One array from one call (rows by devices.DEVICE_NAMES): stroke, power, force.
-            on = sim.device_array()[self._device_rows]
-            devices = (self._device_names, on[:, dev.R_X].tolist(), on[:, dev.R_PD].tolist(),
-                       on[:, dev.R_FA].tolist())
-        else:
-            devices = ((), [], [], [])
-        v['tension'] = (s.tension,)
-        v['brake'] = (s.brake_force,)
-        v['anchor_upper'] = (float(upper[0]), float(upper[1]), float(upper[2])) + _ZERO3
-        v['anchor_lower'] = (float(lower[0]), float(lower[1]), float(lower[2])) + _ZERO3
-        v['rider_acceleration'] = (float(ax), float(ay), float(az)) + _ZERO3
-        v['devices'] = devices
-        v['wind'] = sim.wind()
+        rows = [dev.DEVICE_NAMES.index(n) for n in self._device_names]
+        zero3 = (ro.O_ZERO,) * 3
+        self._slots = {
+            'clock': (),
+            'trolley_pose': _run(ro.O_TROLLEY_POS, 3) + _run(ro.O_TROLLEY_Q, 4),
+            'trolley_twist': _run(ro.O_TROLLEY_VEL, 3) + zero3,
+            'payload_pose': _run(ro.O_BODY_POS, 3) + _run(ro.O_BODY_Q, 4),
+            'payload_twist': _run(ro.O_BODY_VEL, 3) + _run(ro.O_BODY_OMEGA, 3),
+            'tension': (ro.O_TENSION,),
+            'angle': (ro.O_SWING,),
+            'brake': (ro.O_BRAKE,),
+            'anchor_upper': _run(ro.O_UPPER, 3) + zero3,
+            'anchor_lower': _run(ro.O_LOWER, 3) + zero3,
+            'rider_acceleration': _run(ro.O_ACCEL, 3) + zero3,
+            'devices': (self._device_names,
+                        *(tuple(ro.O_DEVICES + 3 * r + c for r in rows) for c in range(3))),
+            'wind': _run(ro.O_WIND, 3),
+        }
+        return self._slots
+
+    @staticmethod
+    def values_from(out, ns: int, slots: dict) -> dict:
+        """Return :meth:`read`'s values from a read-out array ``out`` stamped ``ns``."""
+        x = out.tolist()
+        v = {key: tuple(x[i] for i in where) for key, where in slots.items()
+             if key not in ('clock', 'devices')}
+        names, *columns = slots['devices']
+        v['devices'] = (names, *([x[i] for i in where] for where in columns))
+        v['ns'] = ns
+        v['clock'] = divmod(ns, 1_000_000_000)
         return v
 
     def set_values(self, v: dict) -> int:
@@ -183,11 +184,13 @@ class StateMessages:
         return self.set_values(self.read(sim))
 
 
-_ZERO3 = (0.0, 0.0, 0.0)
+def _run(first: int, n: int) -> tuple[int, ...]:
+    return tuple(range(first, first + n))
+
 
 # The state topics that carry the motion, first in ``STATE_TOPICS`` (``Topic.state`` names):
-# /clock and the trolley's and the body's pose and twist. :meth:`StateMessages.read_motion`
-# reads them; the emitter hands their bytes on before it reads the rest.
+# /clock and the trolley's and the body's pose and twist: the emitter hands their bytes on
+# first, to a lockstep controller in another process.
 MOTION = ('clock', 'trolley_pose', 'trolley_twist', 'payload_pose', 'payload_twist')
 if tuple(t.state for t in STATE_TOPICS[:len(MOTION)]) != MOTION:  # pragma: no cover
     raise ImportError('messages.topics: the motion topics must come first in STATE_TOPICS')

@@ -445,6 +445,79 @@ class Template:
         return bytes(self._buffer)
 
 
+class StepTemplate:
+    """The bytes of every state message of a step, patched from one read-out array at once.
+
+    Built from ``encoder`` (a :class:`StateEncoder`) and ``slots``
+    (:meth:`slide_sim.messages.state.StateMessages.slots`: per topic, the read-out slot of
+    each of its float fields): each message is encoded once with a unique sentinel in every
+    float field and in the stamp, into one buffer where each message starts 8-aligned, so
+    that every float64 of every message is one element of one array view. :meth:`pack`
+    writes all of them in one numpy assignment, then cuts the messages out: the result
+    equals ``encoder.encode_values`` of the same numbers, byte for byte (the tests check).
+    """
+
+    def __init__(self, encoder: StateEncoder, slots: dict):
+        import numpy as np
+        values, source, k = {}, [], 0
+
+        def sentinels(where):
+            nonlocal k
+            out = [_sentinel(k + j) for j in range(len(where))]
+            source.extend(where)
+            k += len(where)
+            return out
+        for key, where in slots.items():
+            if key == 'clock':
+                values[key] = (_SENTINEL_SEC, _SENTINEL_NANOSEC)
+            elif key == 'devices':
+                names, *columns = where
+                values[key] = (names, *(sentinels(c) for c in columns))
+            else:
+                values[key] = tuple(sentinels(where))
+        parts = encoder.encode_values(values)
+        spans, at = [], 0
+        for part in parts:
+            at += -at % 8
+            spans.append((at, at + len(part)))
+            at += len(part)
+        self._buffer = buffer = bytearray(at + -at % 8 + 8)
+        for (start, end), part in zip(spans, parts, strict=True):
+            buffer[start:end] = part
+        # A message's float64 fields sit 8-aligned after its 4-byte header: at start + 4 + 8j.
+        self._doubles = np.frombuffer(buffer, dtype='<f8', offset=4,
+                                      count=(len(buffer) - 4) // 8)
+        self._words = np.frombuffer(buffer, dtype='<u4')
+        index = [None] * k
+        stamps = []
+        for (start, _), part in zip(spans, parts, strict=True):
+            for j in range(k):
+                found = _find(part, struct.pack('<d', _sentinel(j)), 8, 4)
+                if len(found) > 1:
+                    raise ValueError(f'step template: field {j} is in the bytes twice')
+                if found:
+                    index[j] = (start + found[0] - 4) // 8
+            stamps += [(start + o) // 4
+                       for o in _find(part, struct.pack('<II', _SENTINEL_SEC,
+                                                        _SENTINEL_NANOSEC), 4, 0)]
+        if None in index:
+            raise ValueError(f'step template: field {index.index(None)} is not in the bytes')
+        self._index = np.array(index, dtype=np.intp)
+        self._source = np.array(source, dtype=np.intp)
+        self._sec = np.array(stamps, dtype=np.intp)
+        self._nanosec = self._sec + 1
+        self._spans = spans
+
+    def pack(self, out, sec: int, nanosec: int) -> list[bytes]:
+        """Return each state message's bytes for the read-out array ``out`` and the stamp."""
+        self._doubles[self._index] = out[self._source]
+        words = self._words
+        words[self._sec] = sec
+        words[self._nanosec] = nanosec
+        data = bytes(self._buffer)
+        return [data[a:b] for a, b in self._spans]
+
+
 def _find(data: bytes, pattern: bytes, align: int, base: int) -> list[int]:
     """Every offset of ``pattern`` in ``data`` at the given alignment (relative to base)."""
     found, at = [], data.find(pattern)

@@ -8,7 +8,10 @@ the enabled devices, the marker interval and the faults are fixed for a run.
 
 from typing import Callable, NamedTuple
 
+import numpy as np
+
 from slide_sim.core.faults import StateFaults
+from slide_sim.core.units import stamp_ns
 from slide_sim.messages.markers import CableMarkers
 from slide_sim.messages.state import (
     MOTION,
@@ -84,8 +87,12 @@ class StepEmitter:
         frame = run.params['frame_id']
         self.state = StateMessages(frame)
         self._messages = [msg for _, msg in self.state.items]
-        self._encoder = cdr.StateEncoder(self._messages, [t.state for t in STATE_TOPICS])
-        self.values: dict | None = None  # the last step's (StateMessages.read)
+        encoder = cdr.StateEncoder(self._messages, [t.state for t in STATE_TOPICS])
+        self._slots = self.state.slots(run.sim)
+        self._template = cdr.StepTemplate(encoder, self._slots)
+        self._poses = np.array(self._slots['trolley_pose'] + self._slots['payload_pose'])
+        self._out = None                 # the last step's read-out (a copy), for ``values``
+        self._ns = 0
         self._markers = CableMarkers(frame, run.sim)
         self.markers_every = self._markers.every
         self._marker_bytes = MarkerBytes(self._markers, self.state, run.sim)
@@ -101,35 +108,45 @@ class StepEmitter:
         else:
             self._faults = None
 
+    @property
+    def values(self) -> dict | None:
+        """The last step's numbers, as :meth:`StateMessages.read` gives them (None before)."""
+        if self._out is None:
+            return None
+        return self.state.values_from(self._out, self._ns, self._slots)
+
     def emit(self, run, first: Callable[[list[bytes]], None] | None = None) -> StepBytes:
         """Encode (and record) the state ``run`` is in now; return the bytes.
 
-        One read of the state into plain values, packed straight into each message's bytes
-        (the message objects of ``state`` are filled only for the faulted copy).
+        One compiled read of the state (:meth:`Simulator.readout`), patched into every state
+        message's bytes at once (:class:`slide_sim.recording.cdr.StepTemplate`); the message
+        objects of ``state`` are filled only for the faulted copy.
 
         ``first``, if given, is called with the bytes of the :data:`MOTION` topics (/clock,
-        the trolley's and the body's pose and twist) as soon as they are encoded, before the
-        loads, the devices, /tf and the markers are read and encoded: the node publishes
-        them at once, so that a lockstep controller in another process works on the state
-        while the simulator encodes and publishes the rest. ``handed_on`` of the result says
-        how many went; with state faults none do (the faulted copy needs the whole read).
+        the trolley's and the body's pose and twist) before /tf, the markers and the
+        recording: the node publishes them at once, so that a lockstep controller in another
+        process works on the state while the simulator publishes the rest. ``handed_on`` of
+        the result says how many went; with state faults none do (the faulted copy is shown).
         """
-        state = self.state
-        v = state.read_motion(run.sim)
+        sim = run.sim
+        out = sim.readout()
+        self._out = out.copy()
+        ns = self._ns = stamp_ns(sim.t)
+        sec, nanosec = divmod(ns, 1_000_000_000)
+        data = self._template.pack(out, sec, nanosec)
         handed_on = 0
         if first is not None and self._faults is None:
-            motion = self._encoder.encode_values(v, 0, len(MOTION))
-            first(motion)
-            handed_on = len(motion)
-        v = self.values = state.read_rest(run.sim, v)
-        data = (motion + self._encoder.encode_values(v, handed_on) if handed_on
-                else self._encoder.encode_values(v))
-        ns = v['ns']
-        sec, nanosec = v['clock']
-        tf = (self._tf.encode_values(sec, nanosec, v['trolley_pose'], v['payload_pose'])
-              if self._tf is not None else None)
-        markers = (self._marker_bytes.encode(ns, v['trolley_pose'], v['payload_pose'])
-                   if run.k % self.markers_every == 0 else None)
+            handed_on = len(MOTION)
+            first(data[:handed_on])
+        tf = markers = None
+        marker_step = run.k % self.markers_every == 0
+        if self._tf is not None or marker_step:
+            poses = out[self._poses].tolist()
+            trolley, payload = poses[:7], poses[7:]
+            if self._tf is not None:
+                tf = self._tf.encode_values(sec, nanosec, trolley, payload)
+            if marker_step:
+                markers = self._marker_bytes.encode(ns, trolley, payload)
         if self.recording is not None:
             self.recording.step(ns, run.t, data, tf, markers)
         published = data if self._faults is None else self._faulted(run)
@@ -137,8 +154,9 @@ class StepEmitter:
 
     def _faulted(self, run) -> list[bytes]:
         """Return the state messages as the controller sees them: noisy, late (faults.*)."""
-        self.state.set_values(self.values)
+        values = self.values  # the step's one read, not a second
+        self.state.set_values(values)
         seen = self._faults.observe(observed_values(self.state))
-        self._observed.set_values(self.values)  # the step's one read, not a second
+        self._observed.set_values(values)
         set_observed_values(self._observed, seen)
         return self._observed_encoder.encode(self._observed_messages)
