@@ -31,7 +31,7 @@ from slide_sim.core.simulator import Simulator
 from slide_sim.messages import topics
 from slide_sim.messages.markers import CableMarkers
 from slide_sim.messages.state import StateMessages
-from slide_sim.recording import cdr
+from slide_sim.recording import bag, cdr, recorder
 from slide_sim.recording.message_definitions import type_hash, type_name
 from slide_sim.recording.tf import TfState
 
@@ -308,3 +308,43 @@ def test_a_diagnostic_array_is_written_as_the_schema_encoder_writes_it(frame, se
     assert data == cdr.dynamic_encoder(name)(cdr.plain(array))
     assert deserialize_message(data, DiagnosticArray) == array
     assert_exact_cdr(name, data)
+
+
+def _records(path):
+    """Return every record of the file but the metadata and the data-end record.
+
+    The metadata holds wall-clock times and paths, and the data-end CRC covers them; chunk
+    contents are included, in file order.
+    """
+    from mcap.stream_reader import StreamReader
+    with open(path, 'rb') as stream:
+        return [r for r in StreamReader(stream, skip_magic=False).records
+                if type(r).__name__ not in ('Metadata', 'DataEnd')]
+
+
+@pytest.mark.parametrize('chunk_size', [recorder.CHUNK_SIZE, 5000])
+def test_a_step_written_in_one_go_gives_the_records_mcap_writes_message_by_message(
+        tmp_path, monkeypatch, chunk_size):
+    # The recorder appends a step's messages to the open chunk in one write, from mcap's
+    # writer's private state; the records (messages, chunk indexes, message indexes,
+    # statistics) must be those of mcap's own add_message. With 5000-byte chunks a chunk
+    # ends inside many steps (mcap's own path then). Devices, markers and /tf recorded.
+    from slide_sim.recording.headless import record_run
+    monkeypatch.setattr(recorder, 'CHUNK_SIZE', chunk_size)
+    params = Params({**load_params_file(CONFIG), 'sim.duration': 12.0})
+    one_go, by_message = tmp_path / 'one_go' / 'run.mcap', tmp_path / 'by_message' / 'run.mcap'
+    record_run(params, str(one_go))
+    monkeypatch.setattr(recorder._StepAppender, 'attach', classmethod(lambda cls, w, n: None))
+    record_run(params, str(by_message))
+    run = bag.RunFile(str(one_go))
+    one_go, by_message = _records(one_go), _records(by_message)
+    kinds = {type(r).__name__ for r in one_go}
+    assert {'Message', 'MessageIndex', 'ChunkIndex', 'Statistics'} <= kinds
+    chunks = sum(type(r).__name__ == 'ChunkIndex' for r in one_go)
+    assert chunks >= (12 if chunk_size == recorder.CHUNK_SIZE else 100)
+    assert one_go == by_message
+    assert sum(1 for _ in bag.messages(run, {'trolley/pose'})) == 1201
+    with open(run.path, 'rb') as stream:  # every message decodes through mcap's own reader
+        decoded = list(make_reader(stream, decoder_factories=[DecoderFactory()])
+                       .iter_decoded_messages())
+    assert len(decoded) == sum(type(r).__name__ == 'Message' for r in one_go)

@@ -25,9 +25,12 @@
 import datetime
 import os
 import signal
+import struct
 import time
 from typing import Callable
 
+from mcap.opcode import Opcode
+from mcap.records import MessageIndex
 from mcap.writer import CompressionType, Writer
 import yaml
 
@@ -38,6 +41,7 @@ COMPRESSION = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
 ROSBAG2_METADATA = 'rosbag2'  # the metadata record rosbag2_storage_mcap reads
 # What Fast DDS reports for "unspecified" durations and liveliness in Jazzy, as rosbag2 records.
 _INFINITE = (9223372036, 854775807)
+CHUNK_SIZE = 64 * 1024 * 1024  # bytes: a chunk also ends at every flush (below)
 
 
 def _duration_yaml(duration) -> tuple[int, int]:
@@ -169,6 +173,76 @@ class _UnbufferedFile:
             os.close(fd)
 
 
+class _StepAppender:
+    """``Writer.add_message`` for all the messages of one step, in one write to the chunk.
+
+    mcap's writer spends about 7 µs a message in Python (a Message object, four small writes
+    and a seek to patch the length); a step records 14. This does what ``add_message``
+    does to the writer's state (the statistics, the open chunk's times, message indexes
+    and records) for the whole step at once, so the file is the same, record for record.
+    It reads the writer's private state (mcap 1.x); :meth:`attach` gives None where that
+    is not what it expects, and the recorder then calls ``add_message`` per message. A
+    step that would take the chunk past its size goes through ``add_message`` too, so that
+    the chunk ends where mcap would end it.
+    """
+
+    _HEAD = struct.Struct('<BQHIQQ')  # opcode, record length, channel, sequence, log, publish
+    _FIXED = _HEAD.size - 9           # the record's bytes before the data, after its length
+
+    def __init__(self, writer, stats, chunk, limit: int):
+        self._writer = writer
+        self._stats = stats
+        self._chunk = chunk
+        self._limit = limit
+
+    @classmethod
+    def attach(cls, writer, limit: int):
+        stats = getattr(writer, '_Writer__statistics', None)
+        chunk = getattr(writer, '_Writer__chunk_builder', None)
+        need = (('message_count', 'message_start_time', 'message_end_time',
+                 'channel_message_counts'), stats), (
+            ('message_indices', 'message_start_time', 'message_end_time', 'num_messages',
+             'record_writer'), chunk)
+        if any(obj is None or not all(hasattr(obj, n) for n in names) for names, obj in need):
+            return None
+        if not hasattr(chunk.record_writer, '_buffer') or Opcode.MESSAGE != 5:
+            return None
+        return cls(writer, stats, chunk, limit)
+
+    def __call__(self, ns: int, messages) -> None:
+        chunk = self._chunk
+        fixed = self._FIXED
+        size = sum(9 + fixed + len(data) for _, data in messages)
+        if chunk.count + size > self._limit:
+            for channel, data in messages:  # mcap ends the chunk where it must
+                self._writer.add_message(channel, ns, data, ns)
+            return
+        stats = self._stats
+        stats.message_start_time = (ns if stats.message_count == 0
+                                    else min(ns, stats.message_start_time))
+        stats.message_end_time = max(ns, stats.message_end_time)
+        chunk.message_start_time = (ns if chunk.num_messages == 0
+                                    else min(chunk.message_start_time, ns))
+        chunk.message_end_time = max(chunk.message_end_time, ns)
+        counts = stats.channel_message_counts
+        indices = chunk.message_indices
+        buffer = chunk.record_writer._buffer  # a new one after each chunk: never kept
+        offset = buffer.tell()
+        head = self._HEAD.pack
+        parts = []
+        for channel, data in messages:
+            counts[channel] += 1
+            index = indices.get(channel)
+            if not index:
+                index = indices[channel] = MessageIndex(channel_id=channel, records=[])
+            index.records.append((ns, offset))
+            parts += (head(Opcode.MESSAGE, fixed + len(data), channel, 0, ns, ns), data)
+            offset += 9 + fixed + len(data)
+        buffer.write(b''.join(parts))
+        stats.message_count += len(messages)
+        chunk.num_messages += len(messages)
+
+
 class RecordingError(RuntimeError):
     """The recording could not be started (bad path, existing file, unknown compression)."""
 
@@ -204,7 +278,7 @@ class Recorder:
             pass
         # A CRC over the data section too (mcap's default covers the chunks only): damage to
         # the metadata or the indexes is then found on reading (recording/bag.py).
-        self._writer = Writer(self._file, chunk_size=64 * 1024 * 1024,
+        self._writer = Writer(self._file, chunk_size=CHUNK_SIZE,
                               compression=COMPRESSION[compression], enable_data_crcs=True)
         self._schemas: dict[str, int] = {}
         self._good_size = 0
@@ -212,6 +286,7 @@ class Recorder:
         self._last_flush_wall = time.monotonic()
         self._closed = False
         self._guard(lambda: self._writer.start(profile='ros2', library=library))
+        self._append = _StepAppender.attach(self._writer, CHUNK_SIZE)
         self._topics: dict[int, dict] = {}  # channel id -> what serialized_metadata lists
         self._start_ns: int | None = None
         self._end_ns = 0
@@ -251,6 +326,32 @@ class Recorder:
             return
         self.messages += 1
         self._topics[channel]['count'] += 1
+        if self._start_ns is None or log_time_ns < self._start_ns:
+            self._start_ns = log_time_ns
+        self._end_ns = max(self._end_ns, log_time_ns)
+
+    def write_step(self, log_time_ns: int, messages: list[tuple[int, bytes]]) -> None:
+        """Add the messages ``(channel, data)`` of one step, all stamped ``log_time_ns``.
+
+        The same file, record for record, as :meth:`write` of each in turn (the tests check),
+        in one write to the open chunk (:class:`_StepAppender`); message by message where
+        the installed mcap's writer is not the one that was built against.
+        """
+        if self.error is not None:
+            return
+        if self._append is None:
+            for channel, data in messages:
+                self.write(channel, log_time_ns, data)
+            return
+        try:
+            self._append(log_time_ns, messages)
+        except (OSError, ValueError) as exc:
+            self._fail(exc)
+            return
+        self.messages += len(messages)
+        topics = self._topics
+        for channel, _ in messages:
+            topics[channel]['count'] += 1
         if self._start_ns is None or log_time_ns < self._start_ns:
             self._start_ns = log_time_ns
         self._end_ns = max(self._end_ns, log_time_ns)

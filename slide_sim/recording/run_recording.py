@@ -133,14 +133,13 @@ class RunRecording:
         ``state`` is in ``STATE_TOPICS`` order; :class:`slide_sim.recording.emitter.
         StepEmitter` makes them all.
         """
-        write = self.recorder.write
-        for channel, data in zip(self.state_channels, state, strict=True):
-            if channel is not None:
-                write(channel, ns, data)
+        messages = [(channel, data) for channel, data in
+                    zip(self.state_channels, state, strict=True) if channel is not None]
         if tf is not None and self.tf_channel is not None:
-            write(self.tf_channel, ns, tf)
+            messages.append((self.tf_channel, tf))
         if markers is not None and self.markers_channel is not None:
-            write(self.markers_channel, ns, markers)
+            messages.append((self.markers_channel, markers))
+        self.recorder.write_step(ns, messages)
         self.recorder.tick(sim_time)
 
     def parameters(self, ns: int, node: str, changes) -> None:
