@@ -4,9 +4,10 @@
 the messages are patched from it. Each slot is checked, at every step of rides that reach
 each branch (massless and heavy cable, the 3D model with a crosswind and a gust, devices
 engaged, a pendulum), against the read-out the rest of the code uses: ``anchor_forces``,
-``body_acceleration``, ``wind``, ``device_array``, ``tension``, ``brake_force``, and the
+``body_acceleration``, ``wind``, ``device_array``, ``tension``, ``brake_force``, the
 world frame rebuilt here from the state's named properties (positions and velocities of the
-trolley and the body, independent of ``readout.world_values``).
+trolley and the body, independent of ``readout.world_values``), and /tf's rider-in-trolley
+pose composed back (with a rotation matrix) to the body's pose.
 """
 
 import math
@@ -20,6 +21,22 @@ import pytest
 from slide_sim.core import devices as dev
 from slide_sim.core import readout as ro
 from slide_sim.core.run import Run
+
+
+def _qmul(a, b):
+    (ax, ay, az, aw), (bx, by, bz, bw) = a, b
+    return np.array([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz])
+
+
+def _rotate(q, v):
+    # The rotation matrix of the unit quaternion q (x, y, z, w), applied to v.
+    x, y, z, w = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]) @ np.asarray(v)
+
 
 RIDES = [
     ('zipline', {}),                       # massless, devices (eddy brake, arrestor)
@@ -66,6 +83,12 @@ def test_every_slot_of_the_read_out_equals_the_simulator_s_own_read_outs(name, e
             assert w.body_orientation == (0.0, math.sin(half), 0.0, math.cos(half))
         for q in (w.trolley_orientation, w.body_orientation):
             assert math.isclose(sum(c * c for c in q), 1.0, rel_tol=1e-14)
+        # /tf's trolley -> rider: composed with the trolley's pose it gives the body's.
+        t, q = np.array(w.trolley_position), np.array(w.trolley_orientation)
+        local = out[ro.O_RIDER_POS:ro.O_RIDER_POS + 3]
+        rel = out[ro.O_RIDER_Q:ro.O_RIDER_Q + 4]
+        assert t + _rotate(q, local) == pytest.approx(w.body_position, abs=1e-9)
+        assert _qmul(q, rel) == pytest.approx(w.body_orientation, abs=1e-12)
         assert out[:ro.N_WORLD].tolist() == [
             *w.trolley_position, *w.trolley_velocity, *w.trolley_orientation,
             *w.body_position, *w.body_velocity, *w.body_orientation,

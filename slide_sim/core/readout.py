@@ -3,7 +3,8 @@
 :func:`read` fills one float array (the ``O_*`` slots below) from the simulator's arrays: the
 state in the ROS world frame (:func:`world_values`, which :meth:`State.world` reads too), the
 cable tension and the applied brake force, the anchors' forces, the rider's acceleration,
-the wind and every device's stroke, power and force.  The per-step messages are patched
+the wind, the rider's pose in the trolley's frame (/tf) and every device's stroke, power
+and force.  The per-step messages are patched
 from this array (:mod:`slide_sim.messages.state`, :class:`slide_sim.recording.cdr.StepTemplate`);
 in Python the same read took about 60 µs a step, most of it the calls, not the arithmetic.
 
@@ -33,8 +34,9 @@ O_TENSION, O_BRAKE = 25, 26       # N: the cable tension, the brake force applie
 O_UPPER, O_LOWER = 27, 30         # N: the cable's force on each support (x, y, z)
 O_ACCEL = 33                      # m/s^2: the rider's (body's) acceleration (x, y, z)
 O_WIND = 36                       # m/s: the wind the rider meets (x, y, z)
-O_ZERO = 39                       # always 0.0 (the messages' unused torques and rates)
-O_DEVICES = 40                    # per device of devices.DEVICE_NAMES: stroke, power, force
+O_RIDER_POS, O_RIDER_Q = 39, 42   # the rider's pose in the trolley's frame (/tf)
+O_ZERO = 46                       # always 0.0 (the messages' unused torques and rates)
+O_DEVICES = 47                    # per device of devices.DEVICE_NAMES: stroke, power, force
 N_OUT = O_DEVICES + 3 * dev.N_DEV
 
 
@@ -193,6 +195,22 @@ def world_values(y, P, out):
 
 
 @njit
+def relative_pose(px, py, pz, qx, qy, qz, qw, bx, by, bz, rx, ry, rz, rw):
+    """Return the pose ``(b, r)`` in the frame of the pose ``(p, q)``: 7 floats (xyz, xyzw).
+
+    The translation is ``b - p`` rotated by the inverse of ``q``, the rotation ``q^-1 r``
+    (unit quaternions): the ``trolley -> rider`` transform of /tf (``recording/tf.py``).
+    """
+    # v' = q^-1 (v, 0) q, with q^-1 = (-qx, -qy, -qz, qw).
+    vx, vy, vz = bx - px, by - py, bz - pz
+    ix, iy, iz, iw = -qx, -qy, -qz, qw
+    ax, ay, az, aw = _qmul(ix, iy, iz, iw, vx, vy, vz, 0.0)
+    lx, ly, lz, _ = _qmul(ax, ay, az, aw, -ix, -iy, -iz, iw)
+    ox, oy, oz, ow = _qmul(ix, iy, iz, iw, rx, ry, rz, rw)
+    return lx, ly, lz, ox, oy, oz, ow
+
+
+@njit
 def read(t, y, dy, P, U, tension, ws, readings, out):
     """Fill ``out`` (``N_OUT`` floats, the ``O_*`` slots) with everything a step publishes.
 
@@ -215,6 +233,12 @@ def read(t, y, dy, P, U, tension, ws, readings, out):
     _set3(out, O_ACCEL, ax, ay, az)
     wa, wy, wf = wind_at(t, P, dyn.P_WIND_BLOCK)
     _set3(out, O_WIND, wa, wy, -wf)
+    p, q, b, r = O_TROLLEY_POS, O_TROLLEY_Q, O_BODY_POS, O_BODY_Q
+    rider = relative_pose(out[p], out[p + 1], out[p + 2], out[q], out[q + 1], out[q + 2],
+                          out[q + 3], out[b], out[b + 1], out[b + 2], out[r], out[r + 1],
+                          out[r + 2], out[r + 3])
+    _set3(out, O_RIDER_POS, rider[0], rider[1], rider[2])
+    _set4(out, O_RIDER_Q, (rider[3], rider[4], rider[5], rider[6]))
     out[O_ZERO] = 0.0
     dev.device_readings(y[dyn.Y_A], y[dyn.Y_U], y[dyn.Y_V], P, readings)
     for d in range(dev.N_DEV):

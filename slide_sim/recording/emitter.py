@@ -10,6 +10,7 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
+from slide_sim.core import readout as ro
 from slide_sim.core.faults import StateFaults
 from slide_sim.core.units import stamp_ns
 from slide_sim.messages.markers import CableMarkers
@@ -91,6 +92,9 @@ class StepEmitter:
         self._slots = self.state.slots(run.sim)
         self._template = cdr.StepTemplate(encoder, self._slots)
         self._poses = np.array(self._slots['trolley_pose'] + self._slots['payload_pose'])
+        self._tf_slots = np.array(self._slots['trolley_pose'] + tuple(
+            range(ro.O_RIDER_POS, ro.O_RIDER_POS + 3)) + tuple(range(ro.O_RIDER_Q,
+                                                                     ro.O_RIDER_Q + 4)))
         self._out = None                 # the last step's read-out (a copy), for ``values``
         self._ns = 0
         self._markers = CableMarkers(frame, run.sim)
@@ -139,14 +143,12 @@ class StepEmitter:
             handed_on = len(MOTION)
             first(data[:handed_on])
         tf = markers = None
-        marker_step = run.k % self.markers_every == 0
-        if self._tf is not None or marker_step:
+        if self._tf is not None:
+            frames = out[self._tf_slots].tolist()
+            tf = self._tf.encode_transforms(sec, nanosec, frames[:7], frames[7:])
+        if run.k % self.markers_every == 0:
             poses = out[self._poses].tolist()
-            trolley, payload = poses[:7], poses[7:]
-            if self._tf is not None:
-                tf = self._tf.encode_values(sec, nanosec, trolley, payload)
-            if marker_step:
-                markers = self._marker_bytes.encode(ns, trolley, payload)
+            markers = self._marker_bytes.encode(ns, poses[:7], poses[7:])
         if self.recording is not None:
             self.recording.step(ns, run.t, data, tf, markers)
         published = data if self._faults is None else self._faulted(run)

@@ -12,6 +12,7 @@ TransformPacker`); :meth:`TfState.message` builds the tf2_msgs object for a live
 where tf2_msgs is importable (every ROS install).
 """
 
+from slide_sim.core import readout
 from slide_sim.topic_names import TF
 
 TROLLEY_FRAME = 'trolley'
@@ -33,26 +34,6 @@ def message_type():
     return TFMessage
 
 
-def _conjugate(q):
-    x, y, z, w = q
-    return (-x, -y, -z, w)
-
-
-def _multiply(a, b):
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return (aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz)
-
-
-def _rotate(q, v):
-    """Rotate vector ``v`` by the unit quaternion ``q``."""
-    x, y, z, _ = _multiply(_multiply(q, (v[0], v[1], v[2], 0.0)), _conjugate(q))
-    return (x, y, z)
-
-
 def _pose(pose):
     p, q = pose.position, pose.orientation
     return (p.x, p.y, p.z), (q.x, q.y, q.z, q.w)
@@ -69,9 +50,7 @@ def transform_values(trolley_pose, payload_pose) -> tuple[tuple[float, ...], ...
 
 
 def _transforms(pt, qt, pb, qb):
-    inverse = _conjugate(qt)
-    local = _rotate(inverse, (pb[0] - pt[0], pb[1] - pt[1], pb[2] - pt[2]))
-    return (pt + qt, local + _multiply(inverse, qb))
+    return (pt + qt, readout.relative_pose(*pt, *qt, *pb, *qb))
 
 
 class TfState:
@@ -87,10 +66,12 @@ class TfState:
         return self._packer.pack(stamp.sec, stamp.nanosec,
                                  transform_values(trolley_pose, payload_pose))
 
-    def encode_values(self, sec: int, nanosec: int, trolley, payload) -> bytes:
-        """Return :meth:`encode` from plain poses: 7 floats each (position, orientation)."""
-        return self._packer.pack(sec, nanosec, _transforms(
-            tuple(trolley[:3]), tuple(trolley[3:]), tuple(payload[:3]), tuple(payload[3:])))
+    def encode_transforms(self, sec: int, nanosec: int, trolley, rider) -> bytes:
+        """Return :meth:`encode` from both transforms' 7 floats (xyz, xyzw).
+
+        ``rider`` is in the trolley's frame, as :meth:`Simulator.readout` gives it.
+        """
+        return self._packer.pack(sec, nanosec, (trolley, rider))
 
     def encode_state(self, trolley, payload) -> bytes:
         """Return :meth:`encode`, from the stamped poses (the stamp of ``trolley``)."""
