@@ -2,7 +2,16 @@
 
 Every message goes out as the bytes :mod:`slide_sim.recording.emitter` encoded (and
 recorded): rclpy publishes serialised bytes as they are.
+
+A state topic (and /tf) that no reader has matched is not published: its QoS is volatile,
+so DDS would deliver the message to nobody, and the 13 publishes of a step (about 4 µs each
+in Fast DDS, reader or not) were most of a ``max`` step. Which topics have readers is read
+every ``REFRESH_PERIOD`` of wall time and at once when a reader matches (the publishers'
+matched events): a reader that matches misses at most that long after DDS matched it, less
+than discovery itself takes. The recording is unaffected: it records every step.
 """
+
+import time
 
 from rclpy.event_handler import PublisherEventCallbacks
 
@@ -10,6 +19,12 @@ from slide_sim.messages import qos, topics
 from slide_sim.recording.tf import TF_TOPIC
 from slide_sim.recording.tf import message_type as tf_message_type
 from slide_sim.topic_names import BRAKE_COMMAND, MARKERS, PARAMETER_EVENTS
+
+REFRESH_PERIOD = 0.005  # s of wall time between two reads of the state topics' reader counts
+
+
+def _unread(data) -> None:
+    """Stand in for the publish of a topic no reader has matched."""
 
 
 class Outputs:
@@ -22,10 +37,13 @@ class Outputs:
     def __init__(self, node, on_state_matched=None):
         state = {t.name for t in topics.STATE_TOPICS}
 
+        def matched(info):
+            self._next_refresh = 0.0  # the next send reads the reader counts again
+            if on_state_matched is not None:
+                on_state_matched(info)
+
         def events(name):
-            if on_state_matched is None or name not in state:
-                return None
-            return PublisherEventCallbacks(matched=on_state_matched)
+            return PublisherEventCallbacks(matched=matched) if name in state else None
         self.by_topic = {t.name: node.create_publisher(t.kind, t.name, t.qos(),
                                                        event_callbacks=events(t.name))
                          for t in topics.TOPICS
@@ -36,7 +54,12 @@ class Outputs:
         # publishers live as long as the node, whose loop is the only thread that publishes.
         self._raw = [pub.handle.publish_raw for pub in self.state]
         kind = tf_message_type()  # None where tf2_msgs is not installed: recorded only
-        self.tf = node.create_publisher(kind, TF_TOPIC, qos.tf_qos()) if kind else None
+        self.tf = node.create_publisher(kind, TF_TOPIC, qos.tf_qos(),
+                                        event_callbacks=PublisherEventCallbacks(
+                                            matched=matched)) if kind else None
+        self._sends = list(self._raw)  # per state topic: its publish, or _unread
+        self._tf_read = True
+        self._next_refresh = 0.0
 
     def topic_names(self) -> dict[str, str]:
         """Each topic as the code names it -> the name it is published on (ns, remaps)."""
@@ -45,9 +68,18 @@ class Outputs:
             names[TF_TOPIC] = self.tf.topic_name
         return names
 
+    def _refresh(self) -> None:
+        now = time.perf_counter()
+        if now >= self._next_refresh:
+            self._next_refresh = now + REFRESH_PERIOD
+            self._sends = [raw if pub.get_subscription_count() else _unread
+                           for raw, pub in zip(self._raw, self.state, strict=True)]
+            self._tf_read = self.tf is not None and self.tf.get_subscription_count() > 0
+
     def send_first(self, data: list[bytes]) -> None:
         """Publish the first state topics' bytes (the emitter's ``first``: the motion)."""
-        for publish, message in zip(self._raw, data, strict=False):
+        self._refresh()
+        for publish, message in zip(self._sends, data, strict=False):
             publish(message)
 
     def send(self, step, start: int = 0) -> None:
@@ -56,9 +88,10 @@ class Outputs:
         ``start`` is ``step.handed_on`` after :meth:`send_first` took the first ones; a
         re-send passes 0, the whole state again.
         """
-        for publish, data in zip(self._raw[start:], step.published[start:], strict=True):
+        self._refresh()
+        for publish, data in zip(self._sends[start:], step.published[start:], strict=True):
             publish(data)
-        if step.tf is not None and self.tf is not None:
+        if step.tf is not None and self._tf_read:
             self.tf.publish(step.tf)
         if step.markers is not None:
             self.by_topic[MARKERS].publish(step.markers)
