@@ -76,9 +76,17 @@ def test_parameters_set_while_playing_are_applied_or_refused_with_the_reason(rec
             assert client.wait_for_services(timeout_sec=20)
 
             def call(*params):
-                future = client.set_parameters(list(params))
-                spin_until(ex, future.done)
-                return future.result().results
+                # These sets are idempotent: a reply lost to the discovery race (the server's
+                # reply writer not yet matched to our reader: see rosutil.call_answered) is
+                # asked again, instead of failing the test on the machine's timing.
+                for _ in range(3):
+                    future = client.set_parameters(list(params))
+                    try:
+                        spin_until(ex, future.done, timeout=5.0)
+                    except AssertionError:
+                        continue
+                    return future.result().results
+                raise AssertionError(f'set_parameters {params} was not answered in 3 x 5 s')
 
             applied = call(Parameter('rate', value=50.0))[0]
             assert applied.successful
