@@ -1,8 +1,9 @@
 """Benchmark the zipline_sim node: max-mode real-time factor, realtime lateness, lockstep RTF.
 
-* ``max``: the node in this process, 60 s at 100 Hz, every topic published; median of N runs,
-  without a subscriber and with a listener process subscribed to every state topic; then one
-  profiled run (cProfile) to show what bounds the figure.
+* ``max``: the node in this process, 60 s at 100 Hz; median of N runs, without a subscriber
+  (a topic nobody reads is not published) and with a listener process subscribed to every
+  state topic, matched before the run starts; then one profiled run (cProfile) to show what
+  bounds the figure.
 * ``realtime``: 60 s at 100 Hz; step lateness p50/p99 and the drift of simulated against wall
   time at the end.
 * ``lockstep``: 60 s at 100 Hz against ``test/scripted_controller.py`` in another process.
@@ -41,8 +42,13 @@ LISTENER = os.path.join(HERE, 'listener.py')
 CONTROLLER = os.path.join(REPO, 'test', 'scripted_controller.py')
 
 
-def run_node(mode, duration=60.0, extra=None, profile=False):
-    """Run the node in this process; return (wall seconds of the loop, node summary)."""
+def run_node(mode, duration=60.0, extra=None, profile=False, readers=False):
+    """Run the node in this process; return (wall seconds of the loop, node summary).
+
+    ``readers``: first wait until every state topic has a reader (the listener process):
+    a state topic nobody reads is not published, so a run that starts before discovery is
+    done would time the publishes to nobody.
+    """
     ctx = Context()
     rclpy.init(context=ctx, args=['bench', '--ros-args', '--params-file', CONFIG])
     try:
@@ -52,6 +58,11 @@ def run_node(mode, duration=60.0, extra=None, profile=False):
             Parameter(k, value=v) for k, v in values.items()])
         ex = make_executor(ctx, node.simulation.params['sim.executor'])
         ex.add_node(node)
+        if readers:
+            deadline = time.monotonic() + 30.0
+            while not all(p.get_subscription_count() for p in node._out.state):
+                assert time.monotonic() < deadline, 'the listener did not match every topic'
+                ex.spin_once(timeout_sec=0.01)
         profiler = cProfile.Profile() if profile else None
         start = time.perf_counter()
         if profiler:
@@ -93,7 +104,7 @@ def bench_max(repeat):
     listener = subprocess.Popen([sys.executable, LISTENER], stdout=subprocess.PIPE, text=True)
     time.sleep(2.0)  # let it start and discover
     try:
-        walls_sub = [run_node('max')[0] for _ in range(repeat)]
+        walls_sub = [run_node('max', readers=True)[0] for _ in range(repeat)]
     finally:
         listener.terminate()
         received = listener.communicate(timeout=30)[0].strip()
