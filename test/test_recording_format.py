@@ -330,6 +330,9 @@ def test_a_step_written_in_one_go_gives_the_records_mcap_writes_message_by_messa
     # statistics) must be those of mcap's own add_message. With 5000-byte chunks a chunk
     # ends inside many steps (mcap's own path then). Devices, markers and /tf recorded.
     from slide_sim.recording.headless import record_run
+    probe = recorder.Recorder(str(tmp_path / 'probe.mcap'))
+    assert probe._append is not None  # the installed mcap is the one it was built for
+    probe.close()
     monkeypatch.setattr(recorder, 'CHUNK_SIZE', chunk_size)
     params = Params({**load_params_file(CONFIG), 'sim.duration': 12.0})
     one_go, by_message = tmp_path / 'one_go' / 'run.mcap', tmp_path / 'by_message' / 'run.mcap'
