@@ -21,7 +21,7 @@ def _solution(y, P):
     """
     span, h, length, ea = P[dyn.P_SPAN], P[dyn.P_H], P[dyn.P_LEN], P[dyn.P_EA]
     w = P[dyn.P_MU] * P[dyn.P_G]
-    ws = np.array(P[dyn.P_WARM:dyn.P_WARM + N_WARM])
+    ws = _warm_copy(P)
     a, f = y[dyn.Y_A], y[dyn.Y_F]
     if w > 0.0 and len(y) > dyn.N_Y:  # the 3D cable: the segments unfolded (catenary3)
         va, vf, vspan, vh, w_eff = cat3.unfold(a, y[dyn.Y_Y], f, span, h, w,
@@ -32,6 +32,11 @@ def _solution(y, P):
     elif w > 0.0 and solve(a, f, span, h, length, ea, w, ws, 0) < 0:
         raise ValueError(unsolved(y))
     return span, h, length, ea, w, ws
+
+
+def _warm_copy(P) -> np.ndarray:
+    """Return a copy of the catenary's warm start in ``P`` (reading never changes a step)."""
+    return np.array(P[dyn.P_WARM:dyn.P_WARM + N_WARM])
 
 
 def support_forces(y, P) -> tuple[np.ndarray, np.ndarray]:
@@ -48,7 +53,7 @@ def support_forces(y, P) -> tuple[np.ndarray, np.ndarray]:
         forces = (cat3.support_forces(a, float(y[dyn.Y_Y]), f, span, h, w, P[dyn.P_CABLE_Q],
                                       ws, 0) if w > 0.0 else dyn.support_forces3(y, P))
         return np.array(forces[:3]), np.array(forces[3:])
-    ok, forces = planar_support_forces(y, P, np.array(P[dyn.P_WARM:dyn.P_WARM + N_WARM]))
+    ok, forces = planar_support_forces(y, P, _warm_copy(P))
     if not ok:
         raise ValueError(unsolved(y))
     return np.array(forces[:3]), np.array(forces[3:])

@@ -35,6 +35,9 @@ O_UPPER, O_LOWER = 27, 30         # N: the cable's force on each support (x, y, 
 O_ACCEL = 33                      # m/s^2: the rider's (body's) acceleration (x, y, z)
 O_WIND = 36                       # m/s: the wind the rider meets (x, y, z)
 O_RIDER_POS, O_RIDER_Q = 39, 42   # the rider's pose in the trolley's frame (/tf)
+# /tf's two transforms, 7 floats each: world -> trolley, trolley -> rider.
+TF_SLOTS = (*range(O_TROLLEY_POS, O_TROLLEY_POS + 3), *range(O_TROLLEY_Q, O_TROLLEY_Q + 4),
+            *range(O_RIDER_POS, O_RIDER_POS + 3), *range(O_RIDER_Q, O_RIDER_Q + 4))
 O_ZERO = 46                       # always 0.0 (the messages' unused torques and rates)
 O_DEVICES = 47                    # per device of devices.DEVICE_NAMES: stroke, power, force
 N_OUT = O_DEVICES + 3 * dev.N_DEV

@@ -17,6 +17,7 @@ from slide_sim.core import extremes as xt
 from slide_sim.core import integrator as itg
 from slide_sim.core.brake_input import ALLOWED as ALLOWED_COMMAND
 from slide_sim.core.brake_input import BrakeFault, valid_command
+from slide_sim.core.catenary import N_WARM
 from slide_sim.core.initial_conditions import solve_initial
 from slide_sim.core.loads import DeviceReading
 from slide_sim.core.params import SPECS, Params, lateral_model, total_weight
@@ -81,7 +82,7 @@ class Simulator:
         self._brake_fault = BrakeFault(params)
         self._readings = np.zeros((dev.N_DEV, dev.N_R))
         self._out = np.zeros(readout.N_OUT)
-        self._warm = np.zeros(readout.cat.N_WARM)
+        self._warm = np.zeros(N_WARM)
         self._take_tick_values()
 
     def _take_tick_values(self) -> None:

@@ -332,14 +332,10 @@ class StateEncoder:
     def encode(self, messages) -> list[bytes]:
         return [pack(msg) for pack, msg in zip(self._packers, messages, strict=True)]
 
-    def encode_values(self, values: dict, start: int = 0, stop: int | None = None
-                      ) -> list[bytes]:
-        """Encode :meth:`slide_sim.messages.state.StateMessages.read`'s values, in order.
-
-        ``start`` and ``stop`` slice the topics (the emitter encodes the motion first).
-        """
+    def encode_values(self, values: dict) -> list[bytes]:
+        """Encode :meth:`slide_sim.messages.state.StateMessages.read`'s values, in order."""
         sec, nanosec = values['clock']
-        return [fn(sec, nanosec, values[key]) for key, fn in self._by_key[start:stop]]
+        return [fn(sec, nanosec, values[key]) for key, fn in self._by_key]
 
 
 # --- tf2_msgs/TFMessage without the Python type -----------------------------------------
@@ -423,17 +419,17 @@ class Template:
         self._words = np.frombuffer(self._buffer, dtype='<u4', count=len(data) // 4)
         index, source = [], []
         for k in range(len(fields)):
-            found = _find(data, struct.pack('<d', _sentinel(k)), 8, 4)
+            found = _doubles_at(data, k)
             if not found:
                 raise ValueError(f'template: field {k} ({fields[k][1]}) is not in the message')
-            index += [(at - 4) // 8 for at in found]
+            index += found
             source += [k] * len(found)
         self._index = np.array(index, dtype=np.intp)
         self._source = np.array(source, dtype=np.intp)
-        stamp_at = _find(data, struct.pack('<II', _SENTINEL_SEC, _SENTINEL_NANOSEC), 4, 0)
+        stamp_at = _stamps_at(data)
         if stamps and not stamp_at:
             raise ValueError('template: no stamp of the message was found')
-        self._sec = np.array([at // 4 for at in stamp_at], dtype=np.intp)
+        self._sec = np.array(stamp_at, dtype=np.intp)
         self.size = len(data)
 
     def pack(self, values, sec: int = 0, nanosec: int = 0) -> bytes:
@@ -492,14 +488,12 @@ class StepTemplate:
         stamps = []
         for (start, _), part in zip(spans, parts, strict=True):
             for j in range(k):
-                found = _find(part, struct.pack('<d', _sentinel(j)), 8, 4)
+                found = _doubles_at(part, j, start)
                 if len(found) > 1:
                     raise ValueError(f'step template: field {j} is in the bytes twice')
                 if found:
-                    index[j] = (start + found[0] - 4) // 8
-            stamps += [(start + o) // 4
-                       for o in _find(part, struct.pack('<II', _SENTINEL_SEC,
-                                                        _SENTINEL_NANOSEC), 4, 0)]
+                    index[j] = found[0]
+            stamps += _stamps_at(part, start)
         if None in index:
             raise ValueError(f'step template: field {index.index(None)} is not in the bytes')
         self._index = np.array(index, dtype=np.intp)
@@ -516,6 +510,21 @@ class StepTemplate:
         words[self._nanosec] = nanosec
         data = bytes(self._buffer)
         return [data[a:b] for a, b in self._spans]
+
+
+def _doubles_at(data: bytes, k: int, start: int = 0) -> list[int]:
+    """Return where sentinel ``k`` is in ``data``, as indices of a float64 view.
+
+    The view is of a buffer that holds ``data`` at byte ``start`` (8-aligned), and begins after
+    the 4-byte header.
+    """
+    return [(start + at - 4) // 8 for at in _find(data, struct.pack('<d', _sentinel(k)), 8, 4)]
+
+
+def _stamps_at(data: bytes, start: int = 0) -> list[int]:
+    """Return where the sentinel stamp is in ``data``: its seconds' index in a uint32 view."""
+    return [(start + at) // 4 for at in _find(
+        data, struct.pack('<II', _SENTINEL_SEC, _SENTINEL_NANOSEC), 4, 0)]
 
 
 def _find(data: bytes, pattern: bytes, align: int, base: int) -> list[int]:

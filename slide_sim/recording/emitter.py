@@ -92,9 +92,7 @@ class StepEmitter:
         self._slots = self.state.slots(run.sim)
         self._template = cdr.StepTemplate(encoder, self._slots)
         self._poses = np.array(self._slots['trolley_pose'] + self._slots['payload_pose'])
-        self._tf_slots = np.array(self._slots['trolley_pose'] + tuple(
-            range(ro.O_RIDER_POS, ro.O_RIDER_POS + 3)) + tuple(range(ro.O_RIDER_Q,
-                                                                     ro.O_RIDER_Q + 4)))
+        self._tf_slots = np.array(ro.TF_SLOTS)
         self._out = None                 # the last step's read-out (a copy), for ``values``
         self._ns = 0
         self._markers = CableMarkers(frame, run.sim)

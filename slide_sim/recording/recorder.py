@@ -199,14 +199,14 @@ class _StepAppender:
     def attach(cls, writer, limit: int):
         stats = getattr(writer, '_Writer__statistics', None)
         chunk = getattr(writer, '_Writer__chunk_builder', None)
-        need = (('message_count', 'message_start_time', 'message_end_time',
-                 'channel_message_counts'), stats), (
-            ('message_indices', 'message_start_time', 'message_end_time', 'num_messages',
-             'record_writer'), chunk)
-        if any(obj is None or not all(hasattr(obj, n) for n in names) for names, obj in need):
-            return None
-        if not hasattr(chunk.record_writer, '_buffer') or Opcode.MESSAGE != 5:
-            return None
+        expected = ((stats, ('message_count', 'message_start_time', 'message_end_time',
+                             'channel_message_counts')),
+                    (chunk, ('message_indices', 'message_start_time', 'message_end_time',
+                             'num_messages', 'record_writer')),
+                    (getattr(chunk, 'record_writer', None), ('_buffer',)))
+        for obj, names in expected:
+            if obj is None or not all(hasattr(obj, name) for name in names):
+                return None
         return cls(writer, stats, chunk, limit)
 
     def __call__(self, ns: int, messages) -> None:
@@ -324,8 +324,14 @@ class Recorder:
         except (OSError, ValueError) as exc:
             self._fail(exc)
             return
-        self.messages += 1
-        self._topics[channel]['count'] += 1
+        self._count(log_time_ns, (channel,))
+
+    def _count(self, log_time_ns: int, channels) -> None:
+        """Note messages written on ``channels`` at ``log_time_ns`` (the rosbag2 metadata)."""
+        self.messages += len(channels)
+        topics = self._topics
+        for channel in channels:
+            topics[channel]['count'] += 1
         if self._start_ns is None or log_time_ns < self._start_ns:
             self._start_ns = log_time_ns
         self._end_ns = max(self._end_ns, log_time_ns)
@@ -348,13 +354,7 @@ class Recorder:
         except (OSError, ValueError) as exc:
             self._fail(exc)
             return
-        self.messages += len(messages)
-        topics = self._topics
-        for channel, _ in messages:
-            topics[channel]['count'] += 1
-        if self._start_ns is None or log_time_ns < self._start_ns:
-            self._start_ns = log_time_ns
-        self._end_ns = max(self._end_ns, log_time_ns)
+        self._count(log_time_ns, [channel for channel, _ in messages])
 
     def tick(self, sim_time: float) -> None:
         """Flush a chunk if flush_interval of simulated or flush_wall of wall time passed."""
