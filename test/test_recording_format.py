@@ -322,24 +322,61 @@ def _records(path):
                 if type(r).__name__ not in ('Metadata', 'DataEnd')]
 
 
+class _McapWriter:
+    """mcap's own Writer behind the recorder's writer calls, message by message."""
+
+    def __init__(self, stream, chunk_size, compression, data_crc, background):
+        from mcap.writer import CompressionType, Writer
+        kinds = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
+                 '': CompressionType.NONE}
+        self._writer = Writer(stream, chunk_size=chunk_size, compression=kinds[compression],
+                              enable_data_crcs=data_crc)
+        self._counts, self._times = {}, []
+
+    def __getattr__(self, name):
+        return getattr(self._writer, name)
+
+    def add_message(self, channel, log_time, data, publish_time):
+        self._writer.add_message(channel, log_time, data, publish_time)
+        self._counts[channel] = self._counts.get(channel, 0) + 1
+        self._times.append(log_time)
+
+    def add_step(self, ns, channels, datas):
+        for channel, data in zip(channels, datas, strict=True):
+            self.add_message(channel, ns, data, ns)
+
+    def message_counts(self):
+        return dict(self._counts)
+
+    def time_range(self):
+        return (min(self._times), max(self._times)) if self._times else (0, 0)
+
+    def abandon(self):  # only after a failure, which this test does not meet
+        raise AssertionError('the recording failed')
+
+
 @pytest.mark.parametrize('chunk_size', [recorder.CHUNK_SIZE, 5000])
-def test_a_step_written_in_one_go_gives_the_records_mcap_writes_message_by_message(
-        tmp_path, monkeypatch, chunk_size):
-    # The recorder appends a step's messages to the open chunk in one write, from mcap's
-    # writer's private state; the records (messages, chunk indexes, message indexes,
-    # statistics) must be those of mcap's own add_message. With 5000-byte chunks a chunk
-    # ends inside many steps (mcap's own path then). Devices, markers and /tf recorded.
+def test_a_recording_has_the_records_mcaps_own_writer_writes(tmp_path, monkeypatch,
+                                                             chunk_size):
+    # The recorder's writer (recording/mcap_writer.py) appends a step's messages to the
+    # open chunk in one go; the records of a real run (messages, chunks, chunk and message
+    # indexes, statistics, summary) must be those mcap's own Writer writes message by
+    # message. With 5000-byte chunks a chunk ends inside many steps. Devices, markers and
+    # /tf recorded.
     from slide_sim.recording.headless import record_run
-    probe = recorder.Recorder(str(tmp_path / 'probe.mcap'))
-    assert probe._append is not None  # the installed mcap is the one it was built for
-    probe.close()
     monkeypatch.setattr(recorder, 'CHUNK_SIZE', chunk_size)
     params = Params({**load_params_file(CONFIG), 'sim.duration': 12.0})
     one_go, by_message = tmp_path / 'one_go' / 'run.mcap', tmp_path / 'by_message' / 'run.mcap'
     record_run(params, str(one_go))
-    monkeypatch.setattr(recorder._StepAppender, 'attach', classmethod(lambda cls, w, n: None))
+    monkeypatch.setattr(recorder, 'StepWriter', _McapWriter)
     record_run(params, str(by_message))
     run = bag.RunFile(str(one_go))
+
+    def rosbag2(path):  # its topic counts, start and duration: from the writer's counts
+        with open(path, 'rb') as stream:
+            return [m.metadata['serialized_metadata'] for m in make_reader(stream)
+                    .iter_metadata() if m.name == 'rosbag2']
+    assert rosbag2(one_go) == rosbag2(by_message)
     one_go, by_message = _records(one_go), _records(by_message)
     kinds = {type(r).__name__ for r in one_go}
     assert {'Message', 'MessageIndex', 'ChunkIndex', 'Statistics'} <= kinds

@@ -13,8 +13,10 @@
   ``ROS_DISTRO``.  Without it Jazzy warns on every open.
 * Chunked (zstd, lz4 or none), with a CRC per chunk and one over the data section; a chunk
   is closed and flushed to the file at least every ``flush_wall`` seconds of wall time and
-  every ``flush_interval`` of simulated time, so a killed process leaves a file readable up
-  to its last flushed chunk (``slide_sim recover`` makes it whole again).  ``close`` writes
+  every ``flush_interval`` of simulated time (compressed and written by the writer's
+  background thread, about a millisecond later), so a killed process leaves a file readable
+  up to its last flushed chunk (``slide_sim recover`` makes it whole again). The writer is
+  :mod:`slide_sim.recording.mcap_writer`: mcap's ``Writer``'s bytes, a step in one call.  ``close`` writes
   the summary and indexes.
 * A failed write (disk full, file size limit) ends the recording: the file is cut back to
   the end of the last complete flush, so what was written stays readable, and the error is
@@ -25,19 +27,15 @@
 import datetime
 import os
 import signal
-import struct
 import time
 from typing import Callable
 
-from mcap.opcode import Opcode
-from mcap.records import MessageIndex
-from mcap.writer import CompressionType, Writer
 import yaml
 
+from slide_sim.recording.mcap_writer import StepWriter
 from slide_sim.recording.message_definitions import full_definition, type_hash, type_name
 
-COMPRESSION = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
-               'none': CompressionType.NONE}
+COMPRESSION = {'zstd': 'zstd', 'lz4': 'lz4', 'none': ''}  # record.compression -> the chunks'
 ROSBAG2_METADATA = 'rosbag2'  # the metadata record rosbag2_storage_mcap reads
 # What Fast DDS reports for "unspecified" durations and liveliness in Jazzy, as rosbag2 records.
 _INFINITE = (9223372036, 854775807)
@@ -173,76 +171,6 @@ class _UnbufferedFile:
             os.close(fd)
 
 
-class _StepAppender:
-    """``Writer.add_message`` for all the messages of one step, in one write to the chunk.
-
-    mcap's writer spends about 7 µs a message in Python (a Message object, four small writes
-    and a seek to patch the length); a step records 14. This does what ``add_message``
-    does to the writer's state (the statistics, the open chunk's times, message indexes
-    and records) for the whole step at once, so the file is the same, record for record.
-    It reads the writer's private state (mcap 1.x); :meth:`attach` gives None where that
-    is not what it expects, and the recorder then calls ``add_message`` per message. A
-    step that would take the chunk past its size goes through ``add_message`` too, so that
-    the chunk ends where mcap would end it.
-    """
-
-    _HEAD = struct.Struct('<BQHIQQ')  # opcode, record length, channel, sequence, log, publish
-    _FIXED = _HEAD.size - 9           # the record's bytes before the data, after its length
-
-    def __init__(self, writer, stats, chunk, limit: int):
-        self._writer = writer
-        self._stats = stats
-        self._chunk = chunk
-        self._limit = limit
-
-    @classmethod
-    def attach(cls, writer, limit: int):
-        stats = getattr(writer, '_Writer__statistics', None)
-        chunk = getattr(writer, '_Writer__chunk_builder', None)
-        expected = ((stats, ('message_count', 'message_start_time', 'message_end_time',
-                             'channel_message_counts')),
-                    (chunk, ('message_indices', 'message_start_time', 'message_end_time',
-                             'num_messages', 'record_writer')),
-                    (getattr(chunk, 'record_writer', None), ('_buffer',)))
-        for obj, names in expected:
-            if obj is None or not all(hasattr(obj, name) for name in names):
-                return None
-        return cls(writer, stats, chunk, limit)
-
-    def __call__(self, ns: int, messages) -> None:
-        chunk = self._chunk
-        fixed = self._FIXED
-        size = sum(9 + fixed + len(data) for _, data in messages)
-        if chunk.count + size > self._limit:
-            for channel, data in messages:  # mcap ends the chunk where it must
-                self._writer.add_message(channel, ns, data, ns)
-            return
-        stats = self._stats
-        stats.message_start_time = (ns if stats.message_count == 0
-                                    else min(ns, stats.message_start_time))
-        stats.message_end_time = max(ns, stats.message_end_time)
-        chunk.message_start_time = (ns if chunk.num_messages == 0
-                                    else min(chunk.message_start_time, ns))
-        chunk.message_end_time = max(chunk.message_end_time, ns)
-        counts = stats.channel_message_counts
-        indices = chunk.message_indices
-        buffer = chunk.record_writer._buffer  # a new one after each chunk: never kept
-        offset = buffer.tell()
-        head = self._HEAD.pack
-        parts = []
-        for channel, data in messages:
-            counts[channel] += 1
-            index = indices.get(channel)
-            if not index:
-                index = indices[channel] = MessageIndex(channel_id=channel, records=[])
-            index.records.append((ns, offset))
-            parts += (head(Opcode.MESSAGE, fixed + len(data), channel, 0, ns, ns), data)
-            offset += 9 + fixed + len(data)
-        buffer.write(b''.join(parts))
-        stats.message_count += len(messages)
-        chunk.num_messages += len(messages)
-
-
 class RecordingError(RuntimeError):
     """The recording could not be started (bad path, existing file, unknown compression)."""
 
@@ -259,7 +187,6 @@ class Recorder:
                                  + ', '.join(repr(c) for c in COMPRESSION))
         self.path = os.path.abspath(os.path.expanduser(path))
         self.error: str | None = None
-        self.messages = 0
         self._on_error = on_error
         self._flush_interval = flush_interval
         self._flush_wall = flush_wall
@@ -278,18 +205,16 @@ class Recorder:
             pass
         # A CRC over the data section too (mcap's default covers the chunks only): damage to
         # the metadata or the indexes is then found on reading (recording/bag.py).
-        self._writer = Writer(self._file, chunk_size=CHUNK_SIZE,
-                              compression=COMPRESSION[compression], enable_data_crcs=True)
+        # Chunks are compressed and written in a background thread (zstd lets go of the
+        # GIL): the run goes on meanwhile.
+        self._writer = StepWriter(self._file, CHUNK_SIZE, COMPRESSION[compression],
+                                  data_crc=True, background=True)
         self._schemas: dict[str, int] = {}
-        self._good_size = 0
         self._last_flush_sim = None
         self._last_flush_wall = time.monotonic()
         self._closed = False
         self._guard(lambda: self._writer.start(profile='ros2', library=library))
-        self._append = _StepAppender.attach(self._writer, CHUNK_SIZE)
         self._topics: dict[int, dict] = {}  # channel id -> what serialized_metadata lists
-        self._start_ns: int | None = None
-        self._end_ns = 0
 
     # --- set-up ---------------------------------------------------------------------
     def add_channel(self, topic: str, msg_class, qos_profile) -> int:
@@ -308,7 +233,7 @@ class Recorder:
         channel = self._writer.register_channel(topic, 'cdr', self._schemas[name], metadata)
         self._topics[channel] = {'name': topic, 'type': name,
                                  'qos': metadata.get('offered_qos_profiles', ''),
-                                 'hash': digest, 'count': 0}
+                                 'hash': digest}
         return channel
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
@@ -323,38 +248,24 @@ class Recorder:
             self._writer.add_message(channel, log_time_ns, data, log_time_ns)
         except (OSError, ValueError) as exc:
             self._fail(exc)
-            return
-        self._count(log_time_ns, (channel,))
 
-    def _count(self, log_time_ns: int, channels) -> None:
-        """Note messages written on ``channels`` at ``log_time_ns`` (the rosbag2 metadata)."""
-        self.messages += len(channels)
-        topics = self._topics
-        for channel in channels:
-            topics[channel]['count'] += 1
-        if self._start_ns is None or log_time_ns < self._start_ns:
-            self._start_ns = log_time_ns
-        self._end_ns = max(self._end_ns, log_time_ns)
+    def write_step(self, log_time_ns: int, channels, datas) -> None:
+        """Add the messages ``datas[i]`` on ``channels[i]`` of one step, all at ``log_time_ns``.
 
-    def write_step(self, log_time_ns: int, messages: list[tuple[int, bytes]]) -> None:
-        """Add the messages ``(channel, data)`` of one step, all stamped ``log_time_ns``.
-
-        The same file, record for record, as :meth:`write` of each in turn (the tests check),
-        in one write to the open chunk (:class:`_StepAppender`); message by message where
-        the installed mcap's writer is not the one that was built against.
+        The same file, byte for byte, as :meth:`write` of each in turn, in one append to the
+        open chunk (:meth:`slide_sim.recording.mcap_writer.StepWriter.add_step`).
         """
         if self.error is not None:
             return
-        if self._append is None:
-            for channel, data in messages:
-                self.write(channel, log_time_ns, data)
-            return
         try:
-            self._append(log_time_ns, messages)
+            self._writer.add_step(log_time_ns, channels, datas)
         except (OSError, ValueError) as exc:
             self._fail(exc)
-            return
-        self._count(log_time_ns, [channel for channel, _ in messages])
+
+    @property
+    def messages(self) -> int:
+        """Messages recorded so far."""
+        return sum(self._writer.message_counts().values())
 
     def tick(self, sim_time: float) -> None:
         """Flush a chunk if flush_interval of simulated or flush_wall of wall time passed."""
@@ -377,9 +288,11 @@ class Recorder:
             return self.error is None
         self._closed = True
         if self.error is None:
-            start = self._start_ns if self._start_ns is not None else 0
-            text = bag_metadata(self.path, list(self._topics.values()), start,
-                                max(start, self._end_ns), ros_distro())
+            counts = self._writer.message_counts()
+            topics = [{**topic, 'count': counts.get(channel, 0)}
+                      for channel, topic in self._topics.items()]
+            start, end = self._writer.time_range()
+            text = bag_metadata(self.path, topics, start, end, ros_distro())
             self._guard(lambda: self._writer.add_metadata(
                 ROSBAG2_METADATA, {'serialized_metadata': text, 'ROS_DISTRO': ros_distro()}))
             self._guard(self._writer.finish)
@@ -396,17 +309,18 @@ class Recorder:
             return
         try:
             action()
-            self._good_size = self._file.tell()
         except (OSError, ValueError) as exc:
             self._fail(exc)
 
     def _fail(self, exc: Exception) -> None:
+        self._writer.abandon()  # the background write is over before the file is cut
+        good = self._writer.committed  # the end of the last record written whole
         self.error = (f'recording to {self.path} failed: {exc}; the file is cut back to its '
-                      f'last complete chunk ({self._good_size} bytes) and recording stopped, '
+                      f'last complete chunk ({good} bytes) and recording stopped, '
                       'the simulation goes on')
         try:
             # Drop a half-written record, so the file ends on a record boundary.
-            self._file.truncate(self._good_size)
+            self._file.truncate(good)
         except OSError:
             pass
         try:

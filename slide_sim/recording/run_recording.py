@@ -98,6 +98,8 @@ class RunRecording:
             return self.recorder.add_channel(recorded, kind, topics.qos_of(topic))
 
         self.state_channels = [channel(t.name, t.kind) for t in topics.STATE_TOPICS]
+        self._state = [c for c in self.state_channels if c is not None]  # recorded ones
+        self._all_state = len(self._state) == len(self.state_channels)
         self.markers_channel = channel(MARKERS, MarkerArray)
         self.command_channel = channel(BRAKE_COMMAND, Float64)
         self.parameters_channel = channel(PARAMETER_EVENTS, ParameterEvent)
@@ -133,13 +135,19 @@ class RunRecording:
         ``state`` is in ``STATE_TOPICS`` order; :class:`slide_sim.recording.emitter.
         StepEmitter` makes them all.
         """
-        messages = [(channel, data) for channel, data in
-                    zip(self.state_channels, state, strict=True) if channel is not None]
+        if self._all_state:
+            channels, datas = self._state, list(state)
+        else:
+            channels = self._state
+            datas = [data for channel, data in zip(self.state_channels, state, strict=True)
+                     if channel is not None]
         if tf is not None and self.tf_channel is not None:
-            messages.append((self.tf_channel, tf))
+            channels = channels + [self.tf_channel]
+            datas.append(tf)
         if markers is not None and self.markers_channel is not None:
-            messages.append((self.markers_channel, markers))
-        self.recorder.write_step(ns, messages)
+            channels = channels + [self.markers_channel]
+            datas.append(markers)
+        self.recorder.write_step(ns, channels, datas)
         self.recorder.tick(sim_time)
 
     def parameters(self, ns: int, node: str, changes) -> None:
