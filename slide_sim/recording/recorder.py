@@ -16,8 +16,8 @@
   every ``flush_interval`` of simulated time (compressed and written by the writer's
   background thread, about a millisecond later), so a killed process leaves a file readable
   up to its last flushed chunk (``slide_sim recover`` makes it whole again). The writer is
-  :mod:`slide_sim.recording.mcap_writer`: mcap's ``Writer``'s bytes, a step in one call.  ``close`` writes
-  the summary and indexes.
+  :mod:`slide_sim.recording.mcap_writer`: mcap's ``Writer``'s bytes, a step in one call.
+  ``close`` writes the summary and indexes.
 * A failed write (disk full, file size limit) ends the recording: the file is cut back to
   the end of the last complete flush, so what was written stays readable, and the error is
   kept in ``error`` for the caller to report.  The simulation is not disturbed.

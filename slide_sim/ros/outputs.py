@@ -58,6 +58,7 @@ class Outputs:
                                         event_callbacks=PublisherEventCallbacks(
                                             matched=matched)) if kind else None
         self._sends = list(self._raw)  # per state topic: its publish, or _unread
+        self._read = True  # some state topic has a reader
         self._tf_read = True
         self._next_refresh = 0.0
 
@@ -74,23 +75,28 @@ class Outputs:
             self._next_refresh = now + REFRESH_PERIOD
             self._sends = [raw if pub.get_subscription_count() else _unread
                            for raw, pub in zip(self._raw, self.state, strict=True)]
+            self._read = any(send is not _unread for send in self._sends)
             self._tf_read = self.tf is not None and self.tf.get_subscription_count() > 0
 
     def send_first(self, data: list[bytes]) -> None:
         """Publish the first state topics' bytes (the emitter's ``first``: the motion)."""
         self._refresh()
-        for publish, message in zip(self._sends, data, strict=False):
-            publish(message)
+        if self._read:
+            for publish, message in zip(self._sends, data, strict=False):
+                publish(message)
 
     def send(self, step, start: int = 0) -> None:
         """Publish a :class:`slide_sim.recording.emitter.StepBytes` from state topic ``start``.
 
-        ``start`` is ``step.handed_on`` after :meth:`send_first` took the first ones; a
-        re-send passes 0, the whole state again.
+        ``start`` is ``step.handed_on`` after :meth:`send_first` took the first ones (and
+        read the reader counts for the step); a re-send passes 0, the whole state again.
         """
-        self._refresh()
-        for publish, data in zip(self._sends[start:], step.published[start:], strict=True):
-            publish(data)
+        if not start:
+            self._refresh()
+        if self._read:
+            for publish, data in zip(self._sends[start:], step.published[start:],
+                                     strict=True):
+                publish(data)
         if step.tf is not None and self._tf_read:
             self.tf.publish(step.tf)
         if step.markers is not None:

@@ -60,6 +60,11 @@ class ZiplineSim(Node):
         self._accepted = None                  # the batch the on-set callback just validated
         self.exit_code = EXIT_OK
         self._stop_requested = self._paused = False
+        # The context's ok() costs about 3 us (a lock and a call into rcl), 6 % of a max
+        # step: the loop reads this flag instead, set by the context's shutdown callback and
+        # by every ok() the schedule asks for anyway (each service of the executor).
+        self._context_down = False
+        self.context.on_shutdown(self._on_context_shutdown)
         self._pacer = Pacer()
         self._step = None                      # the bytes of the state last published
         self._out = Outputs(self, lambda info: self.lockstep.reader_matched(info))
@@ -175,8 +180,13 @@ class ZiplineSim(Node):
         """End the loop after the step in progress (signal handlers and tests call this)."""
         self._stop_requested = True
 
+    def _on_context_shutdown(self) -> None:
+        self._context_down = True
+
     def _interrupted(self) -> bool:
-        return self._paused or self.done or not self.context.ok()
+        if not self.context.ok():
+            self._context_down = True
+        return self._paused or self.done or self._context_down
 
     def _keep_waiting(self) -> bool:
         return (not self._interrupted()
@@ -193,9 +203,10 @@ class ZiplineSim(Node):
             self.lockstep.wait_for_partner(executor, sim.params['sim.lockstep_timeout'])
         self._pacer.restart()  # after any wait for a controller
         self._publish_state()  # state 0: in lockstep, the first one the controller answers
-        while not self.done and self.context.ok():
+        while not self.done and not self._context_down:
             if self._paused or sim.stop_reason == FAILED:
                 serve(executor, 0.05)
+                self._interrupted()  # reads the context
             elif self._schedule.ready(executor):
                 self._advance()
         self.diagnostics.publish_final(self.summary())
