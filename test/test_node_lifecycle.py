@@ -294,3 +294,41 @@ def test_the_node_logs_a_warning_when_the_trolley_passes_a_support():
     log = out + err
     assert '[WARN]' in log and 'the trolley passed the lower support at t = 25.195 s' in log
     assert 'criteria FAIL: stays_on_line' in log
+
+
+@pytest.mark.timeout(180)
+@pytest.mark.parametrize('paused', [False, True])
+def test_a_context_shut_down_from_outside_ends_the_loop(paused):
+    # An application that embeds the node may shut its context down from another thread;
+    # the loop reads a flag the context's shutdown sets (not ok() per step), running or
+    # paused, and run() ends: it returns, or raises rclpy's ExternalShutdownException from
+    # the executor's wait, as rclpy's own spin does (main() catches it); never an RCLError
+    # from a publish in the step the shutdown fell in. Where the shutdown falls is a race,
+    # so a running loop is shut down several times.
+    import threading
+
+    from rclpy.executors import ExternalShutdownException
+    for _ in range(1 if paused else 5):
+        with ros_context('--params-file', CONFIG) as ctx:
+            sim = ZiplineSim(context=ctx, parameter_overrides=overrides({
+                'sim.time_mode': 'max' if not paused else 'realtime', 'sim.duration': 0.0,
+                'record.enabled': False}))
+            if paused:
+                sim.pause_callback(SetBool.Request(data=True), SetBool.Response())
+            ex = executor_for(ctx, sim)
+            result = {}
+
+            def run(sim=sim, ex=ex, result=result):
+                try:
+                    result['code'] = sim.run(ex)
+                except ExternalShutdownException:
+                    result['code'] = 'external shutdown'
+            thread = threading.Thread(target=run)
+            thread.start()
+            time.sleep(0.5)
+            assert thread.is_alive()  # an endless run
+            ctx.try_shutdown()
+            thread.join(timeout=30.0)
+            assert not thread.is_alive(), 'the loop went on after the context was shut down'
+            assert 'code' in result  # else the thread died of an exception (pytest warns)
+            assert (sim.simulation.t > 0.5) != paused

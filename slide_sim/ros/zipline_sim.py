@@ -15,6 +15,7 @@ import sys
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64
@@ -208,8 +209,14 @@ class ZiplineSim(Node):
                 serve(executor, 0.05)
                 self._interrupted()  # reads the context
             elif self._schedule.ready(executor):
-                self._advance()
-        self.diagnostics.publish_final(self.summary())
+                try:
+                    self._advance()
+                except _rclpy.RCLError:  # the context went down in the step: a publish failed
+                    if self.context.ok():
+                        raise
+                    self._context_down = True
+        if not self._context_down:  # a shut-down context publishes nothing more
+            self.diagnostics.publish_final(self.summary())
         return self.exit_code
 
     def _advance(self) -> None:
