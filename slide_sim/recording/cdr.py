@@ -25,6 +25,7 @@ Checked against rclpy's ``deserialize_message`` and rosbags' ``deserialize_cdr``
 ``test/test_recording_format.py``.
 """
 
+import operator
 import struct
 from typing import Any, Callable
 
@@ -501,6 +502,8 @@ class StepTemplate:
         self._sec = np.array(stamps, dtype=np.intp)
         self._nanosec = self._sec + 1
         self._spans = spans
+        # The messages cut out of the buffer's copy in one C call (13 slices: 2.1 -> 1.5 us)
+        self._cut = operator.itemgetter(*(slice(a, b) for a, b in spans))
 
     def pack(self, out, sec: int, nanosec: int) -> list[bytes]:
         """Return each state message's bytes for the read-out array ``out`` and the stamp."""
@@ -508,8 +511,8 @@ class StepTemplate:
         words = self._words
         words[self._sec] = sec
         words[self._nanosec] = nanosec
-        data = bytes(self._buffer)
-        return [data[a:b] for a, b in self._spans]
+        cut = self._cut(bytes(self._buffer))
+        return list(cut) if len(self._spans) > 1 else [cut]
 
 
 def _doubles_at(data: bytes, k: int, start: int = 0) -> list[int]:
