@@ -69,14 +69,13 @@ def _write(writer, calls) -> None:
     writer.finish()
 
 
-@pytest.mark.parametrize('background', [False, True])
 @pytest.mark.parametrize('compression', ['zstd', 'lz4', ''])
 @pytest.mark.parametrize('chunk_size', [64 * 1024 * 1024, 4096, 700])
-def test_the_file_is_mcaps_byte_for_byte(compression, chunk_size, background):
+def test_the_file_is_mcaps_byte_for_byte(compression, chunk_size):
     for seed in range(3):
         calls = _script(seed)
         ours, theirs = io.BytesIO(), io.BytesIO()
-        _write(StepWriter(ours, chunk_size, compression, background=background), calls)
+        _write(StepWriter(ours, chunk_size, compression), calls)
         _write(Writer(theirs, chunk_size=chunk_size, compression=MCAP_COMPRESSION[compression],
                       enable_data_crcs=True), calls)
         assert ours.getvalue() == theirs.getvalue(), (seed, compression, chunk_size)
@@ -136,31 +135,24 @@ class _FailingStream(io.BytesIO):
         return super().write(data)
 
 
-def test_a_failed_background_write_is_raised_to_the_caller_and_nothing_follows_it():
-    # The chunk is written by the background thread; its failure reaches the caller at its
-    # next wait, and the committed length is a record boundary: what was written reads.
+def test_after_a_failed_write_the_committed_length_ends_on_a_whole_record():
+    # The recorder cuts a file whose write failed back to ``committed``: what is kept must
+    # read record by record, chunks with their message indexes.
     stream = _FailingStream(6000)
-    writer = StepWriter(stream, 1 << 20, 'lz4', background=True)
+    writer = StepWriter(stream, 1 << 20, 'lz4')
     writer.start()
     schema = writer.register_schema('pkg/msg/T', 'ros2msg', b'float64 x\n')
     channel = writer.register_channel('/a', 'cdr', schema)
     rng = random.Random(1)
-    for k in range(200):
-        writer.add_step(k, [channel], [rng.randbytes(100)])
-        if k % 20 == 19:
-            try:
-                writer.flush()
-            except OSError:
-                break
     with pytest.raises(OSError, match='No space'):
-        writer.wait()
-    with pytest.raises(OSError, match='No space'):  # and at every call after it
-        writer.add_metadata('m', {})
-    writer.abandon()
-    kept = stream.getvalue()[:writer.committed]
+        for k in range(2000):
+            writer.add_step(k, [channel], [rng.randbytes(100)])
+            if k % 20 == 19:
+                writer.flush()
     assert 0 < writer.committed <= 6000 and len(stream.getvalue()) == writer.committed
     records = []
     with pytest.raises(EndOfFile):  # no footer: the file stops after its last whole record
-        for record in StreamReader(io.BytesIO(kept), skip_magic=False, emit_chunks=True).records:
+        for record in StreamReader(io.BytesIO(stream.getvalue()), skip_magic=False,
+                                   emit_chunks=True).records:
             records.append(type(record).__name__)
     assert records.count('Chunk') >= 2 and records[-1] == 'MessageIndex'

@@ -325,7 +325,7 @@ def _records(path):
 class _McapWriter:
     """mcap's own Writer behind the recorder's writer calls, message by message."""
 
-    def __init__(self, stream, chunk_size, compression, data_crc, background):
+    def __init__(self, stream, chunk_size, compression, data_crc):
         from mcap.writer import CompressionType, Writer
         kinds = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
                  '': CompressionType.NONE}
@@ -350,9 +350,6 @@ class _McapWriter:
 
     def time_range(self):
         return (min(self._times), max(self._times)) if self._times else (0, 0)
-
-    def abandon(self):  # only after a failure, which this test does not meet
-        raise AssertionError('the recording failed')
 
 
 @pytest.mark.parametrize('chunk_size', [recorder.CHUNK_SIZE, 5000])

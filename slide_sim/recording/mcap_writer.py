@@ -17,7 +17,6 @@ it), always chunked, every index.
 """
 
 from array import array
-from concurrent.futures import ThreadPoolExecutor
 import struct
 import zlib
 
@@ -92,7 +91,7 @@ class StepWriter:
     """
 
     def __init__(self, stream, chunk_size: int, compression: str = 'zstd',
-                 data_crc: bool = True, background: bool = False):
+                 data_crc: bool = True):
         if compression not in COMPRESSORS:
             raise ValueError(f'compression {compression!r}: one of {COMPRESSORS}')
         if (compression == 'zstd' and zstandard is None) or (compression == 'lz4'
@@ -100,12 +99,6 @@ class StepWriter:
             raise ValueError(f'compression {compression!r}: its Python module is missing')
         self._stream = stream
         self.committed = 0  # the stream's length after the last whole record written
-        # One thread compresses and writes each ended chunk while the caller goes on; the
-        # caller's own writes (metadata, the summary) wait for it, so the order is kept.
-        self._worker = (ThreadPoolExecutor(max_workers=1, thread_name_prefix='mcap-chunks')
-                        if background else None)
-        self._pending = None
-        self._failed: BaseException | None = None
         self._chunk_size = chunk_size
         self._compression = compression
         self._data_crc_on = data_crc
@@ -156,7 +149,6 @@ class StepWriter:
         return channel.id
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
-        self.wait()
         self._flush()
         offset = self._stream.tell()
         self._metadata_count += 1
@@ -188,48 +180,15 @@ class StepWriter:
         self._append(plan, ns, ns, datas)
 
     def flush(self) -> None:
-        """End the open chunk (if it has a message) and push everything to the stream.
-
-        With the background thread, the chunk is pushed when it is compressed: this returns
-        at once (:meth:`wait` waits for it).
-        """
+        """End the open chunk (if it has a message) and push everything to the stream."""
         self._finalize_chunk()
-        if self._worker is None:
-            self._flush()
-            self._stream.flush()
-
-    def wait(self) -> None:
-        """Wait for the chunk being written in the background; raise what its write raised.
-
-        After a failure nothing more is written: every later call raises the same error.
-        """
-        if self._failed is not None:
-            raise self._failed
-        pending, self._pending = self._pending, None
-        if pending is not None:
-            try:
-                pending.result()
-            except BaseException as exc:
-                self._failed = exc
-                raise
-
-    def abandon(self) -> None:
-        """Stop writing (after a failure): wait for the background write, drop any error."""
-        try:
-            self.wait()
-        except Exception:  # noqa: BLE001 - the caller is already handling a failure
-            pass
-        self._failed = self._failed or OSError('the recording was abandoned')
-        if self._worker is not None:
-            self._worker.shutdown(wait=True)
+        self._flush()
+        self._stream.flush()
 
     # --- the summary --------------------------------------------------------------------
     def finish(self) -> None:
         """Write the last chunk, the summary and the footer (``Writer.finish``)."""
         self._finalize_chunk()
-        self.wait()
-        if self._worker is not None:
-            self._worker.shutdown(wait=True)
         DataEnd(self._data_crc).write(self._records)
         self._flush()
         summary_start = self._stream.tell()
@@ -364,9 +323,10 @@ class StepWriter:
         self.committed = self._stream.tell()
 
     def _finalize_chunk(self) -> None:
-        """End the open chunk: its message indexes now, its compression and its write.
+        """End the open chunk: compress it, write it and its message indexes.
 
-        Those two happen in the background thread when there is one, one chunk at a time.
+        (Compressing in a background thread was tried: the node's recorded run and a
+        headless one took the same wall time with it as without, so it is not done.)
         """
         if not self._chunk_messages:
             return
@@ -375,15 +335,11 @@ class StepWriter:
         for channel, body in indexes:
             self._counts[channel] = self._counts.get(channel, 0) + len(body) // 16
         self._message_count += self._chunk_messages
-        job = (self._chunk, self._chunk_start, self._chunk_end, indexes)
+        data, start, end = self._chunk, self._chunk_start, self._chunk_end
         self._chunk = bytearray()
         self._chunk_messages = 0
         self._steps = {}
-        if self._worker is None:
-            self._write_chunk(*job)
-        else:
-            self.wait()  # the chunk before, and any failure it met
-            self._pending = self._worker.submit(self._write_chunk, *job)
+        self._write_chunk(data, start, end, indexes)
 
     def _write_chunk(self, data: bytearray, start: int, end: int, indexes) -> None:
         """Compress and write one chunk and its message indexes (``Writer``'s order)."""
@@ -415,4 +371,3 @@ class StepWriter:
             message_index_length=at, compression=self._compression,
             compressed_size=len(packed), uncompressed_size=len(data)))
         self._flush()
-        self._stream.flush()

@@ -13,9 +13,8 @@
   ``ROS_DISTRO``.  Without it Jazzy warns on every open.
 * Chunked (zstd, lz4 or none), with a CRC per chunk and one over the data section; a chunk
   is closed and flushed to the file at least every ``flush_wall`` seconds of wall time and
-  every ``flush_interval`` of simulated time (compressed and written by the writer's
-  background thread, about a millisecond later), so a killed process leaves a file readable
-  up to its last flushed chunk (``slide_sim recover`` makes it whole again). The writer is
+  every ``flush_interval`` of simulated time, so a killed process leaves a file readable up
+  to its last flushed chunk (``slide_sim recover`` makes it whole again). The writer is
   :mod:`slide_sim.recording.mcap_writer`: mcap's ``Writer``'s bytes, a step in one call.
   ``close`` writes the summary and indexes.
 * A failed write (disk full, file size limit) ends the recording: the file is cut back to
@@ -205,10 +204,8 @@ class Recorder:
             pass
         # A CRC over the data section too (mcap's default covers the chunks only): damage to
         # the metadata or the indexes is then found on reading (recording/bag.py).
-        # Chunks are compressed and written in a background thread (zstd lets go of the
-        # GIL): the run goes on meanwhile.
         self._writer = StepWriter(self._file, CHUNK_SIZE, COMPRESSION[compression],
-                                  data_crc=True, background=True)
+                                  data_crc=True)
         self._schemas: dict[str, int] = {}
         self._last_flush_sim = None
         self._last_flush_wall = time.monotonic()
@@ -313,7 +310,6 @@ class Recorder:
             self._fail(exc)
 
     def _fail(self, exc: Exception) -> None:
-        self._writer.abandon()  # the background write is over before the file is cut
         good = self._writer.committed  # the end of the last record written whole
         self.error = (f'recording to {self.path} failed: {exc}; the file is cut back to its '
                       f'last complete chunk ({good} bytes) and recording stopped, '
