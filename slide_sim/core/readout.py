@@ -12,6 +12,7 @@ World frame (REP 103, z up): x = a toward the lower support, y lateral, z = -f.
 """
 
 import math
+import sys
 
 from slide_sim.core import catenary as cat
 from slide_sim.core import devices as dev
@@ -56,6 +57,9 @@ def _two_product(x, y):
     return p, ((xh * yh - p) + xh * yl + xl * yh) + xl * yl
 
 
+_DBL_MIN = sys.float_info.min
+
+
 @njit
 def hypot(a, b):
     """``sqrt(a*a + b*b)`` as CPython's ``math.hypot`` computes it, to the same bits.
@@ -65,15 +69,18 @@ def hypot(a, b):
     recording made before would no longer reproduce to the bit). CPython's algorithm
     (Modules/mathmodule.c, ``vector_norm``): the squares scaled by a power of two, as exact
     double-length products, summed with compensation, then one differential correction.
-    Checked against ``math.hypot`` in the tests.
+    Checked against ``math.hypot`` in the tests: the same bits wherever the larger magnitude
+    is a normal double; two subnormals (below 2.2e-308) may differ in their last bit.
     """
     x, y = abs(a), abs(b)
     biggest = max(x, y)
     if biggest == 0.0 or not biggest < math.inf or a != a or b != b:
         return math.hypot(a, b)
     exponent = math.frexp(biggest)[1]
-    if exponent < -1000:  # subnormal territory: never a cable length
-        return math.hypot(a, b)
+    tiny = 1.0
+    if exponent < -1023:  # subnormal: ldexp(1.0, -exponent) would overflow; CPython rescales
+        x, y, tiny = x / _DBL_MIN, y / _DBL_MIN, _DBL_MIN
+        exponent = math.frexp(biggest / _DBL_MIN)[1]
     scale = math.ldexp(1.0, -exponent)
     csum, frac1, frac2 = 1.0, 0.0, 0.0
     for v in (x * scale, y * scale):
@@ -89,7 +96,7 @@ def hypot(a, b):
     csum = total
     frac1 += lo
     h += (csum - 1.0 + (frac1 + frac2)) / (2.0 * h)
-    return h / scale
+    return tiny * (h / scale)
 
 
 @njit
