@@ -452,9 +452,11 @@ class StepTemplate:
     that every float64 of every message is one element of one array view. :meth:`pack`
     writes all of them in one numpy assignment, then cuts the messages out: the result
     equals ``encoder.encode_values`` of the same numbers, byte for byte (the tests check).
+    ``tf``, if given, is ``(packer, where)``: a :class:`TransformPacker` of two transforms
+    and the read-out slots of their 14 floats; its /tf message comes last.
     """
 
-    def __init__(self, encoder: StateEncoder, slots: dict):
+    def __init__(self, encoder: StateEncoder, slots: dict, tf=None):
         import numpy as np
         values, source, k = {}, [], 0
 
@@ -473,6 +475,10 @@ class StepTemplate:
             else:
                 values[key] = tuple(sentinels(where))
         parts = encoder.encode_values(values)
+        if tf is not None:  # /tf after the state: (a TransformPacker, the slots of its floats)
+            packer, where = tf
+            floats = sentinels(where)
+            parts.append(packer.pack(_SENTINEL_SEC, _SENTINEL_NANOSEC, (floats[:7], floats[7:])))
         spans, at = [], 0
         for part in parts:
             at += -at % 8

@@ -90,16 +90,19 @@ class StepEmitter:
         self._messages = [msg for _, msg in self.state.items]
         encoder = cdr.StateEncoder(self._messages, [t.state for t in STATE_TOPICS])
         self._slots = self.state.slots(run.sim)
-        self._template = cdr.StepTemplate(encoder, self._slots)
+        recorded_tf = recording is not None and recording.tf_channel is not None
+        self._tf = TfState(frame) if tf or recorded_tf else None
+        # /tf comes out of the same pack as the state, last (its two transforms' floats are
+        # read-out slots too).
+        self._template = cdr.StepTemplate(
+            encoder, self._slots,
+            tf=(self._tf.packer, ro.TF_SLOTS) if self._tf is not None else None)
         self._poses = np.array(self._slots['trolley_pose'] + self._slots['payload_pose'])
-        self._tf_slots = np.array(ro.TF_SLOTS)
         self._out = None                 # the last step's read-out (a copy), for ``values``
         self._ns = 0
         self._markers = CableMarkers(frame, run.sim)
         self.markers_every = self._markers.every
         self._marker_bytes = MarkerBytes(self._markers, self.state, run.sim)
-        recorded_tf = recording is not None and recording.tf_channel is not None
-        self._tf = TfState(frame) if tf or recorded_tf else None
         self.recording = recording
         self._faults = StateFaults.from_params(run.params, OBSERVED_UNITS) if faults else None
         if self._faults is not None and self._faults.enabled:
@@ -136,14 +139,12 @@ class StepEmitter:
         ns = self._ns = stamp_ns(sim.t)
         sec, nanosec = divmod(ns, 1_000_000_000)
         data = self._template.pack(out, sec, nanosec)
+        tf = data.pop() if self._tf is not None else None
         handed_on = 0
         if first is not None and self._faults is None:
             handed_on = len(MOTION)
             first(data[:handed_on])
-        tf = markers = None
-        if self._tf is not None:
-            frames = out[self._tf_slots].tolist()
-            tf = self._tf.encode_transforms(sec, nanosec, frames[:7], frames[7:])
+        markers = None
         if run.k % self.markers_every == 0:
             poses = out[self._poses].tolist()
             markers = self._marker_bytes.encode(ns, poses[:7], poses[7:])

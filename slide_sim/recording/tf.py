@@ -59,19 +59,12 @@ class TfState:
     def __init__(self, frame_id: str):
         self.frames = [(frame_id, TROLLEY_FRAME), (TROLLEY_FRAME, RIDER_FRAME)]
         from slide_sim.recording.cdr import TransformPacker
-        self._packer = TransformPacker(self.frames)
+        self.packer = TransformPacker(self.frames)
 
     def encode(self, stamp, trolley_pose, payload_pose) -> bytes:
         """CDR bytes of the tf2_msgs/TFMessage (``stamp``: builtin_interfaces/Time)."""
-        return self._packer.pack(stamp.sec, stamp.nanosec,
+        return self.packer.pack(stamp.sec, stamp.nanosec,
                                  transform_values(trolley_pose, payload_pose))
-
-    def encode_transforms(self, sec: int, nanosec: int, trolley, rider) -> bytes:
-        """Return :meth:`encode` from both transforms' 7 floats (xyz, xyzw).
-
-        ``rider`` is in the trolley's frame, as :meth:`Simulator.readout` gives it.
-        """
-        return self._packer.pack(sec, nanosec, (trolley, rider))
 
     def encode_state(self, trolley, payload) -> bytes:
         """Return :meth:`encode`, from the stamped poses (the stamp of ``trolley``)."""
