@@ -34,7 +34,8 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <!-- MCAP recording and reading: the pip key mcap-ros2-support installs mcap_ros2 and, as its
-       declared requirement, the mcap package (there is no separate rosdep key for mcap). -->
+       declared requirement, the mcap package (there is no separate rosdep key for mcap), which
+       requires zstandard and lz4 (recording/mcap_writer.py compresses chunks with them). -->
   <exec_depend>mcap-ros2-support</exec_depend>
   <!-- launch/*.launch.py import launch and launch_ros; ros2launch gives `ros2 launch`. -->
   <exec_depend>launch</exec_depend>

@@ -111,6 +111,9 @@ def test_colcon_build_installs_an_ament_python_package(repo, tmp_path):
 _PYTHON_KEYS = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
                 'numba': 'python3-numba', 'mcap': 'mcap-ros2-support',
                 'mcap_ros2': 'mcap-ros2-support', 'matplotlib': 'python3-matplotlib',
+                # mcap's own requirements (importlib.metadata.requires('mcap')), installed
+                # with it by the mcap-ros2-support key
+                'zstandard': 'mcap-ros2-support', 'lz4': 'mcap-ros2-support',
                 'pytest': 'python3-pytest', 'hypothesis': 'python3-hypothesis',
                 'rosbags': 'python3-rosbags-pip', 'pandas': 'python3-pandas',
                 'tqdm': 'python3-tqdm', 'gpxpy': 'python3-gpxpy', 'sympy': 'python3-sympy'}

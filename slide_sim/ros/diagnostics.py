@@ -74,6 +74,8 @@ class Diagnostics:
 
     def publish_final(self, summary: dict) -> None:
         """Publish the status of a run that ended, with its summary figures."""
+        if not self._node.context.ok():  # shut down from outside: nothing can be published
+            return
         level, message = self.status()
         ended = f'run ended: {summary.get("stop_reason") or "stopped"}'
         failed = summary.get('criteria_failed') or []

@@ -17,6 +17,7 @@ from rclpy.executors import (
     SingleThreadedExecutor,
     TimeoutException,
 )
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
 try:  # rclpy >= 7.1 (Jazzy) ships it as experimental; it dispatches in C++
     from rclpy.experimental import EventsExecutor
@@ -24,6 +25,39 @@ except ImportError:  # pragma: no cover - older rclpy
     EventsExecutor = None
 
 EXECUTORS = ('events', 'single_threaded')
+
+
+class ContextWatch:
+    """Whether a node's rclpy context was shut down, for a loop to read at every step.
+
+    ``Context.ok()`` costs about 3 us (a lock and a call into rcl), 6 % of a ``max`` step;
+    :attr:`down` is a flag, set by the context's shutdown callback and by every
+    :meth:`check` (the loop checks at each service of its executor). A context shut down
+    from another thread during a step makes the step's publish raise rcl's error:
+    :meth:`step` ends the run then instead of a traceback.
+    """
+
+    def __init__(self, context):
+        self._context = context
+        self.down = False
+        context.on_shutdown(self._on_shutdown)
+
+    def _on_shutdown(self) -> None:
+        self.down = True
+
+    def check(self) -> bool:
+        """Ask the context itself; return :attr:`down`."""
+        if not self._context.ok():
+            self.down = True
+        return self.down
+
+    def step(self, advance: Callable[[], None]) -> None:
+        """Call ``advance``; an rcl error because the context went down in it ends the run."""
+        try:
+            advance()
+        except _rclpy.RCLError:
+            if not self.check():
+                raise
 
 
 def make_executor(context=None, kind: str = 'events'):

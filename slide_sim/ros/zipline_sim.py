@@ -15,7 +15,6 @@ import sys
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64
@@ -38,7 +37,7 @@ from slide_sim.ros.diagnostics import ERROR, Diagnostics
 from slide_sim.ros.outputs import Outputs
 from slide_sim.ros.recordings import NodeRecordings
 from slide_sim.ros.schedule import Schedule, describe
-from slide_sim.ros.serve import StopSignals, make_executor, serve
+from slide_sim.ros.serve import ContextWatch, StopSignals, make_executor, serve
 from slide_sim.topic_names import BRAKE_COMMAND, DIAGNOSTICS
 
 
@@ -61,11 +60,7 @@ class ZiplineSim(Node):
         self._accepted = None                  # the batch the on-set callback just validated
         self.exit_code = EXIT_OK
         self._stop_requested = self._paused = False
-        # The context's ok() costs about 3 us (a lock and a call into rcl), 6 % of a max
-        # step: the loop reads this flag instead, set by the context's shutdown callback and
-        # by every ok() the schedule asks for anyway (each service of the executor).
-        self._context_down = False
-        self.context.on_shutdown(self._on_context_shutdown)
+        self._watch = ContextWatch(self.context)  # not ok() at every step (3 us)
         self._pacer = Pacer()
         self._step = None                      # the bytes of the state last published
         self._out = Outputs(self, lambda info: self.lockstep.reader_matched(info))
@@ -181,17 +176,11 @@ class ZiplineSim(Node):
         """End the loop after the step in progress (signal handlers and tests call this)."""
         self._stop_requested = True
 
-    def _on_context_shutdown(self) -> None:
-        self._context_down = True
-
     def _interrupted(self) -> bool:
-        if not self.context.ok():
-            self._context_down = True
-        return self._paused or self.done or self._context_down
+        return self._watch.check() or self._paused or self.done
 
     def _keep_waiting(self) -> bool:
-        return (not self._interrupted()
-                and self.simulation.params['sim.time_mode'] == 'lockstep')
+        return not self._interrupted() and self.simulation.params['sim.time_mode'] == 'lockstep'
 
     def run(self, executor) -> int:
         """Step until a stop rule holds or :meth:`request_stop`; return the exit code."""
@@ -204,19 +193,12 @@ class ZiplineSim(Node):
             self.lockstep.wait_for_partner(executor, sim.params['sim.lockstep_timeout'])
         self._pacer.restart()  # after any wait for a controller
         self._publish_state()  # state 0: in lockstep, the first one the controller answers
-        while not self.done and not self._context_down:
+        while not self.done and not self._watch.down:
             if self._paused or sim.stop_reason == FAILED:
-                serve(executor, 0.05)
-                self._interrupted()  # reads the context
+                serve(executor, 0.05)  # raises ExternalShutdownException once shut down
             elif self._schedule.ready(executor):
-                try:
-                    self._advance()
-                except _rclpy.RCLError:  # the context went down in the step: a publish failed
-                    if self.context.ok():
-                        raise
-                    self._context_down = True
-        if not self._context_down:  # a shut-down context publishes nothing more
-            self.diagnostics.publish_final(self.summary())
+                self._watch.step(self._advance)
+        self.diagnostics.publish_final(self.summary())
         return self.exit_code
 
     def _advance(self) -> None:
