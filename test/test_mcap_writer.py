@@ -36,6 +36,8 @@ def _script(seed: int):
                           rng.randbytes(rng.randint(0, 64))))
         if rng.random() < 0.05:
             calls.append(('flush',))
+        if rng.random() < 0.05:
+            calls.append(('step', ns + 1, [], []))  # a step with nothing recorded
         if step == 150:
             calls.append(('channel', '/late', 2, {}))  # a channel first written mid-file
         if step > 150 and rng.random() < 0.3:

@@ -172,6 +172,8 @@ class StepWriter:
         in one append to the open chunk (message by message where the chunk would end
         inside the step).
         """
+        if not len(channels):  # nothing recorded this step (record.topics left none of it)
+            return
         plan = self._plan(0, channels, datas)
         if len(self._chunk) + plan.size > self._chunk_size:
             for channel, data in zip(channels, datas, strict=True):
