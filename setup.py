@@ -39,7 +39,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'slide_sim = slide_sim.cli:main',
+            'slide_sim = slide_sim.cli:program',
             'zipline_sim = slide_sim.ros.zipline_sim:main',
             'zipline_replay = slide_sim.ros.zipline_replay:main',
             'brake_controller = slide_sim.ros.brake_controller:main',

@@ -6,6 +6,7 @@ hold ROS messages), not a running ROS graph.
 """
 
 import argparse
+import gc
 import json
 import math
 import os
@@ -575,5 +576,20 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_FAILED
 
 
+def program() -> int:
+    """The ``slide_sim`` program: :func:`main` in a process that ends when it returns.
+
+    Python's last act is a cyclic collection over every object still alive: with numba's
+    kernels loaded (any command that rides), 0.3 s of a campaign command's 4-5 s, to free
+    memory the process is about to give back whole. ``gc.freeze()`` takes what is alive out
+    of it. Objects freed by their reference count (an output file, closed when its writer
+    returns) are not affected; ``main`` itself, called by tests that go on, does not freeze.
+    """
+    try:
+        return main()
+    finally:
+        gc.freeze()
+
+
 if __name__ == '__main__':
-    sys.exit(main())
+    sys.exit(program())

@@ -82,6 +82,28 @@ def test_serial_pool_and_dask_give_identical_tables(tmp_path):
     assert serial.table['rider_deceleration'].all()
 
 
+def test_the_collector_is_kept_off_the_live_objects_only_while_a_campaign_runs(tmp_path,
+                                                                              monkeypatch):
+    """A campaign freezes what is alive (0.45 s of collections a run) and gives it back."""
+    import gc
+
+    from slide_sim.campaign import report
+    seen = []
+    write_all = report.write_all
+
+    def watched(*args, **kwargs):
+        seen.append(gc.get_freeze_count())
+        return write_all(*args, **kwargs)
+    monkeypatch.setattr(report, 'write_all', watched)
+    before = gc.get_freeze_count()
+    small = campaign.parse({**SMALL, 'axes': {'body.mass': {'values': [40.0, 90.0]}},
+                            'samples': 1, 'controller': None})
+    for how in ({'serial': True}, {'workers': 2}):
+        campaign.run(small, str(tmp_path / str(len(seen))), **how)
+        assert gc.get_freeze_count() == before  # a caller that goes on keeps no garbage
+    assert len(seen) == 2 and all(n > before for n in seen)  # frozen before the report
+
+
 def test_batches_are_sized_from_a_warm_ride_where_the_ride_time_sets_them(monkeypatch):
     # The probe is the process's first ride, slowed by the kernels' load: a cold time that
     # would set the batch size (a second here: one case a batch) is replaced by a second,

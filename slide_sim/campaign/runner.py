@@ -3,6 +3,7 @@
 from contextlib import contextmanager
 from dataclasses import dataclass
 import datetime
+import gc
 import json
 import os
 import shutil
@@ -201,6 +202,26 @@ def sigint_once(hold_after: bool = False):
         signal.signal(signal.SIGINT, signal.SIG_IGN if pressed and hold_after else previous)
 
 
+@contextmanager
+def _collector_passes_over_what_is_alive():
+    """Keep Python's cyclic collector off the objects alive now, until the block ends.
+
+    Each full collection walks every live object: numba's compiled kernels, pandas and
+    matplotlib are hundreds of thousands. A 108-case campaign ran 617 collections for 0.45 s
+    of its 4-5 s (bench/RESULTS.md). ``gc.freeze()`` moves what is alive out of the
+    collector's sight (the probe's kernels, before the pool forks its workers: they inherit
+    it); the yielded call does so again (the results table and pandas, before the report).
+    What dies meanwhile is still freed by its reference count; at the end ``gc.unfreeze()``
+    gives everything back to the collector, so a caller that goes on (the tests, a notebook)
+    keeps no garbage.
+    """
+    gc.freeze()
+    try:
+        yield gc.freeze
+    finally:
+        gc.unfreeze()
+
+
 def _progress(total: int, enabled: bool | None):
     if enabled is None:
         enabled = sys.stderr.isatty()
@@ -253,7 +274,7 @@ def run(spec: CampaignSpec, out: str, workers: int | None = None, dask: str | No
             bar.update(len(rows))
 
     interrupted = False
-    with sigint_once():
+    with sigint_once(), _collector_passes_over_what_is_alive() as freeze:
         t_rides = time.perf_counter()
         try:
             if not work:
@@ -273,6 +294,7 @@ def run(spec: CampaignSpec, out: str, workers: int | None = None, dask: str | No
                 bar.close()
         table = report.table(spec, cases, journal.rows())
         journal.close()
+        freeze()
         summary = report.summarise(spec, table, len(cases))
         summary.update({'ran': ran, 'skipped_already_done': skipped,
                         'interrupted': interrupted, 'ride_seconds': t_rides,
