@@ -28,8 +28,12 @@ from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
 
 from slide_sim import summary_text
+from slide_sim.core.params_file import load_params_file
 from slide_sim.core.run import run
+from slide_sim.core.scenarios import resolve
 from slide_sim.core.units import SIM_EPOCH_NS
+from slide_sim.ros.brake_controller import BrakeController
+from slide_sim.ros.serve import EXECUTORS, make_executor
 from slide_sim.ros.zipline_sim import ZiplineSim
 
 CONFIG = os.path.join(REPO, 'config', 'zipline.yaml')
@@ -299,6 +303,40 @@ def test_realtime_tracks_wall_time_and_clock_drives_use_sim_time_nodes():
         print(f'realtime step lateness: p50 {p50 * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms')
         sim.destroy_node()
         follower.destroy_node()
+
+
+@pytest.mark.parametrize('kind', EXECUTORS)
+def test_a_realtime_run_behind_schedule_still_takes_each_command(kind):
+    """At 10 kHz no machine keeps up with a controller in the loop: every step is late.
+
+    A late step first takes what is ready (the controller's answer to the last state), so
+    the controller stays in the loop while the run is behind; before, such a run took 97
+    commands in 20 000 steps here, and only while it re-anchored.
+    """
+    with ros_context() as ctx:
+        sim = ZiplineSim(context=ctx, parameter_overrides=overrides({
+            **load_params_file(resolve('paper_long_mass')), 'sim.time_mode': 'realtime', 'sim.rate': 10000.0,
+            'sim.duration': 0.5, 'record.enabled': False}))
+        ctl = BrakeController(context=ctx, parameter_overrides=[
+            Parameter('use_sim_time', value=True), Parameter('zone.start', value=0.0)])
+        taken = []
+        offer = sim.simulation.offer_command
+
+        def counted(force):
+            taken.append(sim.simulation.k)
+            return offer(force)
+        sim.simulation.offer_command = counted
+        ex = make_executor(ctx, kind)
+        ex.add_node(sim)
+        ex.add_node(ctl)
+        assert sim.run(ex) == 0
+        steps = sim.simulation.k
+        assert steps == 5000 and sum(1 for v in sim.lateness if v > 0.0) > 0.9 * steps
+        # The answer to (nearly) every state was taken, before the step after it.
+        assert len(set(taken)) >= 0.9 * steps, (len(set(taken)), steps)
+        ex.shutdown()
+        ctl.destroy_node()
+        sim.destroy_node()
 
 
 def test_reset_pause_and_step_services():

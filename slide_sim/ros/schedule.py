@@ -2,7 +2,8 @@
 
 * ``realtime``: one step of ``1/sim.rate`` simulated seconds per ``1/sim.rate`` wall seconds,
   against deadlines ``anchor + k/rate`` from :class:`slide_sim.core.pacing.Pacer`, so jitter
-  never accumulates into drift;
+  never accumulates into drift; a step already due (the run fell behind) still first takes
+  what is ready, so a controller stays in the loop while the run catches up;
 * ``accelerated``: the same at ``sim.time_scale`` times real time;
 * ``max``: at once; the executor is served every ``SERVE_PERIOD`` of wall time, not every
   step, because one ``spin_once`` costs about 50 steps;
@@ -75,6 +76,13 @@ class Schedule:
         p = run.params
         scale = p['sim.time_scale'] if p['sim.time_mode'] == 'accelerated' else 1.0
         deadline = pacer.deadline(run.k, run.dt / scale)
+        if deadline <= time.perf_counter():
+            # Behind schedule: the step is due now, but what is ready is still taken first (a
+            # controller's command, a service call). Without this a run that fell behind took
+            # no command and answered no service until it caught up or re-anchored.
+            serve(executor, 0.0)
+            if self._reanchor or self._interrupted():
+                return False
         while (remaining := deadline - time.perf_counter()) > 0.0:
             serve(executor, remaining)
             if self._reanchor or self._interrupted():

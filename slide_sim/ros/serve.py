@@ -18,6 +18,7 @@ from rclpy.executors import (
     TimeoutException,
 )
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.task import Future
 
 try:  # rclpy >= 7.1 (Jazzy) ships it as experimental; it dispatches in C++
     from rclpy.experimental import EventsExecutor
@@ -75,6 +76,7 @@ def make_executor(context=None, kind: str = 'events'):
     return SingleThreadedExecutor(context=context)
 
 
+_NEVER = Future()  # completed by nobody: serve()'s events-executor spin runs out its time
 SERVE_BUDGET = 0.002  # s of wall time one service may spend on callbacks that are ready
 
 
@@ -85,11 +87,18 @@ def serve(executor, timeout: float, budget: float = SERVE_BUDGET) -> None:
     its timeout changes, so an entity late in the executor's order (a parameter service, a
     second subscription) can starve behind one that is ready at every step.  This runs the
     whole ready set (within ``budget``); when nothing is ready it costs one wait, like
-    ``spin_once``.
+    ``spin_once``. With the events executor and ``timeout`` 0 it runs what is queued (no
+    budget); with a ``timeout`` it waits for and runs one callback, and callers loop until
+    their deadline.
     """
     if not hasattr(executor, 'wait_for_ready_callbacks'):
-        # rclpy's EventsExecutor (C++) serves whatever is ready in spin_once itself.
-        executor.spin_once(timeout_sec=timeout)
+        # rclpy's EventsExecutor (C++): its spin_once runs one callback, ready or waited for.
+        # Spinning until a future that never completes, for no time, runs every callback
+        # queued when it is called (a backlog of 5 000 took one call, and returned).
+        if timeout > 0.0:
+            executor.spin_once(timeout_sec=timeout)
+        else:
+            executor.spin_until_future_complete(_NEVER, timeout_sec=0.0)
         return
     end = None
     while True:
