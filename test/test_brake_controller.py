@@ -5,6 +5,7 @@ node in this process hears its ``brake/command`` and talks to its parameter serv
 ``ros2 param set`` does.  Real rclpy, real DDS.
 """
 
+import contextlib
 import signal
 
 import pytest
@@ -138,8 +139,14 @@ def test_a_state_sent_again_is_not_answered_twice():
             listener.wait_connected()
             listener.state_publishers()
             send = listener.send_state
-            send(1, 400.0, 20.0)
-            spin_until(listener.ex, lambda: len(listener.commands) == 1, 10.0)
+            # Sent again until answered, as the simulator does: the controller's readers may
+            # match the listener's writers a moment after the listener saw them (volatile).
+            for _ in range(20):
+                send(1, 400.0, 20.0)
+                with contextlib.suppress(AssertionError):
+                    spin_until(listener.ex, lambda: len(listener.commands) == 1, 0.5)
+                    break
+            assert listener.commands, 'state 1 never answered'
             send(1, 400.0, 20.0)            # the same state again, twice
             send(1, 400.0, 20.0)
             send(2, 400.2, 19.9)            # then the next one
