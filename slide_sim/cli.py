@@ -577,7 +577,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def program() -> int:
-    """The ``slide_sim`` program: :func:`main` in a process that ends when it returns.
+    """Run the ``slide_sim`` program: :func:`main`, in a process that ends when it returns.
 
     Python's last act is a cyclic collection over every object still alive: with numba's
     kernels loaded (any command that rides), 0.3 s of a campaign command's 4-5 s, to free

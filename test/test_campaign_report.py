@@ -83,6 +83,43 @@ def test_the_envelope_plots_the_criteria_figures_and_maps_each_criterion(done):
         ['max_tension_n', 'resistance.wind_speed'], ['devices.arrest.mount is not a number'])
 
 
+def _draw(spec, df, out, monkeypatch, fork=True, child_fails=False):
+    """Draw both plots into ``out``; return (paths, bytes of each, pids that drew the map)."""
+    import os
+    parent = os.getpid()
+    pids = out / 'pids'
+    draw = report.plot_pass_map
+
+    def recorded(spec_, df_, path):
+        with open(pids, 'a', encoding='utf-8') as stream:
+            stream.write(f'{os.getpid()}\n')
+        if child_fails and os.getpid() != parent:
+            raise MemoryError('the child gave up')
+        return draw(spec_, df_, path)
+    monkeypatch.setattr(report, 'plot_pass_map', recorded)
+    monkeypatch.setattr(report, '_can_fork', lambda: fork)
+    out.mkdir()
+    paths = report.draw_plots(spec, df, str(out))
+    drawers = [int(v) for v in pids.read_text().split()]
+    return ([os.path.basename(p) for p in paths],
+            {n: (out / n).read_bytes() for n in ('envelope.png', 'pass_map.png')},
+            ['child' if pid != parent else 'this' for pid in drawers])
+
+
+def test_the_map_drawn_in_a_child_is_the_one_drawn_here_and_a_failed_child_costs_no_map(
+        done, tmp_path, monkeypatch):
+    spec, result, _ = done
+    names, here, who = _draw(spec, result.table, tmp_path / 'here', monkeypatch, fork=False)
+    assert names == ['envelope.png', 'pass_map.png'] and who == ['this']
+    names, forked, who = _draw(spec, result.table, tmp_path / 'forked', monkeypatch)
+    assert names == ['envelope.png', 'pass_map.png'] and who == ['child']
+    assert forked == here  # the same bytes, both images
+    names, again, who = _draw(spec, result.table, tmp_path / 'failed', monkeypatch,
+                              child_fails=True)
+    assert names == ['envelope.png', 'pass_map.png'] and who == ['child', 'this']
+    assert again == here
+
+
 def test_report_labels_carry_units_and_the_wind_convention():
     assert report.figure_label('devices.arrest.entry_speed_kmh').startswith(
         'devices.arrest.entry_speed_kmh [km/h]')

@@ -315,8 +315,8 @@ def test_a_realtime_run_behind_schedule_still_takes_each_command(kind):
     """
     with ros_context() as ctx:
         sim = ZiplineSim(context=ctx, parameter_overrides=overrides({
-            **load_params_file(resolve('paper_long_mass')), 'sim.time_mode': 'realtime', 'sim.rate': 10000.0,
-            'sim.duration': 0.5, 'record.enabled': False}))
+            **load_params_file(resolve('paper_long_mass')), 'sim.time_mode': 'realtime',
+            'sim.rate': 10000.0, 'sim.duration': 0.5, 'record.enabled': False}))
         ctl = BrakeController(context=ctx, parameter_overrides=[
             Parameter('use_sim_time', value=True), Parameter('zone.start', value=0.0)])
         taken = []
