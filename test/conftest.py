@@ -2,7 +2,6 @@
 
 import faulthandler
 import os
-import sys
 import tempfile
 
 import pytest
@@ -75,6 +74,29 @@ def killable_env() -> dict:
 # Nodes that tests kill or flood run in processes of their own, so that this last resort is
 # not needed for them.
 WATCHDOG_GRACE = 120.0
+# pytest captures sys.stderr (its file descriptor too), and a capture dies with the process
+# the watchdog ends: the dump goes to a file of its own, named in the session's header, and
+# removed at the end of a session that did not need it.
+WATCHDOG_FILE = os.path.join(tempfile.gettempdir(), f'slide_sim-watchdog-{os.getpid()}.txt')
+_watchdog_stream = None
+
+
+def _watchdog_dump():
+    global _watchdog_stream
+    if _watchdog_stream is None:
+        _watchdog_stream = open(WATCHDOG_FILE, 'w', encoding='utf-8')  # noqa: SIM115
+    return _watchdog_stream
+
+
+def pytest_report_header(config):
+    return f'watchdog: a run it ends leaves the stack of every thread in {WATCHDOG_FILE}'
+
+
+def pytest_sessionfinish(session, exitstatus):
+    if _watchdog_stream is not None:
+        _watchdog_stream.close()
+        if os.path.getsize(WATCHDOG_FILE) == 0:
+            os.remove(WATCHDOG_FILE)
 
 
 def _timeout_of(item) -> float:
@@ -88,7 +110,8 @@ def _timeout_of(item) -> float:
 def pytest_runtest_protocol(item, nextitem):
     timeout = _timeout_of(item)
     if timeout > 0:
-        faulthandler.dump_traceback_later(timeout + WATCHDOG_GRACE, exit=True, file=sys.stderr)
+        faulthandler.dump_traceback_later(timeout + WATCHDOG_GRACE, exit=True,
+                                          file=_watchdog_dump())
     try:
         yield
     finally:
