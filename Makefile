@@ -23,6 +23,9 @@ $(STAMP): $(PY) $(SOURCES)
 	$(PIP) install -r requirements-dev.txt
 	@# The kernels' cache is keyed by the content of every core module (slide_sim/core/_jit.py),
 	@# so a reinstall of changed kernels never reuses a stale one and an unchanged one is kept.
+	@# setuptools copies into build/ without removing what is gone from the sources: a stale
+	@# build/ would install modules that no longer exist.
+	rm -rf build slide_sim.egg-info
 	$(PIP) install --no-deps --no-build-isolation --force-reinstall .
 	@# From the venv folder: run from here, python -m would import (and compile into) the
 	@# checkout's slide_sim/ instead of the installed package.

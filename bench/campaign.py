@@ -110,7 +110,7 @@ def main() -> None:
     print(f'# {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}'
           f', load average {os.getloadavg()[0]:.1f} at start; medians of {args.repeat}')
     if 'core' in parts:
-        # A ride without a controller is one call (issue 18); read out on the 100 Hz grid, and
+        # A ride without a controller is one call; read out on the 100 Hz grid, and
         # on a 1 Hz grid: about the integration alone, the reference of the 2x target.
         rows = [('no controller, one call, figures sampled at 100 Hz', 100.0, False, {}),
                 ('no controller, one call, figures sampled at 1 Hz', 100.0, False,

@@ -1,10 +1,10 @@
-"""Benchmark: the cable with weight (issue 13) against the massless cable, side by side.
+"""Benchmark: the cable with weight against the massless cable, side by side.
 
 The paper's 60 s long-cable ride with the 1 m pendulum (``paper_long_pendulum``, through the
 arrival and the turn around the support) and the default ride (``zipline``: 80 kg rider,
 5 kg trolley, drag and rolling resistance, 60 s) at rtol 1e-8, with ``cable.mass_per_length``
 0 and 0.55 kg/m, run alternately in this process: stepped as the node does (6000 ticks of 10 ms)
-and in one call.  Target (issue 13): the catenary ride costs at most 10x the massless one.
+and in one call.  Target: the catenary ride costs at most 10x the massless one.
 
 To say what bounds it, it also times the right-hand side alone over the recorded states of the
 ride (warm-started as inside the integrator) and counts the Newton iterations per call.

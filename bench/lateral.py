@@ -1,6 +1,6 @@
-"""Benchmark: a ride in 3D (issue 20) against the planar one, side by side in the core.
+"""Benchmark: a ride in 3D against the planar one, side by side in the core.
 
-Target (issue 20): a 3D ride costs at most 2x a planar one in the core, and planar scenarios
+Target: a 3D ride costs at most 2x a planar one in the core, and planar scenarios
 keep their speed (the planar model's code path is unchanged: ``rhs`` branches on the state's
 length once per call).
 

@@ -76,7 +76,7 @@ def value_text(value, fmt: str) -> str:
     return NOT_REACHED if value is None else format(value, fmt)
 
 
-# Rows of the 3D model (issue 20), shown for a run with lateral degrees of freedom only (a
+# Rows of the 3D model, shown for a run with lateral degrees of freedom only (a
 # planar run holds them as zeros); the clearance only where the line has obstacles.
 LATERAL = frozenset(('lateral_swing_max_rad', 'rider_lateral_offset_max_m',
                      'trolley_lateral_offset_max_m', 'rider_lateral_peak_acceleration_g',

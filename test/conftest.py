@@ -69,7 +69,7 @@ def killable_env() -> dict:
 # --- no test may hang -------------------------------------------------------------------
 # pytest-timeout (setup.cfg: timeout, method signal) fails a test that runs too long and goes
 # on with the next. A signal cannot interrupt a thread stuck inside C, such as a Fast DDS
-# lock-order deadlock in rclpy.try_shutdown (issue 21); for that case faulthandler's own C
+# lock-order deadlock in rclpy.try_shutdown; for that case faulthandler's own C
 # watchdog dumps every thread's stack and ends the run, WATCHDOG_GRACE s after the timeout.
 # Nodes that tests kill or flood run in processes of their own, so that this last resort is
 # not needed for them.

@@ -1,6 +1,6 @@
 """Campaigns over the end of the line: device figures are columns, and the EAD campaign runs.
 
-The shipped ``ead_envelope`` asks the designer's question of issue 14: with the primary brake
+The shipped ``ead_envelope`` asks a designer's question: with the primary brake
 (the arrest device) failed, does the EAD catch every rider? Checked here on a few cases
 against single runs of the core, and for the physics the campaign must show: no rider reaches
 the end stop, and the EAD is what stopped those that came to it.

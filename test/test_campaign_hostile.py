@@ -18,7 +18,7 @@ import pytest
 import yaml
 
 from slide_sim import campaign
-from slide_sim.campaign.criteria import RESERVED
+from slide_sim.campaign.spec_criteria import RESERVED
 from slide_sim.campaign.store import JOURNAL
 
 SLIDE_SIM = os.path.join(bin_dir(), 'slide_sim')

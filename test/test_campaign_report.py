@@ -1,4 +1,4 @@
-"""What a campaign report shows (issue 17): each criterion's verdict, the failing cases, plots.
+"""What a campaign report shows: each criterion's verdict, the failing cases, plots.
 
 A small campaign over the default line: a 60 kg and a 150 kg rider in two winds.  The 150 kg
 rider is outside the arrest device's illustrative mass rating (20-130 kg), so every such case

@@ -1,4 +1,4 @@
-"""A campaign's wind limit (issue 20): per direction, the largest mean wind every rider passes.
+"""A campaign's wind limit: per direction, the largest mean wind every rider passes.
 
 The post-processing is checked on a hand-built results table, whose answer is known by
 construction (a limit, none, beyond the grid, non-monotone, an error, an unfinished case); the

@@ -1,4 +1,4 @@
-"""The cable with weight (issue 13) against references outside the core.
+"""The cable with weight against references outside the core.
 
 References, each implemented here from its source and sharing no code with
 ``slide_sim/core/catenary.py``:
@@ -9,7 +9,7 @@ References, each implemented here from its source and sharing no code with
 * the same closed form, piecewise, with a point load (Irvine, ch. 2, point loads on the
   elastic catenary), where the frictionless wheel makes the tension continuous;
 * a discrete chain of 300 elastic links whose potential energy is minimised with scipy;
-* the two limits of Mungan & Lipscombe (2011), as cited in issue 13: a light rider rides the
+* the two limits of Mungan & Lipscombe (2011): a light rider rides the
   unloaded catenary, a heavy one the ellipse ``L1 + L2 = L`` of the massless cable;
 * the thermal strain ``L(T) = L_ref (1 + alpha (T - T_ref))``; conservation of ``E + W``.
 """
@@ -29,7 +29,7 @@ from slide_sim.core.params import ParameterError, Params
 from slide_sim.core.run import run
 from slide_sim.core.simulator import Simulator
 
-MU = 0.55  # kg/m, a 12 mm steel wire rope (issue 13)
+MU = 0.55  # kg/m, a 12 mm steel wire rope
 
 
 def paper_line(**overrides):

@@ -1,4 +1,4 @@
-"""The controller-braked line (issue 17): the README's harness example, run as written.
+"""The controller-braked line: the README's harness example, run as written.
 
 ``config/zipline_controlled.yaml`` is the line the closed-loop examples use: an active brake
 zone 300-560 m (the example controller's zone defaults), an EAD at 565 m, the end stop and a

@@ -1,4 +1,4 @@
-"""One table drives every list of a device (issue 19): a new device is one table entry.
+"""One table drives every list of a device: a new device is one table entry.
 
 ``core/device_table.py`` holds the devices; the parameter rows, the packed slots the kernels
 read, the engagement positions and strokes, the on-the-line checks, the read-outs and the

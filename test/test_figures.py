@@ -1,4 +1,4 @@
-"""The figures a designer signs with (issue 17), against references outside the code.
+"""The figures a designer signs with, against references outside the code.
 
 Each figure is named for the body it measures: the trolley (the attachment point), the rider
 (the body's centre of mass) or, unprefixed, the combined centre of mass of both, whose
@@ -120,7 +120,7 @@ def test_entry_speeds_are_named_for_their_body():
 
 def test_heavier_riders_enter_the_arrest_faster_by_the_combined_speed():
     # Drag matters less for a heavier rider, so the speed that carries the energy rises with
-    # the mass; the trolley's speed, rocked by the pendulum, does not (issue 17: 180 of 700
+    # the mass; the trolley's speed, rocked by the pendulum, does not (180 of 700
     # steps of a mass table inverted).
     combined, trolley = [], []
     for mass in range(100, 141, 5):

@@ -1,4 +1,4 @@
-"""The line in three dimensions (issue 20): checks against references outside the code.
+"""The line in three dimensions: checks against references outside the code.
 
 * an independent solution: the equations of motion derived here from the Lagrangian with
   sympy (the trolley on the elastic spheroid, the rigid rider on a spherical pendulum, the

@@ -70,7 +70,7 @@ FORBIDDEN = {
 
 # Cycles still to break, listed only while they are there (test_known_cycles_are_still_there
 # says when to delete an entry). None left: core dynamics <-> catenary and calibrate's
-# rides <-> readers were broken (issue 19).
+# rides <-> readers were broken.
 KNOWN_CYCLES: list[set] = []
 
 
@@ -268,7 +268,7 @@ def _tree(tmp_path, files: dict[str, str]) -> str:
 
 
 def test_the_checks_see_relative_importlib_and_function_level_back_imports(tmp_path):
-    # The back-arrows a plain `from slide_sim.x import` scan missed (issue 19).
+    # The back-arrows a plain `from slide_sim.x import` scan missed.
     root = _tree(tmp_path, {
         'ros/zipline_sim.py': 'X = 1\n',
         'recording/a.py': 'from ..ros import zipline_sim\n',

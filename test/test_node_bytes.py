@@ -1,7 +1,7 @@
 """Per-step bytes: the MarkerArray template gives the schema encoder's bytes, every step.
 
-The emitter encodes the markers from a template of the run's layout, patched in place
-(issue 18). Checked against the schema-driven encoder of mcap-ros2-support on the same
+The emitter encodes the markers from a template of the run's layout, patched in place.
+Checked against the schema-driven encoder of mcap-ros2-support on the same
 message, byte for byte, at every marker step of a massless ride with devices, a ride on a
 cable with weight (a catenary polyline of 49 points) and a pendulum ride; and decoded back
 by an independent reader (rosbags) to the state's own numbers.

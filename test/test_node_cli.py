@@ -1,7 +1,7 @@
 """The executables' command lines: --help starts nothing, SIGTERM ends a replay still opening.
 
 ``zipline_sim --help`` once ran a full default simulation and recorded a file, and
-``brake_controller --help`` started the node (issue 21).
+``brake_controller --help`` started the node.
 """
 
 import os
@@ -63,7 +63,7 @@ def test_slide_sim_help_lists_every_command():
 
 def test_zipline_replay_ends_on_sigterm_while_its_file_waits_for_a_writer(tmp_path):
     # A FIFO opens only once a writer comes: the replay blocks in open(). rclpy's signal
-    # handler let SIGTERM pass by (issue 21); ours ends the process with nothing played.
+    # handler let SIGTERM pass by; ours ends the process with nothing played.
     fifo = tmp_path / 'run.mcap'
     os.mkfifo(fifo)
     proc = start('zipline_replay', str(fifo))

@@ -1,7 +1,7 @@
 """DDS domains for killed nodes: valid, never the caller's, never one in use; the suite at 150.
 
 A user whose own ROS_DOMAIN_ID was 133 or more broke the kill -9 tests (the caller's domain +
-100 is above Fast DDS's 232), and a fixed range could land on someone's domain (issue 21).
+100 is above Fast DDS's 232), and a fixed range could land on someone's domain.
 """
 
 import os

@@ -62,7 +62,8 @@ def _source_files(repo):
 
 def test_source_files_are_found_with_and_without_git(repo, tmp_path):
     with_git = set(_source_files(repo))
-    assert {'package.xml', 'setup.py', 'config/zipline.yaml', 'slide_sim/cli.py'} <= with_git
+    assert {'package.xml', 'setup.py', 'config/zipline.yaml',
+            'slide_sim/cli/__init__.py'} <= with_git
     plain = tmp_path / 'plain'
     for rel in with_git:
         (plain / rel).parent.mkdir(parents=True, exist_ok=True)

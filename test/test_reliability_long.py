@@ -7,7 +7,7 @@ of the machine; ``bench/reliability.py`` reports them against ``reliability.TARG
 Each benchmark runs in a process of its own (``reliability.py WHAT --json``), in a session
 of its own: the node it floods or kills, and the participants that see it vanish, are not
 this test process. A Fast DDS deadlock there (one was seen in ``rclpy.try_shutdown`` after
-a flood, issue 21) then fails that one test at its timeout instead of freezing the run.
+a flood) then fails that one test at its timeout instead of freezing the run.
 """
 
 import json

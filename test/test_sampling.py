@@ -1,4 +1,4 @@
-"""A ride's figures do not depend on how it is cut into integrator calls (issue 18).
+"""A ride's figures do not depend on how it is cut into integrator calls.
 
 The read-outs sample the trajectory at ``k / integrator.sample_rate`` from the integrator's
 dense output, and instants (the arrival, a device's engagement) are located, so the open-loop

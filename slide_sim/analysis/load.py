@@ -2,7 +2,7 @@
 
 No rclpy, no DDS: files are read with :mod:`slide_sim.recording.bag` (mcap and
 mcap-ros2-support), and the energy terms use the physics core's own functions
-(:mod:`slide_sim.core.evaluate`).
+(:mod:`slide_sim.core.energy`).
 
 >>> run = load('run.mcap')                       # doctest: +SKIP
 >>> run['trolley/pose']['x'], run.summary['arrival_time_s']   # doctest: +SKIP
@@ -17,7 +17,7 @@ Derived, in ``run.derived`` (arrays on the state time base) and ``run.summary`` 
 speed along the path, deceleration in g, arrival time and speed, max tension and the safety
 factor against a breaking load, max sag, the pendulum angle range, braking distance, and
 the energy balance (kinetic + potential + elastic, the dissipated work, their residual).
-A run of the 3D model (issue 20; its recorded parameters say so) is rebuilt in 3D from the
+A run of the 3D model (its recorded parameters say so) is rebuilt in 3D from the
 poses and twists: the lateral figures (``lateral_swing_max_rad``, ``rider_lateral_offset_max_m``,
 ``trolley_lateral_offset_max_m``, ``wind_max_mps`` from the ``wind`` topic) join the summary and
 the energy balance includes the lateral terms and the wind's work.  Files recorded before the
@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from slide_sim import topic_names as names
-from slide_sim.core.evaluate import energy_and_power
+from slide_sim.core.energy import energy_and_power
 from slide_sim.core.params import Params, lateral_model, total_weight
 from slide_sim.core.units import KMH, METADATA, STANDARD_GRAVITY, sim_time
 from slide_sim.recording import bag
@@ -196,7 +196,7 @@ def _derive(run: RecordedRun, p: Params, breaking_load: float | None) -> None:
     tension = _aligned(run, 'cable/tension', 'data', n)
     brake = _aligned(run, 'brake/force', 'data', n)
     g = STANDARD_GRAVITY  # accelerations in g: standard gravity, whatever the ride's g
-    # Across the line (issue 20): zero in a planar run and in files recorded before it.
+    # Across the line: zero in a planar run and in files recorded before it.
     uy = _aligned(run, 'trolley/twist', 'vy', n)
     yl = _aligned(run, 'trolley/pose', 'y', n)
     speed = np.sqrt(u * u + uy * uy + v * v)    # the trolley's (the attachment point)

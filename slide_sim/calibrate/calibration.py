@@ -9,7 +9,7 @@ from slide_sim.calibrate import fit as fitting
 from slide_sim.calibrate import outputs
 from slide_sim.calibrate import rides as ride_files
 from slide_sim.calibrate.errors import CalibrationError
-from slide_sim.calibrate.evaluate import Evaluator
+from slide_sim.calibrate.evaluator import Evaluator
 from slide_sim.calibrate.trace import DEFAULT_RATE, PredictionError
 from slide_sim.core import scenarios
 from slide_sim.core.params import ParameterError, Params

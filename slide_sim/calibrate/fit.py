@@ -4,7 +4,7 @@ Residuals are ``(simulated − measured speed) / sigma`` of every point of every
 ride simulated with its own ``set`` (mass, wind, temperature).  ``scipy.optimize
 .least_squares`` (trust region reflective, bounded; ``loss`` linear or robust) minimises
 them, with a Jacobian by forward differences whose columns run as one batch of rides (in
-parallel on a pool, see :mod:`slide_sim.calibrate.evaluate`).
+parallel on a pool, see :mod:`slide_sim.calibrate.evaluator`).
 
 At the solution a central-difference Jacobian ``J`` gives the covariance
 ``C = s² (JᵀJ)⁻¹``, ``s² = Σ r² / (n − p)`` (with a robust loss, ``J`` and ``r`` carry the
@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from slide_sim.calibrate.errors import CalibrationError
-from slide_sim.calibrate.evaluate import Evaluator
+from slide_sim.calibrate.evaluator import Evaluator
 from slide_sim.core.params import SPEC_BY_NAME
 
 LOSSES = ('linear', 'soft_l1', 'huber', 'cauchy', 'arctan')

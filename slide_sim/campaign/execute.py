@@ -174,7 +174,7 @@ def _quiet_worker_logs():
     error in its row, a task's exception or a lost worker (KilledWorker) from its future, so
     their logs add nothing.  And while the cluster closes, a worker's heartbeat can meet the
     scheduler's closed connection; it logs that as an error with two tracebacks, on this
-    command's stderr (4 of 10 Ctrl-C's with a 5 ms heartbeat; docs/RELIABILITY.md).
+    command's stderr (docs/RELIABILITY.md).
     """
     from distributed import WorkerPlugin
 

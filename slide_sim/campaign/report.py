@@ -28,7 +28,7 @@ import signal
 import sys
 import threading
 
-from slide_sim.campaign import criteria as crit
+from slide_sim.campaign import spec_criteria as crit
 from slide_sim.campaign import wind_limit
 from slide_sim.campaign.labels import figure_label, param_label
 from slide_sim.campaign.labels import pyplot as _pyplot

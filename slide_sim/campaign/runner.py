@@ -13,8 +13,8 @@ import tempfile
 import threading
 import time
 
-from slide_sim.campaign import criteria as crit
 from slide_sim.campaign import execute, report, wind_limit
+from slide_sim.campaign import spec_criteria as crit
 from slide_sim.campaign.cases import Case, case_params, generate
 from slide_sim.campaign.ride import CaseError, run_case
 from slide_sim.campaign.spec import CampaignSpec, SpecError, load_controller
@@ -64,10 +64,10 @@ def _batch_size(spec: CampaignSpec, n_cases: int, workers: int, probe_seconds: f
     """Cases per task, from the time of a warm ride where that time sets the size.
 
     The probe is this process's first ride: its time holds the kernels' load from numba's
-    cache and the controller's import (53 ms against 5.3 ms for the paper's line), and
-    batches sized from it were ten times too small: 1 250 tasks of 8 cases for 10 000 cases,
-    each a round trip to a worker, where 106 of 95 do.  Where the cold time already gives the
-    balance bound, the warm one would too, and no second ride is run.
+    cache and the controller's import, about ten times a warm ride, and batches sized
+    from it would be ten times too small, each task a round trip to a worker.  Where the
+    cold time already gives the balance bound, the warm one would too, and no second ride
+    is run.
     """
     size = execute.batch_size(n_cases, workers, probe_seconds)
     if size < execute.batch_size(n_cases, workers, 0.0):  # set by the time: time a warm ride

@@ -23,7 +23,7 @@ A spec is a YAML mapping (see ``config/campaigns/`` and the README, "Design camp
     controller:                      # optional: a brake law run in-process each step
       callable: slide_sim.control.braking_curve:for_ride
       settings: {zone.start: 300.0}  # varied as controller.<name>
-    criteria:                        # name: rule (see slide_sim.campaign.criteria)
+    criteria:                        # name: rule (see slide_sim.campaign.spec_criteria)
       arrival_speed: {figure: arrival_speed_kmh, max: 24.0}
     report: {x: body.mass, series: resistance.wind_speed, map: [body.mass, resistance.wind_speed]}
     wind_limit: {speed: wind.speed, direction: wind.direction}   # see campaign.wind_limit
@@ -55,8 +55,8 @@ SAME_AS = 'same_as'
 TOP_KEYS = ('name', 'description', 'base', 'overrides', 'duration', 'stop_on_arrival',
             'stop_at_position', 'axes',
             'samples', 'seed', 'controller', 'criteria', 'report', 'wind_limit')
-# The cases are checked and hashed before any ride (about 0.15 ms and 0.5 kB each here):
-# a million take a few minutes and some hundred MB, more is refused before anything is built.
+# The cases are checked and hashed before any ride: a million take minutes and some hundred
+# MB (bench/RESULTS.md), more is refused before anything is built.
 MAX_CASES = 1_000_000
 
 @dataclass(frozen=True)
@@ -388,7 +388,7 @@ def load_controller(text: str):
 
 def parse(doc: Any, path: str | None = None) -> CampaignSpec:
     """Check a spec mapping (as read from YAML) and return the :class:`CampaignSpec`."""
-    from slide_sim.campaign import criteria as crit
+    from slide_sim.campaign import spec_criteria as crit
     if not isinstance(doc, Mapping):
         raise SpecError(f'the spec must be a YAML mapping with {", ".join(TOP_KEYS)}')
     unknown = [k for k in doc if k not in TOP_KEYS]

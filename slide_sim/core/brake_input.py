@@ -48,7 +48,7 @@ class BrakeInput:
 
 
 class BrakeFault:
-    """The commanded brake failing from ``brake.fault_time`` on (issue 12, failure injection).
+    """The commanded brake failing from ``brake.fault_time`` on (failure injection).
 
     ``stuck_zero``: the actuator releases (its command becomes 0 N; the force decays through
     the actuator lag); ``stuck_last``: the force freezes at the value it had when the fault

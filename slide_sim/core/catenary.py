@@ -1,4 +1,4 @@
-"""A cable with weight: the quasi-static elastic catenary under a sliding trolley (issue 13).
+"""A cable with weight: the quasi-static elastic catenary under a sliding trolley.
 
 At every instant both cable segments, support A to trolley and support B to trolley, hang in
 static equilibrium under their own weight ``w = mu g`` per unstretched metre with the trolley

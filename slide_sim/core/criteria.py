@@ -1,4 +1,4 @@
-"""The one set of design criteria and the one place that judges them (issues 17 and 19).
+"""The one set of design criteria and the one place that judges them.
 
 A criterion names a figure of the run summary (a flat key of ``slide_sim simulate --json``,
 nested parts joined by dots: ``devices.ead.max_stroke_m``) and bounds it: ``max`` (pass when

@@ -1,4 +1,4 @@
-"""Braking devices at the end of the line and the end stop, as forces on the trolley (issue 12).
+"""Braking devices at the end of the line and the end stop, as forces on the trolley.
 
 The devices are the entries of the one device table (``core/device_table.py``), each off
 unless a scenario enables it; each is an instance of a kind, whose force law lives here

@@ -24,7 +24,7 @@ index  symbol      unit     meaning
 Packed parameters ``P`` (float64[N_P], from :func:`pack`) and the input ``U`` (float64[4]):
 ``U = (F0, F_cmd, tau, t0)``, the brake force at ``t0``, the commanded force held over the
 step, and the actuator time constant; the actuator lag is solved exactly (see ``brake_force``).
-After its ``N_P`` table slots ``P`` carries the catenary's warm start (``P_WARM``, issue 13).
+After its ``N_P`` table slots ``P`` carries the catenary's warm start (``P_WARM``).
 """
 
 import math
@@ -53,7 +53,7 @@ P_VISC = SLOT['resistance.viscous']
 P_CDA = SLOT['resistance.drag_area']
 P_RHO = SLOT['resistance.air_density']
 P_EPS = SLOT['resistance.smoothing_speed']
-# Cable with weight (issue 13): mu > 0 switches cable_force for the catenary (catenary.py),
+# Cable with weight: mu > 0 switches cable_force for the catenary (catenary.py),
 # whose warm start lives in P after the table's slots.
 P_MU = SLOT['cable.mass_per_length']
 P_WARM = N_P
@@ -61,7 +61,7 @@ P_WARM = N_P
 # Indices into the state vector y.
 Y_A, Y_F, Y_TH, Y_U, Y_V, Y_OM, Y_WORK = range(7)
 N_Y = 7
-# The line in 3D (issue 20): the lateral degrees of freedom follow the planar ones, so that a
+# The line in 3D: the lateral degrees of freedom follow the planar ones, so that a
 # planar run keeps its layout (and its results) and a 3D run appends: the trolley's lateral
 # position y, the rider's lateral swing phi, and their rates.
 Y_Y, Y_PH, Y_UY, Y_OPH = range(7, 11)
@@ -229,7 +229,7 @@ def energy(y, P):
     else:
         _, _, _, _, _, e = cable_force(y[Y_A], f, P)
         elastic = 0.5 * P[P_EA] / P[P_LEN] * e * e if e > 0.0 else 0.0
-    # The devices' springs store energy on either cable (issue 17: the heavy cable's branch
+    # The devices' springs store energy on either cable (the heavy cable's branch
     # once returned without it, and E + W drifted wherever a device spring worked).
     return kinetic_energy(y, P) + potential + elastic + dev.device_potential(y[Y_A], P)
 
@@ -269,7 +269,7 @@ def anchor_forces(a, f, P):
     return a * inv1, -f * inv1, (a - P[P_SPAN]) * inv2, -(f - P[P_H]) * inv2
 
 
-# --- The line in three dimensions (issue 20; docs/model.md, "The line in 3D") ---------------
+# --- The line in three dimensions (docs/model.md, "The line in 3D") ---------------
 # Paper coordinates (a, y, f), f down; the rider's hanger points along
 #     n = (cos(phi) sin(theta), sin(phi), cos(phi) cos(theta)),
 # so phi = 0 is the planar model; the body's inertia is isotropic (radius of gyration k about

@@ -4,7 +4,7 @@ The integrator (:func:`slide_sim.core.integrator.advance`) calls :func:`fold_sam
 state at each sample time, :func:`fold_engagement` and :func:`fold_arrival` at the located
 instants and :func:`fold_work` at the quadrature nodes of each step; :mod:`slide_sim.core.loads`
 turns the array into the summary.  Everything a designer signs with is named here for the
-body it measures (issue 17):
+body it measures:
 
 * **trolley**: the attachment point on the cable (``a, f`` and ``u, v``);
 * **rider**: the body's centre of mass (``r_p = r + Lp (sin th, cos th)``);

@@ -146,7 +146,7 @@ def unloaded_split(span, h, length, ea, w, a0) -> np.ndarray:
     passes ``a0``; segment 2, from B, is the rest with its forces reversed.  With the trolley
     at that point and no weight this is the solution itself, so the static start's search
     (which begins there) starts from an exact solution instead of the massless guess, which
-    misses on a slack cable with the trolley near a support (issue 21: a0 = 1 m on a 900 m
+    misses on a slack cable with the trolley near a support (a0 = 1 m on a 900 m
     cable over 600 m).
     """
     H, V0 = _checked_unloaded(span, h, length, ea, w)

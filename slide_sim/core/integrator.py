@@ -94,9 +94,9 @@ def work_array(n: int = N_Y) -> np.ndarray:
 
     Rows 0..N_STAGES are the step's stages (row N_STAGES: f at the new state), the next three
     the dense output's extra stages; then the rows ``R_Y_NEW`` .. ``R_Y0`` and the
-    interpolant from ``R_F``, which each call allocated before (six arrays: about 0.15 us of
-    a 3.5 us tick, bench/ticks.py).  What is left: the device starts (N_DEV numbers) at each
-    call, and the scratch of the arrival's location, once a ride.
+    interpolant from ``R_F`` (bench/ticks.py measures a tick).  What is left: the device
+    starts (N_DEV numbers) at each call, and the scratch of the arrival's location, once a
+    ride.
     """
     return np.zeros((N_WORK_ROWS, n))
 

@@ -5,7 +5,7 @@ module turns it into the JSON-serialisable summary of ``Simulator.summary()`` an
 ``slide_sim simulate --json``, and judges the line's criteria on it
 (:mod:`slide_sim.core.criteria`).
 
-Every figure is named for the body it measures (issue 17): ``trolley_...`` the attachment
+Every figure is named for the body it measures: ``trolley_...`` the attachment
 point on the cable, ``rider_...`` the body's centre of mass, and unprefixed speeds that of the
 combined centre of mass of trolley and rider, which only external forces change (it does not
 swing with the pendulum).  Accelerations are always prefixed.
@@ -184,7 +184,7 @@ def summary(ext, params, P, y, t: float, drift: float, scale: float) -> dict[str
         'anchor_peak_force_n': max(float(ext[xt.X_ANCHOR_A]), float(ext[xt.X_ANCHOR_B])),
         'structure_a_peak_load_n': float(ext[xt.X_STRUCT_A]),
         'structure_b_peak_load_n': float(ext[xt.X_STRUCT_B]),
-        # Across the line (issue 20; 0 in the planar model): the rider's swing, the trolley's
+        # Across the line (0 in the planar model): the rider's swing, the trolley's
         # and the rider's lateral offsets, the rider's lateral acceleration, the rider's
         # lowest point (world z, for the clearance over the ground).
         'lateral_model': bool(len(y) > xt.N_Y),

@@ -112,7 +112,7 @@ SPECS: tuple[Spec, ...] = (
     Spec('cable.length', 603.2, 'm', 'unstretched cable length L', 1e-3, 2e5),
     Spec('cable.axial_stiffness', 6.0e6, 'N', 'axial stiffness EA (Young modulus x area)',
          1e-3, 1e12),
-    # Cable with weight, temperature and installation (issue 13, model.md "Cable with weight").
+    # Cable with weight, temperature and installation (model.md "Cable with weight").
     # mass_per_length = 0 is the massless cable of the paper, exactly.  The cable is defined by
     # cable.length unless install_sag or install_tension is > 0 (at most one; see check_joint).
     Spec('cable.mass_per_length', 0.0, 'kg/m',
@@ -177,7 +177,7 @@ SPECS: tuple[Spec, ...] = (
          'speed scale eps of the smooth v/sqrt(v^2 + eps^2) that regularises brake and rolling '
          'friction at v = 0',
          1e-6, 10.0, live=True),
-    # --- The line in three dimensions (issue 20; docs/model.md, "The line in 3D") --------
+    # --- The line in three dimensions (docs/model.md, "The line in 3D") --------
     # The line frame puts both supports in its x-z plane (x along the chord's horizontal
     # projection), so any two supports are covered; the rider swings along and across it.
     Spec('resistance.side_drag_area', 0.0, 'm^2',
@@ -234,7 +234,7 @@ SPECS: tuple[Spec, ...] = (
          'line, the rider swinging across it): auto = when something pushes across (a '
          'crosswind, a gust across the line, turbulence, a lateral swing at the start), on = '
          'always', choices=('auto', 'on')),
-    # --- End of the line: braking devices, end stop, failure injection (issue 12) ---------
+    # --- End of the line: braking devices, end stop, failure injection ---------
     # Every device is off unless a scenario enables it, so the paper's runs are unchanged.
     # Positions are horizontal distances a from the upper support (like initial.position).
     # Each device has a fault: 'absent' (no force), 'weakened' (its brake and spring forces
@@ -254,7 +254,7 @@ SPECS: tuple[Spec, ...] = (
     # The devices, from the one device table (core/device_table.py): each one's enabled
     # row, its kind's parameters, its fault rows and its mount (where its reaction goes).
     *(Spec(**row) for device in DEVICES for row in spec_rows(device)),
-    # The landing zone (issue 17): where a rider must come to rest, and for how long.
+    # The landing zone: where a rider must come to rest, and for how long.
     Spec('landing.start', 0.0, 'm',
          'start of the landing zone along the span (landing.end > landing.start defines a '
          'zone; both 0 = no landing zone)', 0.0, 1e5),
@@ -317,7 +317,7 @@ SPECS: tuple[Spec, ...] = (
     Spec('landing.time_limit', 0.0, 's',
          'the rider must be at rest in the landing zone by this time (0 = by the end of the '
          'run)', 0.0, 1e7, group='criteria'),
-    # Device ratings (issue 17): ILLUSTRATIVE defaults, not a vendor's; set your device's.
+    # Device ratings: ILLUSTRATIVE defaults, not a vendor's; set your device's.
     *(Spec(**row, group='criteria') for device in DEVICES for row in rating_rows(device)),
     # Faults a brake controller must survive (core/faults.py); never applied to the truth.
     Spec('faults.seed', 0, '', 'seed of the fault random streams (runs repeat bit for bit)',
@@ -386,7 +386,6 @@ SPECS: tuple[Spec, ...] = (
          group='node'),
 )
 
-# The zipline_replay node's parameters (its command-line options map onto them).
 SPEC_BY_NAME: dict[str, Spec] = {s.name: s for s in SPECS}
 LIVE_NAMES: frozenset[str] = frozenset(s.name for s in SPECS if s.live)
 
@@ -470,7 +469,7 @@ def closest(name: str, known: Iterable[str] | None = None) -> str:
 
 
 def lateral_model(v: Mapping[str, Any]) -> bool:
-    """Whether a run needs the lateral degrees of freedom (``model.lateral``, issue 20).
+    """Whether a run needs the lateral degrees of freedom (``model.lateral``).
 
     On when asked (``on``), or when something pushes across the line: a crosswind, a gust or
     turbulence with a lateral part, a lateral swing at the start.
@@ -525,7 +524,7 @@ def check_joint(v: Mapping[str, Any]) -> None:
 
 
 def check_devices(v: Mapping[str, Any]) -> None:
-    """Check that every enabled device lies on the line (issue 12); raise ParameterError.
+    """Check that every enabled device lies on the line; raise ParameterError.
 
     From the device table: a stretch must end after it begins, a device must engage before
     the lower support and before the end stop's face (the trolley never gets behind it).

@@ -1,4 +1,4 @@
-"""Everything a step publishes, read out of the state in one compiled call (issue 18).
+"""Everything a step publishes, read out of the state in one compiled call.
 
 :func:`read` fills one float array (the ``O_*`` slots below) from the simulator's arrays: the
 state in the ROS world frame (:func:`world_values`, which :meth:`State.world` reads too), the
@@ -6,7 +6,7 @@ cable tension and the applied brake force, the anchors' forces, the rider's acce
 the wind, the rider's pose in the trolley's frame (/tf) and every device's stroke, power
 and force.  The per-step messages are patched
 from this array (:mod:`slide_sim.messages.state`, :class:`slide_sim.recording.cdr.StepTemplate`);
-in Python the same read took about 60 µs a step, most of it the calls, not the arithmetic.
+in Python the same read would cost more in calls than in arithmetic.
 
 World frame (REP 103, z up): x = a toward the lower support, y lateral, z = -f.
 """

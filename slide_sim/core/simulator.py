@@ -55,7 +55,7 @@ class Simulator:
         f0, t0 = solve_initial(params)  # raises before anything changes
         self._params = self._next = params
         self._P = dyn.pack(params)
-        # The planar model unless something pushes across the line (issue 20): then the
+        # The planar model unless something pushes across the line: then the
         # lateral degrees of freedom are appended to the state (dynamics.N_Y3).
         self.lateral = lateral_model(params)
         n = dyn.N_Y3 if self.lateral else dyn.N_Y
@@ -260,7 +260,7 @@ class Simulator:
         s['sim_time_s'] = self._t
         return s
 
-    # --- end-of-line read-outs (issue 12; published by the node) ---------------------------
+    # --- end-of-line read-outs (published by the node) ---------------------------
     def device_readings(self) -> dict[str, DeviceReading]:
         """Each device's state now, by name (``devices.DEVICE_NAMES``), world frame."""
         y = self._y

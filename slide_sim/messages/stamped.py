@@ -2,8 +2,8 @@
 
 A controller that needs three numbers of a ``geometry_msgs/PoseStamped`` or ``TwistStamped``
 can take the serialised message (``create_subscription(..., raw=True)``) and read them here:
-rclpy's deserialisation builds the whole message tree in Python, about 25 µs a message on
-this machine, where this takes about 1 µs. In lockstep that is on every step's critical path
+rclpy's deserialisation builds the whole message tree in Python, where this reads a few
+numbers at fixed offsets. In lockstep that is on every step's critical path
 (bench/RESULTS.md, "Lockstep").
 
 Layout (OMG CDR, XCDR1, as ROS 2 serialises these types): a 4-byte encapsulation header

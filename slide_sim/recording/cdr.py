@@ -220,9 +220,9 @@ _STAMP = struct.Struct('<iI')
 def _diagnostic_array(msg) -> bytes:
     """diagnostic_msgs/DiagnosticArray, written field by field: its strings vary per status.
 
-    The schema-driven encoder took about 190 µs for the node's status of 16 values, which
+    The schema-driven encoder walks the schema for every field of the node's status, which
     goes out every simulated second; this writes the same bytes (checked against it in the
-    tests) in about 50 µs.
+    tests) directly.
     """
     w = _Writer()
     header = msg.header
@@ -508,7 +508,7 @@ class StepTemplate:
         self._sec = np.array(stamps, dtype=np.intp)
         self._nanosec = self._sec + 1
         self._spans = spans
-        # The messages cut out of the buffer's copy in one C call (13 slices: 2.1 -> 1.5 us)
+        # The messages cut out of the buffer's copy in one C call
         self._cut = operator.itemgetter(*(slice(a, b) for a, b in spans))
 
     def pack(self, out, sec: int, nanosec: int) -> list[bytes]:

@@ -43,7 +43,7 @@ class MarkerBytes:
     The layout is fixed for a run (five markers, their strings, the cable's point count), so
     the array is encoded once (:class:`slide_sim.recording.cdr.Template`) and each step
     patches the stamp, the trolley and body poses and, for a cable with weight, the
-    catenary's points, instead of a schema walk per message (about 1 ms each). The bytes
+    catenary's points, instead of a schema walk per message. The bytes
     equal :func:`slide_sim.recording.cdr.encode` of :meth:`CableMarkers.fill`.
     """
 

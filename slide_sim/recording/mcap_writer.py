@@ -1,7 +1,7 @@
 """An MCAP writer with a step's messages in one call: mcap's ``Writer`` file, byte for byte.
 
 The recorder writes 14-15 messages a step and, by default, closes a chunk every simulated
-second. mcap's :class:`mcap.writer.Writer` spends about 7 µs a message in Python (a
+second. mcap's :class:`mcap.writer.Writer` does per message in Python (a
 ``Message`` object, four small writes, a seek to patch the length), and at each chunk end
 writes every message index entry with two calls: in a ``max`` run that was as much as the
 whole step without recording. :class:`StepWriter` keeps the open chunk in one ``bytearray``

@@ -13,8 +13,9 @@ publisher has matched a subscriber: one published before would be lost at connec
 
 It takes its two inputs raw (``raw=True``: the CDR bytes) and reads the stamp and the three
 numbers it needs with :func:`slide_sim.messages.stamped.stamped_floats`: rclpy's
-deserialisation of a stamped message costs about 25 µs, and in lockstep both are on every
-step's critical path. Bytes that do not read as the message are logged and ignored.
+deserialisation of a stamped message builds the whole message tree in Python, and in
+lockstep both are on every step's critical path. Bytes that do not read as the message are
+logged and ignored.
 
 Parameters apply live: ``ros2 param set`` rebuilds the law's parameters (its integrator state
 is kept), or is refused with the reason (a range, or ``zone.stop <= zone.start``).

@@ -2,7 +2,7 @@
 
 A launch argument is text. Read late, by a node's parameter, a bad one failed only after
 the other nodes had started: ``closed_loop.launch.py rider_mass:=abc`` left ``zipline_sim``
-running, orphaned in lockstep (issue 21). Each launch file therefore checks all of its
+running, orphaned in lockstep. Each launch file therefore checks all of its
 arguments in an ``OpaqueFunction`` and creates the nodes only when every one is valid.
 """
 

@@ -4,8 +4,8 @@ Every message goes out as the bytes :mod:`slide_sim.recording.emitter` encoded (
 recorded): rclpy publishes serialised bytes as they are.
 
 A state topic (and /tf) that no reader has matched is not published: its QoS is volatile,
-so DDS would deliver the message to nobody, and the 13 publishes of a step (about 4 µs each
-in Fast DDS, reader or not) were most of a ``max`` step. Which topics have readers is read
+so DDS would deliver the message to nobody, and a step's publishes (each costs the same in
+Fast DDS, reader or not) are most of a ``max`` step. Which topics have readers is read
 every ``REFRESH_PERIOD`` of wall time and at once when a reader matches (the publishers'
 matched events): a reader that matches misses at most that long after DDS matched it, less
 than discovery itself takes. The recording is unaffected: it records every step.
@@ -49,8 +49,8 @@ class Outputs:
                          for t in topics.TOPICS
                          if t.name not in (BRAKE_COMMAND, PARAMETER_EVENTS)}
         self.state = [self.by_topic[t.name] for t in topics.STATE_TOPICS]
-        # rclpy's Publisher.publish checks the type and takes the handle per call: 2.5 µs
-        # against 1.3 µs for the handle's publish_raw. The step's bytes are bytes, and the
+        # rclpy's Publisher.publish checks the type and takes the handle per call, about twice
+        # the handle's publish_raw. The step's bytes are bytes, and the
         # publishers live as long as the node, whose loop is the only thread that publishes.
         self._raw = [pub.handle.publish_raw for pub in self.state]
         kind = tf_message_type()  # None where tf2_msgs is not installed: recorded only

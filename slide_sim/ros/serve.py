@@ -31,7 +31,7 @@ EXECUTORS = ('events', 'single_threaded')
 class ContextWatch:
     """Whether a node's rclpy context was shut down, for a loop to read at every step.
 
-    ``Context.ok()`` costs about 3 us (a lock and a call into rcl), 6 % of a ``max`` step;
+    ``Context.ok()`` takes a lock and calls into rcl, a noticeable share of a ``max`` step;
     :attr:`down` is a flag, set by the context's shutdown callback and by every
     :meth:`check` (the loop checks at each service of its executor). A context shut down
     from another thread during a step makes the step's publish raise rcl's error:

@@ -60,7 +60,7 @@ class ZiplineSim(Node):
         self._accepted = None                  # the batch the on-set callback just validated
         self.exit_code = EXIT_OK
         self._stop_requested = self._paused = False
-        self._watch = ContextWatch(self.context)  # not ok() at every step (3 us)
+        self._watch = ContextWatch(self.context)  # a flag, not ok() at every step
         self._pacer = Pacer()
         self._step = None                      # the bytes of the state last published
         self._out = Outputs(self, lambda info: self.lockstep.reader_matched(info))
@@ -185,7 +185,7 @@ class ZiplineSim(Node):
     def run(self, executor) -> int:
         """Step until a stop rule holds or :meth:`request_stop`; return the exit code."""
         # Move everything alive now (modules, numba, rclpy) out of the collector's sight: a
-        # full collection over it took 40 ms and made realtime steps that late.
+        # full collection over it would make a realtime step late.
         gc.collect()
         gc.freeze()
         sim = self.simulation

@@ -17,7 +17,7 @@ def energy_and_power(params, t, a, f, theta, u, v, omega, brake_force, lateral=N
 
     ``brake_force`` is the force the actuator applied (NaN counts as 0); the others are the
     state in paper coordinates (:mod:`slide_sim.core.state`).  ``lateral`` is ``(y, phi,
-    y', phi')`` of the 3D model (issue 20), or None for the planar one; with it the power
+    y', phi')`` of the 3D model, or None for the planar one; with it the power
     includes the wind's work at each sample's time (the wind is seeded, so it repeats).
     """
     P = dyn.pack(params)

@@ -115,7 +115,7 @@ def parse(doc: Any, values: Mapping[str, Any]) -> dict[str, dict]:
     if doc is None:
         doc = {LINE: {}}
     if not isinstance(doc, Mapping):
-        raise SpecError('criteria: a mapping name: rule (see slide_sim.campaign.criteria)')
+        raise SpecError('criteria: a mapping name: rule (see slide_sim.campaign.spec_criteria)')
     out = {}
     for name, rule in doc.items():
         if rule is not None and not isinstance(rule, Mapping):
