@@ -48,11 +48,15 @@ def test_duration_flag_and_a_run_that_never_arrives():
 def test_human_summary_is_a_table():
     out = slide_sim('simulate', 'zipline', '--duration', '1', check=True)
     assert 'trolley max speed' in out.stdout and 'km/h' in out.stdout
-    # Every acceleration is named for its body; a missing figure reads "not reached".
+    # Every acceleration is named for its body; an event that did not happen reads "never",
+    # another missing figure "not reached", either without a unit.
     assert 'rider max deceleration' in out.stdout and 'trolley max deceleration' in out.stdout
     assert ' max deceleration' not in out.stdout.replace('rider max', '').replace(
         'trolley max', '')
-    assert 'not reached' in out.stdout and 'never' not in out.stdout
+    arrival = next(t for t in out.stdout.splitlines() if 'arrival at the lower support' in t)
+    assert arrival.split()[-1] == 'never'
+    entry = next(t for t in out.stdout.splitlines() if 'entry speed into the first' in t)
+    assert entry.split()[-2:] == ['not', 'reached']
 
 
 def test_passing_a_support_is_said_on_stderr_and_in_the_json():

@@ -28,6 +28,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
 
 from slide_sim import summary_text
+from slide_sim.core import figures
 from slide_sim.core.params_file import load_params_file
 from slide_sim.core.run import run
 from slide_sim.core.scenarios import resolve
@@ -238,7 +239,7 @@ def test_lockstep_without_a_controller_steps_on_timeout_and_counts_them():
         assert sim.simulation.t == pytest.approx(0.1)
         # Counted where a user looks: the summary line and the final /diagnostics status
         # (the warning itself is throttled: ten timeouts print one line).
-        assert '; lockstep timeouts 10;' in summary_text.line(sim.summary())
+        assert '; lockstep timeouts: 10;' in summary_text.line(sim.summary())
         spin_until(ex, lambda: statuses and statuses[-1].status[0].message.startswith(
             'run ended'))
         final = {kv.key: kv.value for kv in statuses[-1].status[0].values}
@@ -257,17 +258,17 @@ def test_the_node_log_and_the_cli_table_come_from_one_table_of_figures():
     cli_out, _ = cli.communicate(timeout=120)
     assert proc.returncode == 0 and cli.returncode == 0
     line = next(t for t in (node_out + node_err).splitlines() if 'summary: t = ' in t)
-    for key, label, _unit, _fmt, where in summary_text.ROWS:
-        if key in summary_text.LATERAL or key == 'clearance_min_m':
+    for f in figures.FIGURES:
+        if f.when:
             continue  # a 3D run's and a line with obstacles' only (test_lateral.py)
-        if where in ('line', 'both'):
-            assert f'; {label} ' in line, (label, line)
-        if where in ('table', 'both') and key != 'lockstep_timeouts':  # the node's only
-            assert f'  {label:<34} ' in cli_out, (label, cli_out)
+        if 'line' in f.shown:
+            assert f'; {f.label}: ' in line, (f.label, line)
+        if 'table' in f.shown and f.key != 'lockstep_timeouts':  # the node's only
+            assert f'  {f.label:<34} ' in cli_out, (f.label, cli_out)
     # The same figure, formatted by the same row, in both (2 s of the same ride).
-    label = next(r[1] for r in summary_text.ROWS if r[0] == 'max_speed_kmh')
+    label = figures.BY_KEY['max_speed_kmh'].label
     speed = next(t for t in cli_out.splitlines() if f'  {label} ' in t).split()[-2]
-    assert f'; {label} {speed} km/h;' in line
+    assert f'; {label}: {speed} km/h;' in line
 
 
 def test_realtime_tracks_wall_time_and_clock_drives_use_sim_time_nodes():

@@ -4,45 +4,11 @@ import math
 import os
 import sys
 
-from slide_sim import summary_text
 from slide_sim.cli.common import json_line, output_folder, refuse_same_file, writable_folder
+from slide_sim.core import figures
 from slide_sim.core.loads import passed_support_warning
 from slide_sim.core.params import ParameterError
 from slide_sim.recording.recorder import RecordingError
-from slide_sim.summary_text import NOT_REACHED
-
-# The table of `slide_sim report`, from the recorded states (slide_sim.analysis).
-REPORT_ROWS = (
-    ('complete', 'file complete', '', ''),
-    ('lost_messages', 'messages lost (damaged chunks)', '', 'd'),
-    ('sim_time_s', 'simulated time', 's', '.3f'),
-    ('arrival_time_s', 'arrival at the lower support', 's', '.3f'),
-    ('arrival_speed_kmh', 'arrival speed (trolley + rider)', 'km/h', '.2f'),
-    ('passed_support.time_s', 'passed a support at', 's', '.3f'),
-    ('passed_support.speed_kmh', 'passed a support at speed', 'km/h', '.2f'),
-    ('max_speed_kmh', 'max speed (trolley + rider)', 'km/h', '.2f'),
-    ('rider_max_speed_kmh', 'rider max speed', 'km/h', '.2f'),
-    ('trolley_max_speed_kmh', 'trolley max speed', 'km/h', '.2f'),
-    ('rider_max_decel_g', 'rider max deceleration', 'g', '.3f'),
-    ('rider_max_decel_before_arrival_g', 'rider max decel. before arrival', 'g', '.3f'),
-    ('trolley_max_decel_g', 'trolley max deceleration', 'g', '.3f'),
-    ('max_tension_n', 'max tension', 'N', '.1f'),
-    ('cable_breaking_load_n', 'cable breaking load', 'N', '.0f'),
-    ('cable_safety_factor', 'cable safety factor', '', '.2f'),
-    ('max_sag_m', 'max f', 'm', '.3f'),
-    ('max_sag_below_chord_m', 'max sag below chord', 'm', '.3f'),
-    ('theta_min_rad', 'theta min', 'rad', '.4f'),
-    ('theta_max_rad', 'theta max', 'rad', '.4f'),
-    ('braking_distance_m', 'braking distance', 'm', '.2f'),
-    ('dissipated_work_j', 'dissipated work', 'J', '.1f'),
-    ('energy_balance_rel', 'energy balance residual', '', '.2e'),
-    # Of a 3D run only: a row no run holds is left out.
-    ('lateral_swing_max_rad', 'rider max swing across the line', 'rad', '.4f'),
-    ('rider_lateral_offset_max_m', 'rider max offset across the line', 'm', '.3f'),
-    ('trolley_lateral_offset_max_m', 'trolley max offset across', 'm', '.3f'),
-    ('wind_max_mps', 'strongest wind met by the rider', 'm/s', '.2f'),
-)
-OPTIONAL_REPORT_ROWS = summary_text.LATERAL | {'wind_max_mps'}
 
 
 def add_parser(sub) -> None:
@@ -56,12 +22,12 @@ def add_parser(sub) -> None:
     rpt.set_defaults(handler=run)
 
 
-def _cell(value, fmt: str) -> str:
+def _cell(value, f: figures.Figure) -> str:
     if value is None:
-        return NOT_REACHED
+        return f.missing
     if isinstance(value, bool):
         return 'yes' if value else 'NO'
-    return format(value, fmt)
+    return format(value, f.fmt)
 
 
 def _plot_path(path: str, inputs) -> None:
@@ -117,18 +83,23 @@ def _write_csv(runs, folder: str) -> None:
 
 
 def _print_table(runs) -> None:
+    """Print the runs side by side, one row per figure the table shows in the ``report``.
+
+    A row of the 3D model only (``when``) is left out when no run has it, and reads
+    ``planar`` for a run without it.
+    """
     from slide_sim.core.criteria import flatten
     names = [os.path.basename(r.path) for r in runs]
     width = max(16, *(len(n) for n in names))
     print(f'{"":<36}' + ''.join(f'{n:>{width + 2}}' for n in names))
     flats = [flatten(r.summary) for r in runs]
-    for key, label, unit, fmt in REPORT_ROWS:
-        if key in OPTIONAL_REPORT_ROWS and not any(key in f for f in flats):
+    for f in figures.shown('report'):
+        if f.when and not any(f.key in flat for flat in flats):
             continue
-        cells = ''.join(f'{_cell(f[key], fmt) if key in f else "planar":>{width + 2}}'
-                        if key in OPTIONAL_REPORT_ROWS else
-                        f'{_cell(f.get(key), fmt):>{width + 2}}' for f in flats)
-        print(f'{label + (f" [{unit}]" if unit else ""):<36}{cells}')
+        cells = ''.join(f'{_cell(flat[f.key], f) if f.key in flat else "planar":>{width + 2}}'
+                        if f.when else f'{_cell(flat.get(f.key), f):>{width + 2}}'
+                        for flat in flats)
+        print(f'{f.label + (f" [{f.unit}]" if f.unit else ""):<36}{cells}')
 
 
 def run(args) -> int:

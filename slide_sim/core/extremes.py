@@ -3,8 +3,8 @@
 The integrator (:func:`slide_sim.core.integrator.advance`) calls :func:`fold_sample` with the
 state at each sample time, :func:`fold_engagement` and :func:`fold_arrival` at the located
 instants and :func:`fold_work` at the quadrature nodes of each step; :mod:`slide_sim.core.loads`
-turns the array into the summary.  Everything a designer signs with is named here for the
-body it measures:
+turns the array into the summary.  The array's slots are laid out from the figure table
+(:mod:`slide_sim.core.figures`), where every figure is named for the body it measures:
 
 * **trolley**: the attachment point on the cable (``a, f`` and ``u, v``);
 * **rider**: the body's centre of mass (``r_p = r + Lp (sin th, cos th)``);
@@ -27,11 +27,13 @@ crosses its position (:func:`fold_engagement`); passing the upper support is int
 between samples.
 """
 
+from collections import namedtuple
 import math
 
 import numpy as np
 
 from slide_sim.core import devices as dev
+from slide_sim.core import figures
 from slide_sim.core._jit import njit
 from slide_sim.core.dynamics import (
     N_Y,
@@ -71,53 +73,55 @@ P_SAMPLE_RATE = SLOT['integrator.sample_rate']
 # Index of the mount choices as packed in P (params: lower_support, upper_support, foundation).
 MOUNT_LOWER, MOUNT_UPPER, MOUNT_FOUNDATION = range(3)
 
-# The scalar entries of ``ext``.
-(X_SPEED, X_BODY_SPEED, X_CM_SPEED, X_TENSION, X_F, X_TH_MIN, X_TH_MAX, X_DECEL, X_BODY_DECEL,
- X_T_ARR, X_V_ARR, X_V_ARR_CM, X_V_ARR_BODY, X_SAG, X_KE, X_ACC_STEPS, X_REJ_STEPS,
- X_A_MAX, X_A_MIN_AFTER,
- X_REST_START, X_REST_LO, X_REST_HI, X_REST_A0, X_REST_T, X_REST_A,
- X_LZ_START, X_LZ_LO, X_LZ_HI, X_LZ_A0, X_LZ_T, X_LZ_A,
- X_PASS_T, X_PASS_V, X_PASS_VT, X_PASS_SIDE,
- X_ACC, X_ACC_X, X_ACC_Z, X_T_ABOVE, X_JERK, X_PREV_AX, X_PREV_AZ, X_PREV_T,
- X_AX, X_AZ, X_BX, X_BZ, X_ANCHOR_A, X_ANCHOR_B, X_STRUCT_A, X_STRUCT_B,
- X_PHI_MAX, X_Y_MAX, X_YB_MAX, X_ACC_LAT, X_PREV_AY, X_AY, X_BY) = range(58)
-# Per device, a block of XD_N entries from X_DEV + XD_N * device (``devices.DEVICE_NAMES``
-# order): the engagement time, the trolley's, the combined and the rider's speed then, the
-# largest stroke and force, and the dissipated work (:func:`fold_work`, over every step).
-XD_T_ARR, XD_V_ARR, XD_V_CM, XD_V_BODY, XD_STROKE, XD_FORCE, XD_WORK = range(7)
-XD_N = 7
-X_DEV = X_BY + 1
-# Then the clearance envelope: the rider's centre of mass, its least and largest y and z (world
+# The layout of ``ext``: first one slot per kernel figure of the figure table, in table
+# order (:data:`slide_sim.core.figures.FIGURES`: its start value there), then the kernel's
+# own scratch below, all named by ``X.<slot>``; then one block per device (``XD``, in
+# ``devices.DEVICE_NAMES`` order), the clearance envelope, one block per obstacle (``XO``),
+# and the state of the last sample.
+SCRATCH = (
+    ('ke_max', -math.inf),          # the largest kinetic energy: the energy drift's scale
+    # The at-rest windows (_fold_window): where each began, the band of a since, a there.
+    ('rest_start', math.nan), ('rest_lo', math.nan), ('rest_hi', math.nan),
+    ('rest_a0', math.nan),
+    ('landing_start', math.nan), ('landing_lo', math.nan), ('landing_hi', math.nan),
+    ('landing_a0', math.nan),
+    # The previous sample's rider acceleration, for the onset rate.
+    ('prev_ax', math.nan), ('prev_ay', math.nan), ('prev_az', math.nan), ('prev_t', math.nan),
+    # The sampling: the time and index of the last sample taken.
+    ('sample_t', 0.0), ('sample_k', 0.0),
+)
+_SCALARS = figures.kernel_slots() + SCRATCH
+X = namedtuple('Slots', [name for name, _ in _SCALARS])(*range(len(_SCALARS)))
+_DEVICE = figures.kernel_slots('device')
+XD = namedtuple('DeviceSlots', [name for name, _ in _DEVICE])(*range(len(_DEVICE)))
+XD_N = len(_DEVICE)
+X_DEV = len(_SCALARS)
+# The clearance envelope: the rider's centre of mass, its least and largest y and z (world
 # frame, z up) in each of N_BINS bins of x along the span (a bin a rider never reaches keeps
 # +-inf).
 N_BINS = 120
 X_ENV = X_DEV + XD_N * dev.N_DEV
 ENV_Y_MIN, ENV_Y_MAX, ENV_Z_MIN, ENV_Z_MAX = range(4)
-# Then per obstacle the least clearance of the rider to it and the rider's x then.
+# Per obstacle the least clearance of the rider to it and the rider's x then.
 N_OBST = 3
+_OBSTACLE = figures.kernel_slots('obstacle')
+XO = namedtuple('ObstacleSlots', [name for name, _ in _OBSTACLE])(*range(len(_OBSTACLE)))
+XO_N = len(_OBSTACLE)
 OB_SLOTS = np.array([[SLOT[f'obstacle{i}.{key}'] for key in ('enabled', 'x', 'y', 'z',
                                                             'size_x', 'size_y', 'size_z')]
                      for i in range(1, N_OBST + 1)], dtype=np.int64)
 P_RIDER_RADIUS = SLOT['obstacles.rider_radius']
 X_CLEAR = X_ENV + 4 * N_BINS
-# Then the sampling: the time and index of the last sample taken and its state (N_Y3 entries;
-# a planar run uses the first N_Y).
-X_SAMPLE_T = X_CLEAR + 2 * N_OBST
-X_SAMPLE_K = X_SAMPLE_T + 1
-X_SAMPLE_Y = X_SAMPLE_K + 1
+# Then the state of the last sample taken (N_Y3 entries; a planar run uses the first N_Y).
+X_SAMPLE_Y = X_CLEAR + XO_N * N_OBST
 N_X = X_SAMPLE_Y + N_Y3
+# The at-rest windows' slots, in the order _fold_window reads them.
+W_REST = (X.rest_start, X.rest_lo, X.rest_hi, X.rest_a0, X.rest_time, X.rest_position)
+W_LANDING = (X.landing_start, X.landing_lo, X.landing_hi, X.landing_a0, X.landing_rest_time,
+             X.landing_rest_position)
 
-# Side of a passed support in X_PASS_SIDE.
+# Side of a passed support in X.pass_side.
 PASSED_LOWER, PASSED_UPPER = 1.0, -1.0
-
-_NAN_AT_START = (X_T_ARR, X_V_ARR, X_V_ARR_CM, X_V_ARR_BODY,
-                 X_REST_START, X_REST_LO, X_REST_HI, X_REST_A0, X_REST_T, X_REST_A,
-                 X_LZ_START, X_LZ_LO, X_LZ_HI, X_LZ_A0, X_LZ_T, X_LZ_A,
-                 X_PASS_T, X_PASS_V, X_PASS_VT, X_PASS_SIDE, X_PREV_AX, X_PREV_AY, X_PREV_AZ,
-                 X_PREV_T)
-_ZERO_AT_START = (X_ACC_STEPS, X_REJ_STEPS, X_ACC, X_ACC_X, X_ACC_Z, X_T_ABOVE, X_JERK,
-                  X_AX, X_AZ, X_BX, X_BZ, X_ANCHOR_A, X_ANCHOR_B, X_STRUCT_A, X_STRUCT_B,
-                  X_DECEL, X_BODY_DECEL, X_PHI_MAX, X_Y_MAX, X_YB_MAX, X_ACC_LAT, X_AY, X_BY)
 
 
 def new_extremes() -> np.ndarray:
@@ -126,24 +130,16 @@ def new_extremes() -> np.ndarray:
 
 
 def _fresh() -> np.ndarray:
-    ext = np.full(N_X, -np.inf)
-    ext[X_TH_MIN] = np.inf
-    ext[X_A_MIN_AFTER] = np.inf
-    ext[list(_NAN_AT_START)] = np.nan
-    ext[list(_ZERO_AT_START)] = 0.0
+    ext = np.zeros(N_X)
+    ext[:X_DEV] = [start for _, start in _SCALARS]
     for d in range(dev.N_DEV):
-        base = X_DEV + XD_N * d
-        ext[base:base + XD_N] = 0.0
-        ext[base + XD_T_ARR] = np.nan
-        ext[base + XD_V_ARR] = np.nan
-        ext[base + XD_V_CM] = np.nan
-        ext[base + XD_V_BODY] = np.nan
-    ext[X_CLEAR:X_CLEAR + 2 * N_OBST] = np.inf
-    ext[X_SAMPLE_T:] = 0.0
+        ext[X_DEV + XD_N * d:X_DEV + XD_N * (d + 1)] = [start for _, start in _DEVICE]
     for i in range(N_BINS):
         base = X_ENV + 4 * i
         ext[base + ENV_Y_MIN] = ext[base + ENV_Z_MIN] = np.inf
         ext[base + ENV_Y_MAX] = ext[base + ENV_Z_MAX] = -np.inf
+    for i in range(N_OBST):
+        ext[X_CLEAR + XO_N * i:X_CLEAR + XO_N * (i + 1)] = [start for _, start in _OBSTACLE]
     return ext
 
 
@@ -172,9 +168,9 @@ def _fold_envelope(ext, y, P):
         dyy = max(abs(yy - P[o[2]]) - 0.5 * P[o[5]], 0.0)
         dz = max(abs(z - P[o[3]]) - 0.5 * P[o[6]], 0.0)
         clear = math.sqrt(dx * dx + dyy * dyy + dz * dz) - P[P_RIDER_RADIUS]
-        if clear < ext[X_CLEAR + 2 * i]:
-            ext[X_CLEAR + 2 * i] = clear
-            ext[X_CLEAR + 2 * i + 1] = x
+        if clear < ext[X_CLEAR + XO_N * i + XO.clearance]:
+            ext[X_CLEAR + XO_N * i + XO.clearance] = clear
+            ext[X_CLEAR + XO_N * i + XO.clearance_x] = x
     if not 0.0 <= x < span:
         return
     base = X_ENV + 4 * int(x / span * N_BINS)
@@ -213,9 +209,9 @@ def velocities(y, P):
 def fold_arrival(ext, y, P):
     """Record the speeds at the located arrival ``a = span`` (state ``y`` there)."""
     vt, vb, vcm, _, _, _ = velocities(y, P)
-    ext[X_V_ARR] = vt
-    ext[X_V_ARR_BODY] = vb
-    ext[X_V_ARR_CM] = vcm
+    ext[X.v_arrival_trolley] = vt
+    ext[X.v_arrival_rider] = vb
+    ext[X.v_arrival] = vcm
 
 
 @njit
@@ -231,44 +227,45 @@ def _fold_peaks(ext, y, dy, tension, P, vel, acc3):
     speed, body_speed, cm_speed, ub, yb, vb = vel
     th = y[Y_TH]
     g = G0
-    ext[X_SPEED] = max(ext[X_SPEED], speed)
-    ext[X_BODY_SPEED] = max(ext[X_BODY_SPEED], body_speed)
-    ext[X_CM_SPEED] = max(ext[X_CM_SPEED], cm_speed)
-    ext[X_TENSION] = max(ext[X_TENSION], tension)
-    ext[X_F] = max(ext[X_F], y[Y_F])
-    ext[X_TH_MIN] = min(ext[X_TH_MIN], th)
-    ext[X_TH_MAX] = max(ext[X_TH_MAX], th)
+    ext[X.trolley_speed_max] = max(ext[X.trolley_speed_max], speed)
+    ext[X.rider_speed_max] = max(ext[X.rider_speed_max], body_speed)
+    ext[X.speed_max] = max(ext[X.speed_max], cm_speed)
+    ext[X.tension_max] = max(ext[X.tension_max], tension)
+    ext[X.f_max] = max(ext[X.f_max], y[Y_F])
+    ext[X.theta_min] = min(ext[X.theta_min], th)
+    ext[X.theta_max] = max(ext[X.theta_max], th)
     lateral = y.shape[0] > N_Y
     if speed > 1e-9:
         power = u * dy[Y_U] + v * dy[Y_V]
         if lateral:
             power += y[Y_UY] * dy[Y_UY]
-        ext[X_DECEL] = max(ext[X_DECEL], -power / speed / g)
+        ext[X.trolley_decel_max] = max(ext[X.trolley_decel_max], -power / speed / g)
     if body_speed > 1e-9:
         # The rider's deceleration along its own path: -(r_p'' . r_p') / |r_p'|, world frame.
         ax, ay, az = acc3
         along = ax * ub - az * vb
         if lateral:
             along += ay * yb
-        ext[X_BODY_DECEL] = max(ext[X_BODY_DECEL], -along / body_speed / g)
+        ext[X.rider_decel_max] = max(ext[X.rider_decel_max], -along / body_speed / g)
     if lateral:
         lp = P[P_LP]
         n = hanger(th, y[Y_PH])
-        ext[X_PHI_MAX] = max(ext[X_PHI_MAX], abs(y[Y_PH]))
-        ext[X_Y_MAX] = max(ext[X_Y_MAX], abs(y[Y_Y]))
-        ext[X_YB_MAX] = max(ext[X_YB_MAX], abs(y[Y_Y] + lp * n[1]))
-        ext[X_KE] = max(ext[X_KE], kinetic_energy3(y, P))
+        ext[X.swing_across_max] = max(ext[X.swing_across_max], abs(y[Y_PH]))
+        ext[X.trolley_offset_max] = max(ext[X.trolley_offset_max], abs(y[Y_Y]))
+        ext[X.rider_offset_max] = max(ext[X.rider_offset_max], abs(y[Y_Y] + lp * n[1]))
+        ext[X.ke_max] = max(ext[X.ke_max], kinetic_energy3(y, P))
     else:
-        ext[X_KE] = max(ext[X_KE], kinetic_energy(y, P))
-    ext[X_SAG] = max(ext[X_SAG], y[Y_F] - y[Y_A] * P[P_H] / P[P_SPAN])
+        ext[X.ke_max] = max(ext[X.ke_max], kinetic_energy(y, P))
+    ext[X.sag_max] = max(ext[X.sag_max], y[Y_F] - y[Y_A] * P[P_H] / P[P_SPAN])
 
 
 @njit
 def _fold_device(ext, d, row):
     """One device's largest stroke and force."""
     base = X_DEV + XD_N * d
-    ext[base + XD_STROKE] = max(ext[base + XD_STROKE], row[dev.R_X])
-    ext[base + XD_FORCE] = max(ext[base + XD_FORCE], math.hypot(row[dev.R_FA], row[dev.R_FF]))
+    ext[base + XD.stroke_max] = max(ext[base + XD.stroke_max], row[dev.R_X])
+    force = math.hypot(row[dev.R_FA], row[dev.R_FF])
+    ext[base + XD.force_max] = max(ext[base + XD.force_max], force)
 
 
 @njit
@@ -282,44 +279,45 @@ def fold_work(ext, h, weight, a, u, v, P):
     for d in range(dev.N_DEV):
         pd = dev.device_row(d, a, u, v, P)[dev.R_PD]
         if pd != 0.0:
-            ext[X_DEV + XD_N * d + XD_WORK] += weight * h * pd
+            ext[X_DEV + XD_N * d + XD.work] += weight * h * pd
 
 
 @njit
 def fold_engagement(ext, d, t, y, P):
     """Record device ``d``'s engagement at ``t`` (state ``y`` there), if it is the first."""
     base = X_DEV + XD_N * d
-    if math.isfinite(ext[base + XD_T_ARR]):
+    if math.isfinite(ext[base + XD.entry_time]):
         return
     vt, vb, vcm, _, _, _ = velocities(y, P)
-    ext[base + XD_T_ARR] = t
-    ext[base + XD_V_ARR] = vt
-    ext[base + XD_V_BODY] = vb
-    ext[base + XD_V_CM] = vcm
+    ext[base + XD.entry_time] = t
+    ext[base + XD.entry_speed_trolley] = vt
+    ext[base + XD.entry_speed_rider] = vb
+    ext[base + XD.entry_speed] = vcm
 
 
 @njit
-def _fold_window(ext, i, t, a, band, hold, allowed):
-    """Advance one at-rest window (entries from ``i``: start, lo, hi, a0, t, a); see below.
+def _fold_window(ext, w, t, a, band, hold, allowed):
+    """Advance one at-rest window (slots ``w``: start, lo, hi, a0, t, a); see below.
 
     The window restarts wherever the trolley has moved more than ``band`` since it began (or
     where ``allowed`` is false: outside the landing zone); a window that lasts ``hold``
-    seconds is the first time at rest, kept in its t and a entries.
+    seconds is the first time at rest, kept in its t and a slots.
     """
+    start, lo, hi, a0, t_rest, a_rest = w
     if not allowed:
-        ext[i] = math.nan
+        ext[start] = math.nan
         return
-    if math.isfinite(ext[i]):
-        ext[i + 1] = min(ext[i + 1], a)
-        ext[i + 2] = max(ext[i + 2], a)
-    if not math.isfinite(ext[i]) or ext[i + 2] - ext[i + 1] > band:
-        ext[i] = t
-        ext[i + 1] = a
-        ext[i + 2] = a
-        ext[i + 3] = a
-    if not math.isfinite(ext[i + 4]) and t - ext[i] >= hold:
-        ext[i + 4] = ext[i]
-        ext[i + 5] = ext[i + 3]
+    if math.isfinite(ext[start]):
+        ext[lo] = min(ext[lo], a)
+        ext[hi] = max(ext[hi], a)
+    if not math.isfinite(ext[start]) or ext[hi] - ext[lo] > band:
+        ext[start] = t
+        ext[lo] = a
+        ext[hi] = a
+        ext[a0] = a
+    if not math.isfinite(ext[t_rest]) and t - ext[start] >= hold:
+        ext[t_rest] = ext[start]
+        ext[a_rest] = ext[a0]
 
 
 @njit
@@ -333,9 +331,9 @@ def _fold_rest(ext, t, a, P):
     """
     hold = P[P_HOLD]
     band = P[P_REST] * hold
-    _fold_window(ext, X_REST_START, t, a, band, hold, True)
+    _fold_window(ext, W_REST, t, a, band, hold, True)
     lo, hi = P[P_LZ_START], P[P_LZ_END]
-    _fold_window(ext, X_LZ_START, t, a, band, hold, hi > lo and lo <= a <= hi)
+    _fold_window(ext, W_LANDING, t, a, band, hold, hi > lo and lo <= a <= hi)
 
 
 @njit
@@ -345,14 +343,14 @@ def _fold_passed(ext, t0, y0, t, a, v1, span, P):
     A run stopped at the located arrival ends a rounding error from ``span``; beyond 1e-9 of
     the span it has passed.
     """
-    if math.isfinite(ext[X_PASS_T]):
+    if math.isfinite(ext[X.pass_time]):
         return
     if a > span * (1.0 + 1e-9):
-        if math.isfinite(ext[X_T_ARR]):  # located by the integrator, to its accuracy
-            ext[X_PASS_T] = ext[X_T_ARR]
-            ext[X_PASS_V] = ext[X_V_ARR_CM]
-            ext[X_PASS_VT] = ext[X_V_ARR]
-            ext[X_PASS_SIDE] = PASSED_LOWER
+        if math.isfinite(ext[X.t_arrival]):  # located by the integrator, to its accuracy
+            ext[X.pass_time] = ext[X.t_arrival]
+            ext[X.pass_speed] = ext[X.v_arrival]
+            ext[X.pass_speed_trolley] = ext[X.v_arrival_trolley]
+            ext[X.pass_side] = PASSED_LOWER
             return
         edge, side = span, PASSED_LOWER
     elif a < 0.0:
@@ -362,10 +360,10 @@ def _fold_passed(ext, t0, y0, t, a, v1, span, P):
     a0 = y0[Y_A]
     v0 = velocities(y0, P)
     s = (edge - a0) / (a - a0) if a != a0 else 1.0
-    ext[X_PASS_T] = t0 + s * (t - t0)
-    ext[X_PASS_V] = v0[2] + s * (v1[2] - v0[2])
-    ext[X_PASS_VT] = v0[0] + s * (v1[0] - v0[0])
-    ext[X_PASS_SIDE] = side
+    ext[X.pass_time] = t0 + s * (t - t0)
+    ext[X.pass_speed] = v0[2] + s * (v1[2] - v0[2])
+    ext[X.pass_speed_trolley] = v0[0] + s * (v1[0] - v0[0])
+    ext[X.pass_side] = side
 
 
 @njit
@@ -399,53 +397,57 @@ def _fold_interval(ext, t0, y0, t, y, P, starts, v1, acc3):
             elif mount == MOUNT_UPPER:
                 sax -= row[dev.R_FA]
                 saz += row[dev.R_FF]
-    if a > ext[X_A_MAX]:
-        ext[X_A_MAX] = a
-        ext[X_A_MIN_AFTER] = a
+    if a > ext[X.a_max]:
+        ext[X.a_max] = a
+        ext[X.a_min_after] = a
     else:
-        ext[X_A_MIN_AFTER] = min(ext[X_A_MIN_AFTER], a)
+        ext[X.a_min_after] = min(ext[X.a_min_after], a)
     _fold_rest(ext, t, a, P)
     _fold_passed(ext, t0, y0, t, a, v1, P[P_SPAN], P)
     ax, ay, az = acc3
     if y.shape[0] > N_Y:
         acc = math.sqrt(ax * ax + ay * ay + az * az) / g
-        ext[X_ACC_LAT] = max(ext[X_ACC_LAT], abs(ay) / g)
+        ext[X.accel_lateral_max] = max(ext[X.accel_lateral_max], abs(ay) / g)
     else:
         acc = math.sqrt(ax * ax + az * az) / g
-    if acc > ext[X_ACC]:
-        ext[X_ACC] = acc
-        ext[X_ACC_X] = ax / g
-        ext[X_ACC_Z] = az / g
+    if acc > ext[X.accel_max]:
+        ext[X.accel_max] = acc
+        ext[X.accel_x_at_peak] = ax / g
+        ext[X.accel_z_at_peak] = az / g
     if acc > P[P_LEVEL]:
-        ext[X_T_ABOVE] += h
-    if math.isfinite(ext[X_PREV_T]) and t > ext[X_PREV_T]:
+        ext[X.time_above_level] += h
+    if math.isfinite(ext[X.prev_t]) and t > ext[X.prev_t]:
         if y.shape[0] > N_Y:
-            jerk = math.sqrt((ax - ext[X_PREV_AX]) ** 2 + (ay - ext[X_PREV_AY]) ** 2
-                             + (az - ext[X_PREV_AZ]) ** 2) / g / (t - ext[X_PREV_T])
+            jerk = math.sqrt((ax - ext[X.prev_ax]) ** 2 + (ay - ext[X.prev_ay]) ** 2
+                             + (az - ext[X.prev_az]) ** 2) / g / (t - ext[X.prev_t])
         else:
-            jerk = math.hypot(ax - ext[X_PREV_AX], az - ext[X_PREV_AZ]) / g / (t - ext[X_PREV_T])
-        ext[X_JERK] = max(ext[X_JERK], jerk)
-    ext[X_PREV_AX] = ax
-    ext[X_PREV_AY] = ay
-    ext[X_PREV_AZ] = az
-    ext[X_PREV_T] = t
+            jerk = math.hypot(ax - ext[X.prev_ax], az - ext[X.prev_az]) / g / (t - ext[X.prev_t])
+        ext[X.onset_rate_max] = max(ext[X.onset_rate_max], jerk)
+    ext[X.prev_ax] = ax
+    ext[X.prev_ay] = ay
+    ext[X.prev_az] = az
+    ext[X.prev_t] = t
     _fold_envelope(ext, y, P)
-    ext[X_AX] = max(ext[X_AX], abs(fax))
-    ext[X_AZ] = max(ext[X_AZ], abs(faz))
-    ext[X_BX] = max(ext[X_BX], abs(fbx))
-    ext[X_BZ] = max(ext[X_BZ], abs(fbz))
-    ext[X_AY] = max(ext[X_AY], abs(fay))
-    ext[X_BY] = max(ext[X_BY], abs(fby))
+    ext[X.anchor_a_x_max] = max(ext[X.anchor_a_x_max], abs(fax))
+    ext[X.anchor_a_z_max] = max(ext[X.anchor_a_z_max], abs(faz))
+    ext[X.anchor_b_x_max] = max(ext[X.anchor_b_x_max], abs(fbx))
+    ext[X.anchor_b_z_max] = max(ext[X.anchor_b_z_max], abs(fbz))
+    ext[X.anchor_a_y_max] = max(ext[X.anchor_a_y_max], abs(fay))
+    ext[X.anchor_b_y_max] = max(ext[X.anchor_b_y_max], abs(fby))
     if y.shape[0] > N_Y:
-        ext[X_ANCHOR_A] = max(ext[X_ANCHOR_A], math.sqrt(fax * fax + fay * fay + faz * faz))
-        ext[X_ANCHOR_B] = max(ext[X_ANCHOR_B], math.sqrt(fbx * fbx + fby * fby + fbz * fbz))
-        ext[X_STRUCT_A] = max(ext[X_STRUCT_A], math.sqrt(sax * sax + say * say + saz * saz))
-        ext[X_STRUCT_B] = max(ext[X_STRUCT_B], math.sqrt(sbx * sbx + sby * sby + sbz * sbz))
+        anchor_a = math.sqrt(fax * fax + fay * fay + faz * faz)
+        anchor_b = math.sqrt(fbx * fbx + fby * fby + fbz * fbz)
+        structure_a = math.sqrt(sax * sax + say * say + saz * saz)
+        structure_b = math.sqrt(sbx * sbx + sby * sby + sbz * sbz)
     else:
-        ext[X_ANCHOR_A] = max(ext[X_ANCHOR_A], math.hypot(fax, faz))
-        ext[X_ANCHOR_B] = max(ext[X_ANCHOR_B], math.hypot(fbx, fbz))
-        ext[X_STRUCT_A] = max(ext[X_STRUCT_A], math.hypot(sax, saz))
-        ext[X_STRUCT_B] = max(ext[X_STRUCT_B], math.hypot(sbx, sbz))
+        anchor_a = math.hypot(fax, faz)
+        anchor_b = math.hypot(fbx, fbz)
+        structure_a = math.hypot(sax, saz)
+        structure_b = math.hypot(sbx, sbz)
+    ext[X.anchor_a_max] = max(ext[X.anchor_a_max], anchor_a)
+    ext[X.anchor_b_max] = max(ext[X.anchor_b_max], anchor_b)
+    ext[X.structure_a_max] = max(ext[X.structure_a_max], structure_a)
+    ext[X.structure_b_max] = max(ext[X.structure_b_max], structure_b)
 
 
 @njit
@@ -460,19 +462,19 @@ def start_samples(ext, t, y, dy, tension, P):
     fold_state(ext, y, dy, tension, P)
     n = y.shape[0]
     ext[X_SAMPLE_Y:X_SAMPLE_Y + n] = y
-    ext[X_SAMPLE_T] = t
+    ext[X.sample_t] = t
     k = math.floor(t * P[P_SAMPLE_RATE])
     while sample_time(k, P) > t:
         k -= 1
     while sample_time(k, P) <= t:
         k += 1
-    ext[X_SAMPLE_K] = k
+    ext[X.sample_k] = k
 
 
 @njit
 def next_sample_time(ext, P):
     """Return the time of the next sample to take."""
-    return sample_time(ext[X_SAMPLE_K], P)
+    return sample_time(ext[X.sample_k], P)
 
 
 @njit
@@ -485,8 +487,8 @@ def fold_sample(ext, t, y, dy, tension, P, starts):
     n = y.shape[0]
     vel = velocities(y, P)
     acc3 = rider_acceleration(y, dy, P)
-    _fold_interval(ext, ext[X_SAMPLE_T], ext[X_SAMPLE_Y:X_SAMPLE_Y + n], t, y, P, starts, vel,
+    _fold_interval(ext, ext[X.sample_t], ext[X_SAMPLE_Y:X_SAMPLE_Y + n], t, y, P, starts, vel,
                    acc3)
     _fold_peaks(ext, y, dy, tension, P, vel, acc3)
     ext[X_SAMPLE_Y:X_SAMPLE_Y + n] = y
-    ext[X_SAMPLE_T] = t
+    ext[X.sample_t] = t

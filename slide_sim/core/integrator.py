@@ -39,7 +39,7 @@ from slide_sim.core.dynamics import (
     brake_force,
     rhs,
 )
-from slide_sim.core.extremes import X_ACC_STEPS, X_REJ_STEPS, X_T_ARR
+from slide_sim.core.extremes import X_DEV, XD, XD_N, X
 
 
 def _dop853_tables():
@@ -301,16 +301,19 @@ def _fold_work(ext, t, y, h, y_new, frac, P, U, K, F, dense, tmp, out, first):
 
 
 @njit
-def _fold_samples(ext, t, y, h, t_new, y_new, f_new, tension_new, t_upto, P, U, K, F, dense,
-                  starts, ys, dys):
+def _fold_samples(ext, t, y, h, t_new, tension_new, t_upto, P, U, K, dense, starts):
     """Fold every sample time in (t, t_upto] of the step (t, y) -> (t_new, y_new) of length h.
 
-    A sample at the step's end takes the step's own state (and ``f_new``, the derivative
-    there); one inside it the dense output (built once, ``dense`` says whether it is built).
+    The step's new state, its derivative there, its interpolant and the scratch rows are
+    those of the work array ``K`` (:func:`work_array`). A sample at the step's end takes the
+    step's own state; one inside it the dense output (built once, ``dense`` says whether it
+    is built).
     Every sample's derivative and tension come from the right-hand side at its state, the
     last one evaluated before it is folded (a cable with weight leaves its solution there).
     Returns whether the dense output is built.
     """
+    y_new, f_new, ys, dys = K[R_Y_NEW], K[N_STAGES], K[R_YS], K[R_DY]
+    F = K[R_F:R_F + N_DENSE]
     ts = xt.next_sample_time(ext, P)
     while ts <= t_upto:
         if ts == t_new and not (dense and P[P_MU] > 0.0):
@@ -327,7 +330,7 @@ def _fold_samples(ext, t, y, h, t_new, y_new, f_new, tension_new, t_upto, P, U, 
                 _dense_eval((ts - t) / h, y, F, ys)
             tension = rhs(ts, ys, P, U, dys)
             xt.fold_sample(ext, ts, ys, dys, tension, P, starts)
-        ext[xt.X_SAMPLE_K] += 1.0
+        ext[X.sample_k] += 1.0
         ts = xt.next_sample_time(ext, P)
     return dense
 
@@ -412,7 +415,7 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
         if err > 1.0:
             h = h_try * max(0.2, 0.9 * err ** (-1.0 / 8.0))
             rejected = True
-            ext[X_REJ_STEPS] += 1.0
+            ext[X.rejected_steps] += 1.0
             continue
         cut, dense = _switch_cut(t, y, y_new, h_try, P, U, K, F, dy, ys, starts)
         if cut < 1.0:
@@ -422,36 +425,35 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
         if rejected:
             factor = min(1.0, factor)
         rejected = False
-        ext[X_ACC_STEPS] += 1.0
+        ext[X.accepted_steps] += 1.0
         t_new = t_end if last else t + h_try
         # A device engaged in this step: its instant and speeds from the dense output.
         for d in range(N_DEV):
             pos = starts[d]
             if (y[Y_A] < pos <= y_new[Y_A] and math.isfinite(pos)
-                    and not math.isfinite(ext[xt.X_DEV + xt.XD_N * d + xt.XD_T_ARR])):
+                    and not math.isfinite(ext[X_DEV + XD_N * d + XD.entry_time])):
                 if not dense:
                     _dense_prepare(t, y, y_new, h_try, P, U, K, F, dy)
                     dense = True
                 x = _dense_root(y, F, Y_A, pos, P, ys)
                 xt.fold_engagement(ext, d, t + x * h_try, ys, P)
-        if y[Y_A] < span <= y_new[Y_A] and not math.isfinite(ext[X_T_ARR]):
+        if y[Y_A] < span <= y_new[Y_A] and not math.isfinite(ext[X.t_arrival]):
             s = _locate_arrival(t, y, h_try, P, U, K[0], span, y_arr)
-            ext[X_T_ARR] = t + s
+            ext[X.t_arrival] = t + s
             xt.fold_arrival(ext, y_arr, P)
             if stop_at_arrival:
                 # The samples before the arrival, then the arrival itself as the last one.
                 dense = _fold_work(ext, t, y, h_try, y_new, s / h_try, P, U, K, F, dense, dy,
                                    ys, first)
-                _fold_samples(ext, t, y, h_try, t_new, y_new, K[N_STAGES], tension, t + s,
-                              P, U, K, F, dense, starts, ys, dy)
+                _fold_samples(ext, t, y, h_try, t_new, tension, t + s, P, U, K, dense,
+                              starts)
                 tension = rhs(t + s, y_arr, P, U, dy)
                 xt.fold_sample(ext, t + s, y_arr, dy, tension, P, starts)
                 y[:] = y_arr
                 return ARRIVED, t + s, h
             rhs(t_new, y_new, P, U, dy)  # the catenary's warm start back at the step's end
         dense = _fold_work(ext, t, y, h_try, y_new, 1.0, P, U, K, F, dense, dy, ys, first)
-        _fold_samples(ext, t, y, h_try, t_new, y_new, K[N_STAGES], tension, t_new, P, U, K,
-                      F, dense, starts, ys, dy)
+        _fold_samples(ext, t, y, h_try, t_new, tension, t_new, P, U, K, dense, starts)
         if last:
             # Keep the unclipped proposal so that the next call starts from a good step.
             h = max(h, h_try * factor)
@@ -466,7 +468,7 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
 # Layout of the control array of tick(): inputs and outputs of one tick, packed so that the
 # call from Python converts few arguments (numba's dispatch costs per argument).
 C_T, C_T_END, C_H, C_RTOL, C_ATOL, C_MAX_STEPS, C_STOP, C_CMD, C_TENSION = range(9)
-N_C = 9
+N_C = C_TENSION + 1
 
 
 @njit

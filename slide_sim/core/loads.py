@@ -17,6 +17,7 @@ from typing import Any, NamedTuple
 from slide_sim.core import criteria as crit
 from slide_sim.core import devices as dev
 from slide_sim.core import extremes as xt
+from slide_sim.core import figures
 from slide_sim.core.dynamics import Y_A
 from slide_sim.core.units import KMH
 
@@ -34,181 +35,99 @@ class DeviceReading(NamedTuple):
     power: float             # power it dissipates now, W
 
 
-def _finite(value: float) -> float | None:
-    return float(value) if math.isfinite(value) else None
+class Reading:
+    """What a figure's ``value`` reads: the read-outs, the parameters, the final state.
+
+    ``s`` holds the figures computed so far (flat keys, table order), so a derived figure can
+    use those before it.
+    """
+
+    X, XD, XO = xt.X, xt.XD, xt.XO
+    X_ENV, ENV_Z_MIN, N_BINS = xt.X_ENV, xt.ENV_Z_MIN, xt.N_BINS
+    device_names = dev.DEVICE_NAMES
+    obstacle_numbers = tuple(range(1, xt.N_OBST + 1))
+
+    def __init__(self, ext, params, P, y, t, drift, scale):
+        self.ext, self.params, self.P, self.y, self.t = ext, params, P, y, t
+        self.drift, self.scale = drift, scale
+        self.vel = xt.velocities(y, P)
+        self.position = float(y[Y_A])
+        self.lateral = bool(len(y) > xt.N_Y)
+        self.places = dev.device_positions(params)
+        self.s: dict[str, Any] = {}
+
+    def slot(self, i: int) -> float:
+        return float(self.ext[i])
+
+    def finite(self, i: int) -> float | None:
+        value = self.ext[i]
+        return float(value) if math.isfinite(value) else None
+
+    def kmh(self, i: int) -> float | None:
+        value = self.ext[i]
+        return float(value) * KMH if math.isfinite(value) else None
+
+    def device_base(self, d: str) -> int:
+        return xt.X_DEV + xt.XD_N * dev.DEVICE_NAMES.index(d)
+
+    def obstacle_base(self, i: int) -> int:
+        return xt.X_CLEAR + xt.XO_N * (i - 1)
 
 
-def _kmh(value: float) -> float | None:
-    return float(value) * KMH if math.isfinite(value) else None
+_ITEMS = {'device': dev.DEVICE_NAMES, 'obstacle': Reading.obstacle_numbers}
 
 
-def _devices(ext, params) -> dict[str, dict[str, Any]]:
-    places = dev.device_positions(params)
-    out = {}
-    for i, name in enumerate(dev.DEVICE_NAMES):
-        base = xt.X_DEV + xt.XD_N * i
-        enabled = bool(params[name + '.enabled'])
-        position, available = places[name]
-        stroke = float(ext[base + xt.XD_STROKE])
-        entry = {
-            'enabled': enabled,
-            'fault': params[name + '.fault'] if name != 'end_stop' else 'none',
-            'mount': params[name + '.mount'],
-            'position_m': position,
-            'entry_time_s': _finite(ext[base + xt.XD_T_ARR]),
-            'entry_speed_kmh': _kmh(ext[base + xt.XD_V_CM]),
-            'rider_entry_speed_kmh': _kmh(ext[base + xt.XD_V_BODY]),
-            'trolley_entry_speed_kmh': _kmh(ext[base + xt.XD_V_ARR]),
-            'max_stroke_m': stroke,
-            # A device that is off has no stroke (its start and end may be anything).
-            'stroke_available_m': available if enabled else None,
-            'peak_force_n': float(ext[base + xt.XD_FORCE]),
-            'work_j': float(ext[base + xt.XD_WORK]),
-        }
-        if name in crit.STROKED:
-            entry['bottomed_out'] = enabled and stroke > available
-        if name in crit.RATED:
-            entry['rated_entry_speed_kmh'] = params[name + '.rated_entry_speed'] * KMH
-            entry['rated_mass_min_kg'] = params[name + '.rated_mass_min']
-            entry['rated_mass_max_kg'] = params[name + '.rated_mass_max']
-        out[name] = entry
+def _slot_value(r: Reading, f: figures.Figure):
+    """Return a kernel figure's default value: its slot, in the row's unit."""
+    i = getattr(r.X, f.slot)
+    if f.unit == 'km/h':
+        return r.kmh(i)
+    if f.fold == 'first':
+        return r.finite(i)
+    return r.slot(i)
+
+
+def _evaluate(r: Reading) -> dict[str, Any]:
+    """Every figure of the table that the kernel and the run give, flat, in table order."""
+    for f in figures.FIGURES:
+        if f.source != 'run':
+            continue
+        if f.per is None:
+            r.s[f.key] = f.value(r) if f.value is not None else _slot_value(r, f)
+            continue
+        for item in _ITEMS[f.per]:
+            if f.only is None or f.only(item):
+                r.s[f.key.format(item=item)] = f.value(r, item)
+    return r.s
+
+
+def nest(flat: dict[str, Any]) -> dict[str, Any]:
+    """Return a flat summary with its dotted keys as nested dicts (the JSON's shape)."""
+    out: dict[str, Any] = {}
+    for key, value in flat.items():
+        node = out
+        *parents, leaf = key.split('.')
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[leaf] = value
     return out
-
-
-def _obstacles(ext, params) -> dict[str, dict[str, Any]]:
-    """Each obstacle's least clearance to the rider and the rider's x then (None: off)."""
-    out = {}
-    for i in range(xt.N_OBST):
-        on = params[f'obstacle{i + 1}.enabled']
-        out[f'obstacle{i + 1}'] = {
-            'enabled': bool(on),
-            'clearance_m': _finite(ext[xt.X_CLEAR + 2 * i]) if on else None,
-            'at_x_m': _finite(ext[xt.X_CLEAR + 2 * i + 1]) if on else None}
-    return out
-
-
-def _passed(ext) -> dict[str, Any]:
-    t = _finite(ext[xt.X_PASS_T])
-    side = ext[xt.X_PASS_SIDE]
-    return {'support': None if t is None else
-            ('lower' if side == xt.PASSED_LOWER else 'upper'),
-            'time_s': t, 'speed_kmh': _kmh(ext[xt.X_PASS_V]) if t is not None else None,
-            'trolley_speed_kmh': _kmh(ext[xt.X_PASS_VT]) if t is not None else None}
 
 
 def summary(ext, params, P, y, t: float, drift: float, scale: float) -> dict[str, Any]:
     """Return the run summary from the read-outs ``ext`` at the state ``y`` and time ``t``.
 
-    ``P`` is the packed parameter array of ``params``.
-
-    ``drift`` is the relative energy drift and ``scale`` its energy scale (the simulator
-    knows the energies).  The run-control figures (``sim_time_s``, ``steps``, ...) are added by
-    the callers.
+    ``P`` is the packed parameter array of ``params``. ``drift`` is the relative energy
+    drift and ``scale`` its energy scale (the simulator knows the energies). The figures are
+    those of the table (:mod:`slide_sim.core.figures`) whose source is the run; the callers
+    add theirs (``sim_time_s``, ``steps``, ...). The line's criteria are judged on them.
     """
-    arrived = math.isfinite(ext[xt.X_T_ARR])
-    devices = _devices(ext, params)
-    first = min((n for n in dev.DEVICE_NAMES if n != 'end_stop'
-                 and devices[n]['entry_time_s'] is not None),
-                key=lambda n: devices[n]['entry_time_s'], default=None)
-    vt, vb, vcm, _, _, _ = xt.velocities(y, P)
-    rest_t = _finite(ext[xt.X_REST_T])
-    rest_a = float(ext[xt.X_REST_A])
-    landing_t = _finite(ext[xt.X_LZ_T])
-    lo, hi = params['landing.start'], params['landing.end']
-    max_tension = float(ext[xt.X_TENSION])
-    breaking = params['cable.breaking_load']
-    a_max = float(ext[xt.X_A_MAX])
-    s = {
-        # Arrival at the lower support: located by the integrator.
-        'arrival_time_s': _finite(ext[xt.X_T_ARR]),
-        'arrival_speed_kmh': _kmh(ext[xt.X_V_ARR_CM]) if arrived else None,
-        'rider_arrival_speed_kmh': _kmh(ext[xt.X_V_ARR_BODY]) if arrived else None,
-        'trolley_arrival_speed_kmh': _kmh(ext[xt.X_V_ARR]) if arrived else None,
-        'passed_support': _passed(ext),
-        'max_speed_kmh': float(ext[xt.X_CM_SPEED]) * KMH,
-        'rider_max_speed_kmh': float(ext[xt.X_BODY_SPEED]) * KMH,
-        'trolley_max_speed_kmh': float(ext[xt.X_SPEED]) * KMH,
-        'rider_max_decel_g': float(ext[xt.X_BODY_DECEL]),
-        'trolley_max_decel_g': float(ext[xt.X_DECEL]),
-        'rider_mass_kg': params['body.mass'],
-        'max_tension_n': max_tension,
-        'max_sag_m': float(ext[xt.X_F]),
-        'max_sag_below_chord_m': float(ext[xt.X_SAG]),
-        'theta_min_rad': float(ext[xt.X_TH_MIN]),
-        'theta_max_rad': float(ext[xt.X_TH_MAX]),
-        'energy_drift_rel': drift,
-        'energy_scale_j': scale,
-        'integrator_steps': int(ext[xt.X_ACC_STEPS]),
-        'rejected_steps': int(ext[xt.X_REJ_STEPS]),
-        # The end of the line.
-        'devices': devices,
-        'first_device': first,
-        'first_device_entry_speed_kmh': devices[first]['entry_speed_kmh'] if first else None,
-        'first_device_rider_entry_speed_kmh': (devices[first]['rider_entry_speed_kmh']
-                                               if first else None),
-        'first_device_trolley_entry_speed_kmh': (devices[first]['trolley_entry_speed_kmh']
-                                                 if first else None),
-        'end_stop_impact_speed_kmh': devices['end_stop']['entry_speed_kmh'],
-        'max_position_m': a_max,
-        'rollback_m': a_max - float(ext[xt.X_A_MIN_AFTER]),
-        'final_position_m': float(y[Y_A]),
-        'final_speed_kmh': vcm * KMH,
-        'rider_final_speed_kmh': vb * KMH,
-        'trolley_final_speed_kmh': vt * KMH,
-        # At rest (extremes._fold_rest): the first time the trolley's mean speed over
-        # landing.hold_time fell below devices.rest_speed, where, and what it crept since.
-        'rest_time_s': rest_t,
-        'rest_position_m': rest_a if rest_t is not None else None,
-        'creep_since_rest_m': float(y[Y_A]) - rest_a if rest_t is not None else None,
-        'creep_speed_kmh': (abs(float(y[Y_A]) - rest_a) / (t - rest_t) * KMH
-                            if rest_t is not None and t > rest_t else None),
-        'landing_rest_time_s': landing_t,
-        'landing_rest_position_m': _finite(ext[xt.X_LZ_A]),
-        # Where the run ended against the landing zone (None: the line has none).
-        'ends_in_landing_zone': (lo <= float(y[Y_A]) <= hi) if hi > lo else None,
-        # The rider's loads (the body's centre of mass, kinematic, gravity not included).
-        'rider_peak_acceleration_g': float(ext[xt.X_ACC]),
-        'rider_peak_acceleration_x_g': float(ext[xt.X_ACC_X]),
-        'rider_peak_acceleration_z_g': float(ext[xt.X_ACC_Z]),
-        'rider_acceleration_level_g': params['criteria.acceleration_level_g'],
-        'rider_time_above_level_s': float(ext[xt.X_T_ABOVE]),
-        'rider_max_onset_rate_gps': float(ext[xt.X_JERK]),
-        # Loads on the structures: the cable's force on each anchor, and with the reactions
-        # of the devices mounted on that support (see extremes._fold_interval).
-        'anchor_a_peak_x_n': float(ext[xt.X_AX]),
-        'anchor_a_peak_z_n': float(ext[xt.X_AZ]),
-        'anchor_b_peak_x_n': float(ext[xt.X_BX]),
-        'anchor_b_peak_z_n': float(ext[xt.X_BZ]),
-        'anchor_a_peak_force_n': float(ext[xt.X_ANCHOR_A]),
-        'anchor_b_peak_force_n': float(ext[xt.X_ANCHOR_B]),
-        'anchor_peak_force_n': max(float(ext[xt.X_ANCHOR_A]), float(ext[xt.X_ANCHOR_B])),
-        'structure_a_peak_load_n': float(ext[xt.X_STRUCT_A]),
-        'structure_b_peak_load_n': float(ext[xt.X_STRUCT_B]),
-        # Across the line (0 in the planar model): the rider's swing, the trolley's
-        # and the rider's lateral offsets, the rider's lateral acceleration, the rider's
-        # lowest point (world z, for the clearance over the ground).
-        'lateral_model': bool(len(y) > xt.N_Y),
-        'lateral_swing_max_rad': float(ext[xt.X_PHI_MAX]),
-        'rider_lateral_offset_max_m': float(ext[xt.X_YB_MAX]),
-        'trolley_lateral_offset_max_m': float(ext[xt.X_Y_MAX]),
-        'rider_lateral_peak_acceleration_g': float(ext[xt.X_ACC_LAT]),
-        'rider_lowest_z_m': _finite(min(ext[xt.X_ENV + 4 * i + xt.ENV_Z_MIN]
-                                        for i in range(xt.N_BINS))),
-        'obstacles': _obstacles(ext, params),
-        'clearance_min_m': min((c for c in (_finite(ext[xt.X_CLEAR + 2 * i])
-                                            for i in range(xt.N_OBST)) if c is not None),
-                               default=None),
-        'anchor_a_peak_y_n': float(ext[xt.X_AY]),
-        'anchor_b_peak_y_n': float(ext[xt.X_BY]),
-        'cable_breaking_load_n': breaking,
-        'cable_safety_factor': breaking / max_tension if max_tension > 0.0 else None,
-    }
-    judged = crit.judge(crit.line_criteria(params), crit.flatten(s))
+    flat = _evaluate(Reading(ext, params, P, y, t, drift, scale))
+    s = nest(flat)
+    judged = crit.judge(crit.line_criteria(params), flat)
     s['criteria'] = judged
     s['criteria_pass'] = all(c['pass'] for c in judged.values())
     s['criteria_failed'] = [name for name, c in judged.items() if not c['pass']]
     return s
-
 
 
 def passed_support_warning(summary: dict) -> str | None:

@@ -211,7 +211,7 @@ class Simulator:
     @property
     def arrived(self) -> bool:
         """Whether the trolley has reached the lower support (a >= span) in this run."""
-        return math.isfinite(self._ext[xt.X_T_ARR])
+        return math.isfinite(self._ext[xt.X.t_arrival])
 
     def rates(self) -> dict[str, float]:
         """Time derivatives of the state now, by name (``du_dt`` = a'', ``dv_dt`` = f'', ...).
@@ -242,7 +242,7 @@ class Simulator:
 
         Without the rest of the summary: /diagnostics reads it every simulated second.
         """
-        scale = max(float(self._ext[xt.X_KE]), total_weight(self._params) * 1.0)
+        scale = max(float(self._ext[xt.X.ke_max]), total_weight(self._params) * 1.0)
         return abs(self.energy() - self._e0 + self.dissipated_work()) / scale, scale
 
     def summary(self) -> dict:
