@@ -31,6 +31,7 @@ import numpy as np
 
 from slide_sim import topic_names as names
 from slide_sim.core.energy import energy_and_power
+from slide_sim.core.figures import cable_model
 from slide_sim.core.params import Params, lateral_model, total_weight
 from slide_sim.core.units import KMH, METADATA, STANDARD_GRAVITY, sim_time
 from slide_sim.recording import bag
@@ -279,10 +280,12 @@ def _derive(run: RecordedRun, p: Params, breaking_load: float | None) -> None:
         'max_tension_n': max_tension,
         'cable_breaking_load_n': breaking_load,
         'cable_safety_factor': breaking_load / max_tension if max_tension > 0 else None,
+        'cable_model': cable_model(p),
         'max_sag_m': float(np.nanmax(f)),
         'max_sag_below_chord_m': float(np.nanmax(f - a * p['cable.height_difference'] / span)),
         'theta_min_rad': float(np.nanmin(theta)),
         'theta_max_rad': float(np.nanmax(theta)),
+        'swing_angle_max_rad': float(np.nanmax(np.abs(theta))),
         'braking_distance_m': float(np.sum(step_length[braking])),
         'energy_start_j': float(energy[0]),
         'energy_end_j': float(energy[-1]),

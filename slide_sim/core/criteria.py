@@ -23,6 +23,13 @@ energy_balance                     energy_drift_rel <= 1e-6            numerical
 rider_peak_acceleration            rider_peak_acceleration_g <= 2      criteria.max_acceleration_g
 rider_time_above_level             rider_time_above_level_s <= 1       criteria.* (comfort)
 rider_onset_rate                   rider_max_onset_rate_gps <= 15      ASTM F2291 onset bound
+rider_accel_<x|y|z>_<min|max>      rider_accel_<axis>_<side>_g within  criteria.max_accel_x_g,
+                                   the axis's limits (x, y: +-limit;   max_accel_y_g,
+                                   z: min 0.2 to max 3 g)              min/max_accel_z_g
+swing_angle                        swing_angle_max_rad <= 1.35         the lanyard clear of
+                                                                       the trolley and cable
+lateral_swing (3D)                 lateral_swing_max_rad <= 0.35       the swing in the wind
+rider_lateral_offset (3D)          rider_lateral_offset_max_m <= 3     off the chord's plane
 rider_deceleration                 rider_max_decel_g <= 0.6            closed-loop acceptance
 cable_safety                       cable_safety_factor >= 5            wire-rope design factor
 end_stop_impact                    end_stop_impact_speed_kmh absent    the end stop is the last
@@ -32,13 +39,16 @@ end_stop_impact                    end_stop_impact_speed_kmh absent    the end s
                                    rated_entry_speed
 <device>_rider_mass                rated_mass_min <= rider_mass_kg     the device's rating
                                    <= rated_mass_max
+reaches_landing_zone               stranded.position_m absent          a rider who turns back
+                                                                       short is stranded
 comes_to_rest_in_landing_zone      landing_rest_time_s exists          landing.*
                                    (<= landing.time_limit if > 0)
 stays_in_landing_zone              ends_in_landing_zone                the rider did not creep
                                                                        out after the rest
 comes_to_rest                      rest_time_s exists                  retrieval
 reaches_platform                   arrival_time_s exists               retrieval
-arrival_speed                      arrival_speed_kmh <= 24             ACCT advisory
+arrival_speed                      arrival_speed_kmh <= 24             ACCT advisory (a rider
+                                                                       who never arrives fails)
 arrival_speed_unbraked             arrival_speed_kmh <= 10             ACCT, ASTM F2959
 =================================  ==================================  ========================
 
@@ -51,6 +61,7 @@ import math
 from typing import Any, Callable, Mapping
 
 from slide_sim.core import device_table as table
+from slide_sim.core.params import lateral_model
 from slide_sim.core.units import KMH
 
 ACCT_ADVISORY = ('ACCT TIRE committee advisory for zip line brake systems, '
@@ -214,15 +225,52 @@ LIBRARY: dict[str, Callable[[Mapping[str, Any]], Criterion]] = {
         source='a rider who stops short of the platform rolls back and must be retrieved'),
     'arrival_speed': lambda p: Criterion(
         'arrival_speed', 'arrival_speed_kmh', max=p['criteria.max_arrival_speed_kmh'],
-        if_missing='pass', source='typical upper arrival speed of active brake systems, '
-                                  + ACCT_ADVISORY),
+        source='typical upper arrival speed of active brake systems; a rider who never '
+               'arrives fails it (' + ACCT_ADVISORY + ')'),
+    'reaches_landing_zone': lambda p: Criterion(
+        'reaches_landing_zone', 'stranded.position_m', absent=True,
+        source='a rider who turns back short of the landing zone (of the lower support on a '
+               'line without one) is stranded on the line and must be retrieved'),
+    'swing_angle': lambda p: Criterion(
+        'swing_angle', 'swing_angle_max_rad', max=p['criteria.max_swing_angle_rad'],
+        source='criteria.max_swing_angle_rad: the lanyard clear of the trolley and the cable'),
+    'lateral_swing': lambda p: Criterion(
+        'lateral_swing', 'lateral_swing_max_rad', max=p['criteria.max_lateral_swing_rad'],
+        source='criteria.max_lateral_swing_rad: the swing across the line in the wind'),
+    'rider_lateral_offset': lambda p: Criterion(
+        'rider_lateral_offset', 'rider_lateral_offset_max_m',
+        max=p['criteria.max_lateral_offset_m'],
+        source="criteria.max_lateral_offset_m: the rider's centre of mass off the vertical "
+               'plane of the chord'),
     'arrival_speed_unbraked': lambda p: Criterion(
-        'arrival_speed_unbraked', 'arrival_speed_kmh', max=10.0, if_missing='pass',
+        'arrival_speed_unbraked', 'arrival_speed_kmh', max=10.0,
         source='above 10 km/h a line needs a brake system and an EAD (ACCT, ASTM F2959); '
                + ACCT_ADVISORY),
 }
 for _device in RATED:
     LIBRARY.update(_device_criteria(_device))
+
+
+def _accelerometer(axis: str, side: str) -> Callable[[Mapping[str, Any]], Criterion]:
+    name = f'rider_accel_{axis}_{side}'
+    source = ("the rider's accelerometer (specific force, gravity included, in the rider's "
+              f'axes): criteria.{"min" if (axis, side) == ("z", "min") else "max"}'
+              f'_accel_{axis}_g, a design choice under the ASTM F2291 limits')
+
+    def make(p) -> Criterion:
+        if axis == 'z':
+            limit = {'max': p['criteria.max_accel_z_g']} if side == 'max' else {
+                'min': p['criteria.min_accel_z_g']}
+        else:
+            bound = p[f'criteria.max_accel_{axis}_g']
+            limit = {'max': bound} if side == 'max' else {'min': -bound}
+        return Criterion(name, f'{name}_g', source=source, **limit)
+    return make
+
+
+ACCELEROMETER = tuple(f'rider_accel_{a}_{s}' for a in 'xyz' for s in ('min', 'max'))
+for _name in ACCELEROMETER:
+    LIBRARY[_name] = _accelerometer(_name[12], _name[14:])
 
 
 def landing_zone(p: Mapping[str, Any]) -> bool:
@@ -233,7 +281,10 @@ def landing_zone(p: Mapping[str, Any]) -> bool:
 def line_criteria(p: Mapping[str, Any]) -> list[Criterion]:
     """Return the criteria that apply to the line of the parameters ``p``, in report order."""
     names = ['stays_on_line', 'energy_balance', 'rider_peak_acceleration',
-             'rider_time_above_level', 'rider_onset_rate', 'cable_safety']
+             'rider_time_above_level', 'rider_onset_rate', *ACCELEROMETER, 'swing_angle',
+             'cable_safety']
+    if lateral_model(p):
+        names += ['lateral_swing', 'rider_lateral_offset']
     if any(p[f'obstacle{i}.enabled'] for i in (1, 2, 3)):
         names.append('clearance')
     if p['end_stop.enabled']:
@@ -243,9 +294,10 @@ def line_criteria(p: Mapping[str, Any]) -> list[Criterion]:
         names += [n for n in (f'{d}_stroke', f'{d}_entry_speed', f'{d}_rider_mass')
                   if n in LIBRARY]
     if landing_zone(p):
-        names += ['comes_to_rest_in_landing_zone', 'stays_in_landing_zone']
+        names += ['reaches_landing_zone', 'comes_to_rest_in_landing_zone',
+                  'stays_in_landing_zone']
     elif enabled:
-        names.append('comes_to_rest')
+        names += ['reaches_landing_zone', 'comes_to_rest']
     else:  # a bare line: the lower support is the platform
         names += ['reaches_platform', 'arrival_speed']
     return [LIBRARY[n](p) for n in names]

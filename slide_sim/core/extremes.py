@@ -38,6 +38,7 @@ from slide_sim.core._jit import njit
 from slide_sim.core.dynamics import (
     N_Y,
     N_Y3,
+    P_G,
     P_H,
     P_LP,
     P_M,
@@ -257,6 +258,31 @@ def _fold_peaks(ext, y, dy, tension, P, vel, acc3):
     else:
         ext[X.ke_max] = max(ext[X.ke_max], kinetic_energy(y, P))
     ext[X.sag_max] = max(ext[X.sag_max], y[Y_F] - y[Y_A] * P[P_H] / P[P_SPAN])
+    sx, sy, sz = accelerometer(acc3, th, y[Y_PH] if lateral else 0.0, P[P_G])
+    ext[X.accel_x_min] = min(ext[X.accel_x_min], sx / g)
+    ext[X.accel_x_max] = max(ext[X.accel_x_max], sx / g)
+    ext[X.accel_y_min] = min(ext[X.accel_y_min], sy / g)
+    ext[X.accel_y_max] = max(ext[X.accel_y_max], sy / g)
+    ext[X.accel_z_min] = min(ext[X.accel_z_min], sz / g)
+    ext[X.accel_z_max] = max(ext[X.accel_z_max], sz / g)
+
+
+@njit
+def accelerometer(acc3, th, ph, gravity):
+    """Return what an accelerometer at the rider's centre of mass reads, in the rider's axes.
+
+    The specific force, the acceleration less gravity (world frame: ``a + (0, 0, g)``), in
+    the axes of the body, which turns with the hanger (docs/model.md, "The rider's
+    accelerometer"): x forward along the line, y to the rider's left, z up the body, from
+    the centre of mass toward the attachment.  A rider hanging at rest reads (0, 0, g).
+    """
+    ax, ay, az = acc3
+    az += gravity
+    st, ct, sp, cp = math.sin(th), math.cos(th), math.sin(ph), math.cos(ph)
+    x = ct * ax + st * az
+    y = -sp * st * ax + cp * ay + sp * ct * az
+    z = -cp * st * ax - sp * ay + cp * ct * az
+    return x, y, z
 
 
 @njit

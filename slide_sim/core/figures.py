@@ -117,6 +117,38 @@ def _in_landing_zone(r):
     return (lo <= r.position <= hi) if hi > lo else None
 
 
+def cable_model(params) -> str:
+    """Say whether a run's loads include the rope's weight (a massless cable's do not)."""
+    if params['cable.mass_per_length'] > 0.0:
+        return 'heavy cable: rope weight included'
+    return 'massless cable: rope weight not included'
+
+
+def zone_start(params) -> float:
+    """Return where a rider has arrived: the landing zone's start, else the lower support."""
+    lo, hi = params['landing.start'], params['landing.end']
+    return lo if hi > lo else params['cable.span']
+
+
+def is_stranded(r) -> bool:
+    """Whether the rider turned back short of the landing zone (never reached it)."""
+    if r.s['max_position_m'] >= zone_start(r.params) or r.s['arrival_time_s'] is not None:
+        return False
+    band = r.params['devices.rest_speed'] * r.params['landing.hold_time']
+    return r.s['rest_time_s'] is not None or r.s['rollback_m'] > band
+
+
+def _stranded(value):
+    def stranded_value(r):
+        return value(r) if is_stranded(r) else None
+    return stranded_value
+
+
+def _low_point(r):
+    from slide_sim.core.simulator import rest_point
+    return rest_point(r.params)
+
+
 def _passed_side(r):
     if r.finite(r.X.pass_time) is None:
         return None
@@ -305,6 +337,21 @@ FIGURES: tuple[Figure, ...] = (
            fold='first', start=NAN),
     # Where the run ended against the landing zone (None: the line has none).
     Figure('ends_in_landing_zone', body='trolley', value=_in_landing_zone),
+    # A rider who turned back short of the landing zone (or, on a line without one, of the
+    # lower support): where the trolley stopped (at rest, else where the run ended), when it
+    # came to rest, the furthest point it reached, the loaded line's low point it settles
+    # at, and how far that is from the lower support. None for a rider who is not stranded.
+    Figure('stranded.position_m', 'stranded: stopped at', 'm', '.2f', 'trolley', TLR,
+           value=_stranded(lambda r: r.s['rest_position_m'] if r.s['rest_time_s'] is not None
+                           else r.position), missing='no'),
+    Figure('stranded.time_s', 'stranded: at rest from', 's', '.2f', 'trolley', (T,),
+           value=_stranded(lambda r: r.s['rest_time_s']), missing='no'),
+    Figure('stranded.furthest_m', unit='m', body='trolley',
+           value=_stranded(lambda r: r.s['max_position_m'])),
+    Figure('stranded.low_point_m', "stranded: the loaded line's low point", 'm', '.2f',
+           'trolley', (T,), value=_stranded(_low_point), missing='no'),
+    Figure('stranded.distance_to_lower_support_m', unit='m', body='trolley',
+           value=_stranded(lambda r: r.params['cable.span'] - r.s['stranded.position_m'])),
     # --- the rider's loads (the body's centre of mass, kinematic, gravity not included) ---
     Figure('rider_peak_acceleration_g', 'rider peak acceleration', 'g', '.3f', 'rider', TL,
            slot='accel_max', fold='max', start=0.0),
@@ -318,6 +365,23 @@ FIGURES: tuple[Figure, ...] = (
            (T,), slot='time_above_level', fold='sum', start=0.0),
     Figure('rider_max_onset_rate_gps', 'rider peak onset rate', 'g/s', '.2f', 'rider', (T,),
            slot='onset_rate_max', fold='max', start=0.0),
+    # --- the rider's accelerometer: the specific force (gravity included) at the body's
+    # centre of mass, in the rider's axes (extremes.accelerometer): +1 g in z at rest -------
+    Figure('rider_accel_x_min_g', 'rider accelerometer x min', 'g', '.3f', 'rider', (T,),
+           slot='accel_x_min', fold='min', start=INF),
+    Figure('rider_accel_x_max_g', 'rider accelerometer x max', 'g', '.3f', 'rider', (T,),
+           slot='accel_x_max', fold='max', start=-INF),
+    Figure('rider_accel_y_min_g', 'rider accelerometer y min', 'g', '.3f', 'rider', (T,),
+           slot='accel_y_min', fold='min', start=INF),
+    Figure('rider_accel_y_max_g', 'rider accelerometer y max', 'g', '.3f', 'rider', (T,),
+           slot='accel_y_max', fold='max', start=-INF),
+    Figure('rider_accel_z_min_g', 'rider accelerometer z min', 'g', '.3f', 'rider', TL,
+           slot='accel_z_min', fold='min', start=INF),
+    Figure('rider_accel_z_max_g', 'rider accelerometer z max', 'g', '.3f', 'rider', TL,
+           slot='accel_z_max', fold='max', start=-INF),
+    # --- the pendulum's swing along the line -------------------------------------------------
+    Figure('swing_angle_max_rad', 'rider max swing along the line', 'rad', '.4f', 'rider',
+           TLR, value=lambda r: max(abs(r.s['theta_min_rad']), abs(r.s['theta_max_rad']))),
     # --- loads on the structures: the cable's force on each anchor, and with the reactions
     # of the devices mounted on that support (extremes._fold_interval) ---------------------
     Figure('anchor_a_peak_x_n', unit='N', body='anchors', slot='anchor_a_x_max', fold='max',
@@ -374,6 +438,9 @@ FIGURES: tuple[Figure, ...] = (
            value=lambda r: r.params['cable.breaking_load']),
     Figure('cable_safety_factor', 'cable safety factor', '', '.2f', 'cable', TR,
            value=_safety_factor),
+    # Whether the loads above include the rope's own weight.
+    Figure('cable_model', 'cable model', '', 's', 'cable', TLR,
+           value=lambda r: cable_model(r.params)),
     # The simulator's own, set after the kernel's figures (Simulator.summary).
     Figure('initial_tension_n', unit='N', body='cable', source='caller'),
     Figure('cable_length_m', unit='m', body='cable', source='caller'),

@@ -98,3 +98,4 @@ def _solve(params) -> tuple[float, float]:
             f'the initial tension is not positive (f0 = {f0!r} m, T0 = {t0!r} N) for '
             f'a0 = {a0!r} m; a cable cannot push, so there is no static start here')
     return f0, t0
+

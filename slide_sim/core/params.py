@@ -314,6 +314,30 @@ SPECS: tuple[Spec, ...] = (
     Spec('criteria.max_rider_decel_g', 0.6, 'g',
          'largest rider deceleration along the path, for the rider_deceleration criterion',
          0.0, 100.0, group='criteria'),
+    # The rider's accelerometer (specific force in the rider's axes, gravity included: +1 g
+    # in z at rest). Design choices under the ASTM F2291 acceleration limits.
+    Spec('criteria.max_accel_x_g', 2.0, 'g',
+         "largest |x| (forward-back) reading of the rider's accelerometer", 0.0, 100.0,
+         group='criteria'),
+    Spec('criteria.max_accel_y_g', 1.0, 'g',
+         "largest |y| (sideways) reading of the rider's accelerometer", 0.0, 100.0,
+         group='criteria'),
+    Spec('criteria.max_accel_z_g', 3.0, 'g',
+         "largest z (up the body) reading of the rider's accelerometer (1 g hanging at rest)",
+         0.0, 100.0, group='criteria'),
+    Spec('criteria.min_accel_z_g', 0.2, 'g',
+         "smallest z reading of the rider's accelerometer (near 0 the rider is weightless in "
+         'the harness: the hanger goes slack)', -100.0, 100.0, group='criteria'),
+    Spec('criteria.max_swing_angle_rad', 1.35, 'rad',
+         'largest swing of the pendulum along the line, |theta|: the lanyard is horizontal, '
+         'against the trolley and the cable, at pi/2; 1.35 rad leaves 0.22 rad (13 deg)',
+         0.0, 3.2, group='criteria'),
+    Spec('criteria.max_lateral_swing_rad', 0.35, 'rad',
+         'largest swing of the rider across the line, |phi| (3D model: wind or a lateral '
+         'start)', 0.0, 3.2, group='criteria'),
+    Spec('criteria.max_lateral_offset_m', 3.0, 'm',
+         "largest offset of the rider's centre of mass from the vertical plane of the chord "
+         '(3D model)', 0.0, 1e3, group='criteria'),
     Spec('landing.time_limit', 0.0, 's',
          'the rider must be at rest in the landing zone by this time (0 = by the end of the '
          'run)', 0.0, 1e7, group='criteria'),

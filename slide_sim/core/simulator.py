@@ -333,3 +333,39 @@ class Simulator:
         """Acceleration of the rider's (body's) centre of mass now, world (x, y, z), m/s^2."""
         return np.array(dyn.rider_acceleration(self._y, self._dy, self._P))
 
+
+
+def rest_point(params, tolerance: float = 1e-3) -> float | None:
+    """Return where along the span a rider settles on the loaded line: its low point.
+
+    The position of least energy of the line at rest: at each a the static state of the
+    paper's (12)-(13b) (or the heavy cable's), the rider hanging straight down, and its total
+    energy (potential and elastic, the devices' springs included: :meth:`Simulator.energy`),
+    minimised over the span by golden-section search to ``tolerance`` m. On an elastic cable
+    that is where the two cable segments pull at equal angles, not where the trolley's static
+    sag is largest. None if the static state cannot be solved along the span.
+    """
+    from slide_sim.core.initial_conditions import InitialConditionError
+    span = params['cable.span']
+
+    def energy(a):
+        return Simulator(params.replace({'initial.position': a, 'initial.angle': 0.0,
+                                         'initial.lateral_angle': 0.0})).energy()
+
+    ratio = (math.sqrt(5.0) - 1.0) / 2.0
+    lo, hi = 1e-3 * span, (1.0 - 1e-3) * span
+    try:
+        x1, x2 = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
+        e1, e2 = energy(x1), energy(x2)
+        while hi - lo > tolerance:
+            if e1 < e2:
+                hi, x2, e2 = x2, x1, e1
+                x1 = hi - ratio * (hi - lo)
+                e1 = energy(x1)
+            else:
+                lo, x1, e1 = x1, x2, e2
+                x2 = lo + ratio * (hi - lo)
+                e2 = energy(x2)
+    except (InitialConditionError, ValueError):
+        return None
+    return 0.5 * (lo + hi)
