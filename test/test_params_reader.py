@@ -11,6 +11,7 @@ import ctypes
 import ctypes.util
 import math
 import os
+import re
 import subprocess
 
 from conftest import executable
@@ -23,6 +24,7 @@ from rosutil import ros_context
 from slide_sim.core.params import ParameterError, Params
 from slide_sim.core.params_file import (
     MAX_DEPTH,
+    LeadingZero,
     load_params_file,
     parse_assignment,
     parse_params_text,
@@ -51,7 +53,7 @@ def same(a, b) -> bool:
     return type(a) is type(b) and a == b
 
 
-NUMBERS = ['8.0e1', '1e308', '1.0e10', '1e-10', '80', '-0', '+5', '0x1F', '010', '1e999',
+NUMBERS = ['8.0e1', '1e308', '1.0e10', '1e-10', '80', '-0', '+5', '0x1F', '1:20', '1e999',
            '1e-310', '1e-400', '2.2e-308', '0e5', '0.0', '.5', '1.', '1e', '1_0', '0o17',
            '99999999999999999999', '0x1p3', '.inf', '-.Inf', 'nan', 'inf', '-infinity',
            'yes', 'Off', 'True', 'max', '~', 'null', "'5'", '"1e3"', '1.5e+3']
@@ -92,8 +94,14 @@ def _strtol(text: str):
 @given(st.from_regex(r'\A[+-]?(\d{1,4}(\.\d{0,3})?|\.\d{1,3})([eE][+-]?\d{1,3})?\Z'))
 @example('010')   # octal 8 for rcl (strtol base 0): the case hypothesis once found
 @example('-0755')
+@example('080')
 def test_decimal_numbers_follow_strtod_with_its_range_errors(text):
     value, errno, rest = _strtod(text)
+    if re.fullmatch(r'[+-]?0[0-9]+', text):
+        # rcl and YAML 1.2 disagree (octal 8 or a double, against a decimal integer): refused
+        with pytest.raises(LeadingZero):
+            rcl_scalar(text)
+        return
     got = rcl_scalar(text)
     if isinstance(got, int):  # an integer is strtol's (base 0: a leading 0 is octal)
         assert (got, 0, b'') == _strtol(text)
@@ -106,7 +114,8 @@ def test_decimal_numbers_follow_strtod_with_its_range_errors(text):
 @settings(max_examples=15, deadline=None)
 @given(st.lists(st.one_of(
     st.from_regex(r'\A[+-]?(\d{1,3}\.?\d{0,2}|0[xX][0-9a-f]{1,3})([eE][+-]?\d{1,3})?\Z'),
-    st.sampled_from(NUMBERS)), min_size=1, max_size=30))
+    st.sampled_from(NUMBERS)).filter(lambda t: not re.fullmatch(r'[+-]?0[0-9]+', t)),
+    min_size=1, max_size=30))
 def test_a_fuzzed_params_file_is_read_as_rcl_reads_it(tmp_path_factory, texts):
     tmp = tmp_path_factory.mktemp('fuzz')
     ours = parse_params_text(HEAD + ''.join(f'    p{i}: {t}\n' for i, t in enumerate(texts)),
@@ -131,6 +140,8 @@ HOSTILE = [
     (HEAD + '    body.mass: 80\n', 'write 80.0, not 80'),
     (HEAD + '    body.mass: !!float 80\n', 'a tag'),
     (HEAD + '    body.mass: 80.0\n---\n' + HEAD, 'a second YAML document'),
+    (HEAD + '    body.mass: 070\n', '070 has a leading zero, which ROS 2 reads as octal 56'),
+    (HEAD + '    body.mass: 080\n', 'write 80 (or 80.0 for a double)'),
     ('42\n', 'a mapping of node names'),
 ]
 
@@ -164,6 +175,7 @@ def test_the_node_refuses_hostile_files_and_arguments_with_exit_2(tmp_path):
         runs.append((['--params-file', str(path)], fragment))
     runs.append((['-p', 'record.path:='], "a value after ':='"))
     runs.append((['-p', 'body.mass:=[1'], 'not valid YAML'))
+    runs.append((['-p', 'body.mass:=070'], 'leading zero'))
     for args, fragment in runs:
         out = subprocess.run([executable('zipline_sim'), '--ros-args', *args, '-p',
                               'record.enabled:=false', '-p', 'sim.duration:=0.1'],
@@ -183,6 +195,8 @@ def test_set_reads_numbers_as_numbers(text, expected):
 
 @pytest.mark.parametrize('arg, fragment', [
     ('body.mass=[1', 'not valid YAML'), ('body.mass=*a', 'anchor or alias'),
+    ('body.mass=070', 'write 70 (or 70.0'), ('body.mass=080', 'leading zero'),
+    ('body.mass=1:20', 'body.mass'), ('body.mass=1_0.0', 'body.mass'),
     ('record.path=', "a value after the '='"), ('integrator.rtol=1e-10', None),
 ])
 def test_set_values_that_are_not_yaml_exit_2_and_rtol_1e_10_runs(arg, fragment):
@@ -211,3 +225,21 @@ def test_a_fifo_as_params_file_or_campaign_spec_is_refused_without_blocking(tmp_
         ros_params.check_params_files(['zipline_sim', '--ros-args', '--params-file', str(fifo)])
     with pytest.raises(campaign.SpecError, match='FIFO'):
         campaign.load(str(fifo))
+
+
+@pytest.mark.parametrize('text, expected', [
+    ('8.0e1', 80.0), ('1.0e6', 1e6), ('0x1F', 31), ('0', 0), ('-0.5', -0.5), ('0.70', 0.7),
+    ('1:20', '1:20'), ('1_0.0', '1_0.0'), ('0o17', '0o17'),
+])
+def test_numbers_follow_yaml_1_2_where_it_and_rcl_agree(text, expected):
+    """YAML 1.2 (core schema): no sexagesimal, no '_' in numbers, 8.0e1 a number."""
+    assert same(parse_params_text(text, 'x'), expected)
+
+
+def test_a_key_is_a_name_in_the_cli_and_the_node_alike(tmp_path):
+    """``y:`` under ``obstacle1:`` is obstacle1.y (rcl's reading), not YAML 1.1's True."""
+    path = tmp_path / 'obstacle.yaml'
+    path.write_text(HEAD + '    obstacle1:\n      y: 2.5\n      n: 1.0\n')
+    assert load_params_file(str(path)) == {'obstacle1.y': 2.5, 'obstacle1.n': 1.0}
+    path.write_text(HEAD + '    obstacle1:\n      y: 2.5\n')
+    assert Params(load_params_file(str(path)))['obstacle1.y'] == 2.5

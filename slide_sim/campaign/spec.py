@@ -304,8 +304,8 @@ def _wind_limit(doc: Any, axes: tuple[Axis, ...]) -> dict:
     out = {}
     for key, (default, unit) in WIND_LIMIT_KEYS.items():
         name = doc.get(key, default)
-        axis = by_name.get(name)
         where = f'wind_limit.{key} = {name!r}'
+        axis = by_name.get(name) if isinstance(name, str) else None
         grids = [a.name for a in axes if a.kind == 'grid'
                  and getattr(SPEC_BY_NAME.get(a.name), 'unit', None) == unit]
         allowed = f'allowed: a grid axis in {unit} ({", ".join(grids) or "none in this spec"})'

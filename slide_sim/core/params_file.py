@@ -62,8 +62,12 @@ def flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
 # without overflow (so 0x1F is hex and 010 octal); else a double if strtod takes all of it
 # without a range error (8.0e1, 1e308, 1e-10, .inf, nan; 1e999 and subnormals like 1e-310 are
 # range errors and stay strings); else a string.  Quoted scalars are strings.  An empty value
-# is an error ("No value").  PyYAML's own typing (YAML 1.1: 1e-10 is a string) is not used,
-# so the CLI, the campaigns and the node read one file the same way.
+# is an error ("No value").  PyYAML's own typing (YAML 1.1: 1e-10 is a string, 1:20 is 80,
+# 1_0 is 10, 070 is 56) is not used, so the CLI, the campaigns and the node read one file the
+# same way, with YAML 1.2's numbers where they and rcl agree.  Where they disagree, the value
+# is refused: an integer with a leading zero (070 is 70 in YAML 1.2, octal 56 to rcl's strtol;
+# 080 is a double 80.0 to rcl).  Keys are names, never typed (``y:`` is the key 'y', as rcl
+# reads it, not YAML 1.1's True).
 
 TRUE_WORDS = frozenset('Y y yes Yes YES true True TRUE on On ON'.split())
 FALSE_WORDS = frozenset('N n no No NO false False FALSE off Off OFF'.split())
@@ -79,10 +83,31 @@ _STRTOD = re.compile(r'[+-]?((\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|inf(inity)?|nan(\(
 MAX_DEPTH = 32  # nesting of a params file (a namespace per level); rcl's own stack is 64
 
 
+_LEADING_ZERO = re.compile(r'[+-]?0[0-9]+', re.ASCII)
+
+
+class LeadingZero(ValueError):
+    """An integer written with a leading zero: YAML 1.2 and rcl read it differently."""
+
+    def __init__(self, text: str):
+        digits = text.lstrip('+-').lstrip('0') or '0'
+        sign = '-' if text.startswith('-') else ''
+        rcl = ('octal ' + str(int(sign + text.lstrip('+-'), 8))
+               if re.fullmatch(r'[+-]?0[0-7]+', text) else f'the double {float(text)!r}')
+        super().__init__(f'{text} has a leading zero, which ROS 2 reads as {rcl} and YAML 1.2 '
+                         f'as {sign}{digits}: write {sign}{digits} (or {sign}{digits}.0 for a '
+                         'double)')
+
+
 def rcl_scalar(text: str, quoted: bool = False) -> Any:
-    """Type a YAML scalar as rcl does (see above): bool, int, float or str."""
+    """Type a YAML scalar as rcl does (see above): bool, int, float or str.
+
+    Raises :class:`LeadingZero` for an integer written with a leading zero (``070``).
+    """
     if quoted:
         return text
+    if _LEADING_ZERO.fullmatch(text):
+        raise LeadingZero(text)
     if text in TRUE_WORDS:
         return True
     if text in FALSE_WORDS:
@@ -179,7 +204,14 @@ def parse_params_text(text: str, where: str, empty: bool = False) -> Any:
                     raise ParamsFileError(where, line, f'{key!r} has no value (ROS 2 '
                                          "refuses an empty value; write '' for an empty "
                                          'string)')
-            _put(stack, root, rcl_scalar(event.value, quoted), line, where)
+            if stack and isinstance(stack[-1][0], dict) and stack[-1][1] is _NO_KEY:
+                _put(stack, root, event.value, line, where)  # a key: a name, as rcl reads it
+                continue
+            try:
+                value = rcl_scalar(event.value, quoted)
+            except LeadingZero as exc:
+                raise ParamsFileError(where, line, str(exc)) from None
+            _put(stack, root, value, line, where)
     except yaml.YAMLError as exc:
         raise ParamsFileError(where, None, 'not valid YAML (' + ' '.join(str(exc).split())
                               + ')') from None

@@ -72,6 +72,8 @@ class RunFile:
     lost_reasons: set[str] = field(default_factory=set)
     bad_records: list[str] = field(default_factory=list)  # records that could not be parsed
     crc_mismatch: bool = False  # the data section CRC of the DataEnd record does not match
+    summary_problem: str | None = None  # the summary fails its CRC (or its offsets are wrong)
+    repaired: list[str] = field(default_factory=list)  # records read by the summary's index
     late: int = 0  # messages skipped by messages(): stamped after the recorded run's end
     late_ns: int = 0  # the latest such stamp
     late_bound_ns: int | None = None  # the end they were judged against
@@ -301,7 +303,11 @@ def records(run: RunFile) -> Iterator[Any]:
         more = f' and {len(run.bad_records) - 3} more' if len(run.bad_records) > 3 else ''
         notes.append(f'{len(run.bad_records)} damaged record(s) were skipped: '
                      + '; '.join(run.bad_records[:3]) + more)
-    if run.crc_mismatch and not run.lost_chunks:
+    if run.repaired:
+        notes.append('; '.join(run.repaired))
+    if run.summary_problem:
+        notes.append(run.summary_problem)
+    if run.crc_mismatch and not run.lost_chunks and not run.repaired:
         notes.append('the data section fails its CRC check: bytes outside the chunks '
                      '(metadata, channels, indexes) are damaged')
     if run.damaged:
@@ -345,12 +351,47 @@ class _Records:
         self.pos = 0
         self.crc = 0
         self.bad_chunk = False  # the last chunk failed: the message indexes after it count it
+        self.summary_at: int | None = None  # where the summary section starts (after DataEnd)
+        self.offsets_at: int | None = None  # where its first SummaryOffset record starts
+        self.scrc = 0  # CRC of the summary section so far
+        self._index: dict[int, int] | None = None  # chunk start -> chunk record length
 
     def _take(self, n: int) -> bytes:
         data = self.stream.read(n)
         self.pos += len(data)
         self.crc = zlib.crc32(data, self.crc)
+        if self.summary_at is not None:
+            self.scrc = zlib.crc32(data, self.scrc)
         return data
+
+    def _chunk_index(self) -> dict[int, int]:
+        """Return the chunk lengths of the summary's chunk indexes, if the summary is intact.
+
+        Read from the footer at the end of the file; used only when the summary passes its CRC
+        (an index that cannot be checked is not trusted): ``{chunk start: record length}``.
+        """
+        if self._index is not None:
+            return self._index
+        self._index = {}
+        try:
+            index = chunk_index(self.stream, self.run.size)
+        except (OSError, ValueError, struct.error):
+            index = None
+        if index is not None:
+            self._index = index
+        return self._index
+
+    def _repair_length(self, start: int, length: int) -> int | None:
+        """The true length of the record at ``start`` by the summary's chunk index, or None."""
+        true = self._chunk_index().get(start)
+        self.stream.seek(start + 9)  # back where the read was, whatever the index said
+        self.pos = start + 9
+        if true is None or true - 9 == length or true < 9:
+            return None
+        self.run.repaired.append(f'the chunk at byte {start} claims {length} bytes (a damaged '
+                                 f'length); it was read by the summary\'s chunk index '
+                                 f'({true - 9} bytes)')
+        return true - 9
 
     def read(self) -> Iterator[Any]:
         run = self.run
@@ -361,13 +402,19 @@ class _Records:
         run.good_bytes = self.pos
         first = True
         while True:
-            crc_before = self.crc
+            crc_before, scrc_before = self.crc, self.scrc
+            start = self.pos
             head = self._take(9)
             if not head:
                 return  # no footer: the caller says so
             if len(head) < 9:
                 return self._broken('it ends in the middle of a record (EndOfFile)')
             opcode, length = struct.unpack('<BQ', head)
+            if opcode == Opcode.CHUNK and (length > RECORD_SIZE_LIMIT
+                                           or start + 9 + length > run.size):
+                # A chunk's length is damaged: the summary's chunk index, when it passes its
+                # CRC, knows where the chunk ends (mcap's indexed reader reads by it).
+                length = self._repair_length(start, length) or length
             if length > RECORD_SIZE_LIMIT:
                 return self._broken(f'a record claims {length} bytes (damaged length)')
             body = self._take(length)
@@ -403,11 +450,18 @@ class _Records:
                                                    + len(record.records))
             else:
                 self.bad_chunk = False
-            self._note(record)
+            if self.summary_at is None or not isinstance(record, (Schema, Channel)):
+                self._note(record)
+            elif record.id not in (run.schemas if isinstance(record, Schema) else run.channels):
+                self._note(record)  # the summary's copy is taken only where the data has none
             if isinstance(record, DataEnd):
                 if record.data_section_crc not in (0, crc_before):
                     run.crc_mismatch = True
+                self.summary_at, self.scrc = self.pos, 0
+            elif isinstance(record, SummaryOffset) and self.offsets_at is None:
+                self.offsets_at = start
             elif isinstance(record, Footer):
+                self._check_summary(record, scrc_before, head + body[:16])
                 if self._take(len(MAGIC)) != MAGIC:
                     return self._broken('the closing magic bytes after the footer are missing')
                 run.good_bytes = self.pos
@@ -415,6 +469,32 @@ class _Records:
                 yield record
                 return
             yield record
+
+    def _check_summary(self, footer: Footer, scrc: int, head: bytes) -> None:
+        """Check the footer's summary CRC and offsets against the summary just read.
+
+        A reader that trusts the summary (an indexed reader: rosbags, mcap's) reads a damaged
+        one wrongly; this reader read the data section itself, so a damaged summary costs
+        nothing but is said (the file is then not complete).
+        """
+        run = self.run
+        if self.summary_at is None:
+            return
+        summary_len = self.pos - len(head) - 4 - self.summary_at
+        faults = []
+        if footer.summary_crc and zlib.crc32(head, scrc) != footer.summary_crc:
+            faults.append('fails its CRC check')
+        expected_start = self.summary_at if summary_len > 0 else 0
+        if footer.summary_start != expected_start:
+            faults.append(f'is placed at byte {footer.summary_start} by the footer (it starts '
+                          f'at byte {expected_start})')
+        if footer.summary_offset_start not in (0, self.offsets_at or 0):
+            faults.append(f'has its offsets placed at byte {footer.summary_offset_start} by '
+                          f'the footer (they start at byte {self.offsets_at})')
+        if faults:
+            run.summary_problem = ('the summary section (indexes, statistics) ' + ' and '
+                                   .join(faults) + ': it is damaged; the messages were read '
+                                   'from the data section, not through it')
 
     def _parse(self, opcode: int, body: bytes, length: int):
         data = ReadDataStream(BytesIO(body))
@@ -462,6 +542,44 @@ class _Records:
         where = f'after byte {run.good_bytes} of {run.size}'
         kind = 'breaks off or is corrupt' if corrupt else 'breaks off'
         run.problem = f'the file {kind} {where}: {reason}'
+
+
+FOOTER_BYTES = 9 + 20  # opcode, length, summary_start, summary_offset_start, summary_crc
+
+
+def chunk_index(stream, size: int) -> dict[int, int] | None:
+    """Read the chunk indexes of an MCAP file's summary: ``{chunk start: chunk length}``.
+
+    None unless the file ends in a footer whose summary passes its CRC (a non-zero one):
+    an index that cannot be checked is not used to read past damage.
+    """
+    if size < len(MAGIC) * 2 + FOOTER_BYTES:
+        return None
+    stream.seek(size - len(MAGIC) - FOOTER_BYTES)
+    tail = stream.read(FOOTER_BYTES + len(MAGIC))
+    if tail[-len(MAGIC):] != MAGIC:
+        return None
+    opcode, length, start, _offsets, crc = struct.unpack('<BQQQI', tail[:FOOTER_BYTES])
+    end = size - len(MAGIC) - FOOTER_BYTES
+    if opcode != Opcode.FOOTER or length != 20 or crc == 0 or not 0 < start <= end:
+        return None
+    if end - start > RECORD_SIZE_LIMIT:
+        return None
+    stream.seek(start)
+    summary = stream.read(end - start)
+    if zlib.crc32(tail[:FOOTER_BYTES - 4], zlib.crc32(summary)) != crc:
+        return None
+    out = {}
+    at = 0
+    while at + 9 <= len(summary):
+        op, n = struct.unpack_from('<BQ', summary, at)
+        if at + 9 + n > len(summary):
+            return None
+        if op == Opcode.CHUNK_INDEX:
+            index = ChunkIndex.read(ReadDataStream(BytesIO(summary[at + 9:at + 9 + n])))
+            out[index.chunk_start_offset] = index.chunk_length
+        at += 9 + n
+    return out
 
 
 def _name(opcode: int) -> str:
