@@ -46,7 +46,7 @@ def refused(out, fragment):
 @pytest.mark.parametrize('name', ['error', 'case_id', 'passed', 'case_index',
                                   'max_speed_kmh', 'arrival_speed_kmh'])
 def test_a_criterion_named_like_a_results_column_is_refused_before_any_ride(tmp_path, name):
-    doc = {**BASE, 'duration': 1e7,  # a ride would take hours: the refusal comes first
+    doc = {**BASE, 'duration': 1e5,  # a ride would take long: the refusal comes first
            'criteria': {name: {'figure': 'max_speed_kmh', 'max': 100.0}}}
     out = tmp_path / 'out'
     refused(cli(write_spec(tmp_path, doc), '--out', out, '--serial', timeout=120),
@@ -62,7 +62,7 @@ def test_an_out_that_cannot_take_results_is_refused_before_the_probe_ride(tmp_pa
                                                                           fragment):
     (tmp_path / 'file').write_text('mine\n')
     out = {'file': tmp_path / 'file', 'under_file': tmp_path / 'file' / 'out'}.get(where, where)
-    doc = {**BASE, 'duration': 1e7}  # the probe ride would take hours
+    doc = {**BASE, 'duration': 1e5}  # the probe ride would take long
     refused(cli(write_spec(tmp_path, doc), '--out', out, '--serial', timeout=120), fragment)
     assert (tmp_path / 'file').read_text() == 'mine\n'
 
@@ -104,10 +104,45 @@ def test_a_report_figure_that_is_no_figure_is_refused_and_nothing_is_moved(tmp_p
     assert not (tmp_path / 'new').exists()
 
 
+@pytest.mark.parametrize('doc, fragment', [
+    ({**BASE, 'duration': 1.0e7, 'axes': {'body.mass': {'values': [80.0]}}},
+     'duration = 10000000.0: at sim.rate 100 Hz a ride is 1e+09 steps, allowed is at most'),
+    ({**BASE, 'duration': 10000.0, 'overrides': {'sim.rate': 10000.0}},
+     'a ride is 1e+08 steps'),
+    ({**BASE, 'duration': 9e4, 'axes': {'body.mass': {'linspace': [60.0, 120.0, 2000]}}},
+     '2000 cases of duration 90000 s'),
+])
+def test_a_campaign_that_could_not_finish_is_refused_before_any_ride(tmp_path, doc, fragment):
+    out = tmp_path / 'out'
+    refused(cli(write_spec(tmp_path, doc), '--out', out, '--serial', timeout=120), fragment)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize('value', [['wind.speed'], {'a': 'wind.speed'}, 3])
+def test_a_wind_limit_naming_no_axis_name_is_refused(tmp_path, value):
+    doc = {**BASE, 'wind_limit': {'speed': value}}
+    refused(cli(write_spec(tmp_path, doc), '--out', tmp_path / 'out', '--serial',
+                timeout=120), f'wind_limit.speed = {value!r}: not an axis of this spec')
+
+
+def test_an_out_that_holds_the_spec_or_the_base_as_an_output_is_refused(tmp_path):
+    out = tmp_path / 'out'
+    out.mkdir()
+    spec = write_spec(out, BASE, 'results.csv')
+    before = (out / 'results.csv').read_bytes()
+    refused(cli(spec, '--out', out, '--serial'), f'the spec {spec} is its results.csv')
+    assert (out / 'results.csv').read_bytes() == before and len(list(out.iterdir())) == 1
+    base = out / 'summary.json'
+    base.write_text('{"/**": {"ros__parameters": {"body.mass": 80.0}}}\n')
+    spec = write_spec(tmp_path, {**BASE, 'base': str(base)})
+    refused(cli(spec, '--out', out, '--serial'), 'the base')
+    assert len(list(out.iterdir())) == 2 and 'ros__parameters' in base.read_text()
+
+
 @pytest.mark.parametrize('n', ['0', '-1', '100000'])
 def test_a_worker_count_beyond_the_machine_is_refused_before_any_ride(tmp_path, n):
     # A forking pool starts every worker at once: 100000 was 100000 processes.
-    doc = {**BASE, 'duration': 1e7}  # the probe ride would take hours
+    doc = {**BASE, 'duration': 1e5}  # the probe ride would take long
     out = tmp_path / 'out'
     result = cli(write_spec(tmp_path, doc), '--out', out, '--workers', n, timeout=120)
     limit = 4 * len(os.sched_getaffinity(0))

@@ -28,7 +28,7 @@ def cli(*args, timeout=120):
 
 @pytest.fixture(scope='module')
 def recording(tmp_path_factory):
-    """A 5 s headless recording, a chunk every 0.5 s simulated (about 10 chunks)."""
+    """Return a 5 s headless recording, a chunk every 0.5 s simulated (about 10 chunks)."""
     path = tmp_path_factory.mktemp('rec') / 'run.mcap'
     out = cli('simulate', CONFIG, '--duration', '5', '--out', path,
               '--set', 'record.flush_interval=0.5')
@@ -74,7 +74,7 @@ def flip_summary(recording, target):
     records = summary_records(bytes(blob))
     schema = next(r for r in records if r[0] == 0x03)
     index = next(r for r in records if r[0] == 0x08)
-    for opcode, start, length in (schema, index):
+    for _, start, _ in (schema, index):
         for k in range(4):
             blob[start + 9 + 20 + k] ^= 0x5A
     target.write_bytes(bytes(blob))

@@ -334,6 +334,32 @@ def _wind_limit(doc: Any, axes: tuple[Axis, ...]) -> dict:
     return out
 
 
+# What a campaign may ask for, in integrator steps (a step takes tens of microseconds on one
+# core): a ride of the line lasts minutes, 1e7 steps is more than a day simulated at 100 Hz.
+MAX_RIDE_STEPS = 10_000_000
+MAX_CAMPAIGN_STEPS = 10_000_000_000
+
+
+def _check_work(duration: float, merged: Mapping, axes: tuple[Axis, ...], cases: int) -> None:
+    """Refuse a duration (at the fastest ``sim.rate`` of the spec) that could not finish."""
+    rate = float(merged.get('sim.rate', SPEC_BY_NAME['sim.rate'].default))
+    for axis in axes:
+        if axis.name == 'sim.rate':
+            values = axis.values if axis.kind == 'grid' else axis.args
+            rate = max([rate] + [float(v) for v in values if isinstance(v, (int, float))])
+    steps = duration * rate
+    if steps > MAX_RIDE_STEPS:
+        raise SpecError(f'duration = {duration!r}: at sim.rate {rate:g} Hz a ride is {steps:.3g} '
+                        f'steps, allowed is at most {MAX_RIDE_STEPS:.0e} (duration <= '
+                        f'{MAX_RIDE_STEPS / rate:g} s at this rate); a ride of a line lasts '
+                        'minutes')
+    if steps * cases > MAX_CAMPAIGN_STEPS:
+        raise SpecError(f'{cases} cases of duration {duration:g} s at sim.rate {rate:g} Hz: '
+                        f'{steps * cases:.3g} steps in all, allowed is at most '
+                        f'{MAX_CAMPAIGN_STEPS:.0e}; shorten the rides or split the envelope '
+                        'into several specs')
+
+
 def _at_least(axes_doc: Mapping, samples: int) -> str:
     total = float(samples)
     for n, r in axes_doc.items():
@@ -491,6 +517,7 @@ def parse(doc: Any, path: str | None = None) -> CampaignSpec:
                 and m[0] != m[1]):
             raise SpecError(f'report.map = {m!r}: two different axes out of {names}')
     wind_limit = _wind_limit(doc.get('wind_limit'), axes)
+    _check_work(duration, merged, axes, planned)
     spec = CampaignSpec(
         name=str(doc.get('name') or (os.path.splitext(os.path.basename(path))[0] if path
                                      else 'campaign')),

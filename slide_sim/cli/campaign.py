@@ -47,6 +47,21 @@ def _check_flags(args, campaign) -> None:
         raise campaign.SpecError(f'--batch-size {args.batch_size}: allowed is >= 1')
 
 
+def _check_inputs(out: str, spec, campaign) -> None:
+    """Refuse an --out where the campaign would write over its own spec or base file."""
+    from slide_sim.campaign.runner import OUTPUTS
+    folder = os.path.realpath(out)
+    for what, path in (('the spec', spec.path), ('the base', spec.base)):
+        if not path:
+            continue
+        real = os.path.realpath(path)
+        name = os.path.basename(real)
+        if os.path.dirname(real) == folder and name in OUTPUTS:
+            raise campaign.SpecError(f'--out {out}: {what} {path} is its {name}, which the '
+                                     'campaign writes: choose another --out (or move the '
+                                     'input); nothing was written')
+
+
 def _command(args) -> int:
     from slide_sim import campaign
     try:
@@ -57,6 +72,7 @@ def _command(args) -> int:
             print(json.dumps(campaign.rerun(spec, args.rerun, args.out)))
             return 0
         _check_flags(args, campaign)
+        _check_inputs(args.out, spec, campaign)
         if spec.n_cases > 100_000:
             print(f'slide_sim: {spec.n_cases} cases: checking each before the first ride '
                   f'(about {spec.n_cases * 1.5e-4:.0f} s here)', file=sys.stderr)

@@ -382,14 +382,14 @@ class _Records:
         return self._index
 
     def _repair_length(self, start: int, length: int) -> int | None:
-        """The true length of the record at ``start`` by the summary's chunk index, or None."""
+        """Return the true length of the chunk at ``start`` by the summary's index, or None."""
         true = self._chunk_index().get(start)
         self.stream.seek(start + 9)  # back where the read was, whatever the index said
         self.pos = start + 9
         if true is None or true - 9 == length or true < 9:
             return None
         self.run.repaired.append(f'the chunk at byte {start} claims {length} bytes (a damaged '
-                                 f'length); it was read by the summary\'s chunk index '
+                                 f"length); it was read by the summary's chunk index "
                                  f'({true - 9} bytes)')
         return true - 9
 
