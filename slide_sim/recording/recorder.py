@@ -177,20 +177,26 @@ class RecordingError(RuntimeError):
 class Recorder:
     """An MCAP file being written; see the module docstring for the layout and guarantees."""
 
-    def __init__(self, path: str, compression: str = 'zstd', overwrite: bool = False,
+    def __init__(self, path: str | None, compression: str = 'zstd', overwrite: bool = False,
                  flush_interval: float = 1.0, flush_wall: float = 1.0,
                  library: str = 'slide_sim',
                  on_error: Callable[[str], None] | None = None):
         if compression not in COMPRESSION:
             raise RecordingError(f'record.compression = {compression!r} is not allowed: one of '
                                  + ', '.join(repr(c) for c in COMPRESSION))
-        self.path = os.path.abspath(os.path.expanduser(path))
+        self.path = os.path.abspath(os.path.expanduser(path or default_path()))
         self.error: str | None = None
         self._on_error = on_error
         self._flush_interval = flush_interval
         self._flush_wall = flush_wall
+        folder = os.path.dirname(self.path)
         try:
-            os.makedirs(os.path.dirname(self.path), exist_ok=True)
+            if not path:
+                os.makedirs(folder, exist_ok=True)  # the default runs folder, made on first use
+            elif not os.path.isdir(folder):
+                # A path given with a typo in its folder would create that folder tree.
+                raise RecordingError(f'record.path {self.path}: {folder} is not an existing '
+                                     'folder (create it first, or choose another path)')
             self._file = _UnbufferedFile(self.path, overwrite)
         except FileExistsError:
             raise RecordingError(f'record.path {self.path} exists; refusing to overwrite it '

@@ -32,7 +32,7 @@ from slide_sim.core.faults import active_faults
 from slide_sim.core.units import METADATA, SIM_EPOCH_NS
 from slide_sim.messages import topics
 from slide_sim.recording import cdr
-from slide_sim.recording.recorder import Recorder, default_path
+from slide_sim.recording.recorder import Recorder
 from slide_sim.recording.tf import TF_TOPIC
 from slide_sim.topic_names import BRAKE_COMMAND, CLOCK, DIAGNOSTICS, MARKERS, PARAMETER_EVENTS
 
@@ -78,7 +78,7 @@ class RunRecording:
         qualified names did: only for the tests of the readers.
         """
         self.recorder = Recorder(
-            path or params['record.path'] or default_path(), params['record.compression'],
+            path or params['record.path'] or None, params['record.compression'],
             overwrite=params['record.overwrite'], flush_interval=params['record.flush_interval'],
             library=f'slide_sim {__version__}', on_error=on_error)
         self.path = self.recorder.path

@@ -59,6 +59,7 @@ class BrakeController(Node):
     def __init__(self, **kwargs):
         super().__init__('brake_controller', **kwargs)
         values = ros_params.declare_all(self, braking_curve.SPECS)
+        ros_params.refuse_unknown(self, braking_curve.SPECS)  # a typo is not a default
         self.law = BrakingCurve(values)   # raises ParameterError with the reason
         self._accepted = None             # the set the on-set callback just validated
         self._pub = self.create_publisher(Float64, BRAKE_COMMAND, qos.command_qos())
@@ -202,11 +203,19 @@ def main(args=None) -> int:
         return EXIT_BAD_INPUT
     # rclpy's own handler would shut the context down before we could publish the safe force.
     signals = StopSignals()
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        ros_params.init(argv, signal_handler_options=SignalHandlerOptions.NO)
+    except ParameterError as exc:
+        rclpy.logging.get_logger('brake_controller').error(str(exc))
+        signals.restore()
+        return EXIT_BAD_INPUT
     node = None
     code = EXIT_OK
     try:
-        node = BrakeController()
+        try:
+            node = BrakeController()
+        except ros_params.NAME_ERRORS as exc:
+            raise ros_params.bad_name(exc) from None
         # The EventsExecutor's C++ dispatch: in lockstep each step waits on this process.
         executor = make_executor()
         executor.add_node(node)

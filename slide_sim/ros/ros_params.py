@@ -1,6 +1,7 @@
 """ROS parameter declarations generated from the one table in :mod:`slide_sim.core.params`."""
 
 import difflib
+import re
 import sys
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -11,7 +12,15 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+import rclpy
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.exceptions import (
+    InvalidNamespaceException,
+    InvalidNodeNameException,
+    InvalidParameterTypeException,
+    InvalidParameterValueException,
+    ParameterNotDeclaredException,
+)
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -94,23 +103,60 @@ def unknown_overrides(node: Node, specs: Iterable[Spec]) -> list[str]:
                   and not name.startswith(_RCLPY_PREFIXES))
 
 
+def _with_closest(name: str, known: Sequence[str], node: str) -> str:
+    """``'rider.mas' (did you mean 'rider.mass'?)``: the three closest names at most."""
+    close = difflib.get_close_matches(name, known, n=3, cutoff=0.6)
+    return (f'{name!r} (did you mean {", ".join(map(repr, close))}?)' if close
+            else f'{name!r} (no known name is close; {node} --help lists them)')
+
+
 def refuse_unknown(node: Node, specs: Iterable[Spec]) -> None:
-    """Raise ParameterError listing each unknown start-up name with the closest known names."""
+    """Raise ParameterError naming each unknown start-up name with the closest known names.
+
+    Also names an undeclared name set later (``ros2 param set``) the same way
+    (:func:`name_undeclared`).
+    """
     specs = tuple(specs)
+    name_undeclared(node)
     unknown = unknown_overrides(node, specs)
     if not unknown:
         return
     known = sorted(spec.name for spec in specs)
-    parts = []
-    for name in unknown:
-        close = difflib.get_close_matches(name, known, n=3, cutoff=0.6)
-        parts.append(f'{name!r} (did you mean {", ".join(map(repr, close))}?)' if close
-                     else f'{name!r}')
+    parts = [_with_closest(name, known, node.get_name()) for name in unknown]
     given = ({n: _given(node, n) for n in unknown} if len(unknown) > 1
              else _given(node, unknown[0]))
     raise ParameterError(', '.join(unknown), given,
-                         f'unknown to {node.get_name()}: ' + '; '.join(parts)
-                         + '. Known: ' + ', '.join(known))
+                         f'unknown to {node.get_name()}: ' + '; '.join(parts))
+
+
+class UndeclaredParameter(ParameterNotDeclaredException):
+    """rclpy's refusal of an undeclared name, saying the name and the closest known ones."""
+
+    def __init__(self, text: str):
+        Exception.__init__(self, text)
+
+
+def name_undeclared(node: Node) -> None:
+    """Make a set of an undeclared name answer with the name and the closest declared ones.
+
+    rclpy's parameter service answers ``Invalid access to undeclared parameter(s): []`` (its
+    list is an exhausted generator); its service calls ``node.set_parameters_atomically``
+    and reports the exception's text, so the node's method is wrapped here.
+    """
+    inner = node.set_parameters_atomically
+
+    def set_parameters_atomically(parameter_list):
+        try:
+            return inner(parameter_list)
+        except ParameterNotDeclaredException:
+            known = sorted(node._parameters)
+            names = [p.name for p in parameter_list if p.name not in node._parameters]
+            raise UndeclaredParameter(
+                f'unknown to {node.get_name()}: '
+                + '; '.join(_with_closest(n, known, node.get_name()) for n in names)
+                + ' (a parameter cannot be added at run time)') from None
+
+    node.set_parameters_atomically = set_parameters_atomically
 
 
 def ros_arguments(args: Sequence[str]) -> list[tuple[str, str]]:
@@ -161,6 +207,52 @@ def check_params_files(args: Sequence[str] | None = None) -> None:
             raise ParameterError('-p', value, f"a value after ':=' (ROS 2 refuses an empty "
                                  f"one; -p \"{name}:=''\" for an empty string)")
         parse_params_text(text, f'-p {name}')
+
+
+class RosArgumentsError(ParameterError):
+    """``--ros-args`` that rcl refuses (a remap rule, a node name or namespace, a log level)."""
+
+    def __init__(self, reason: str):
+        self.name, self.value, self.allowed = '--ros-args', None, reason
+        ValueError.__init__(self, f'--ros-args: {reason}')
+
+
+_RCL_DETAIL = re.compile(r'(?:failed to initialize rcl: )?(.*?)(?:\. Error: .*|, at /.*)?$',
+                         re.DOTALL)
+_NAME_RULES = ('a node name is letters, digits and _, not starting with a digit; a namespace '
+               'is /name/name... of such names')
+
+
+def init(argv: Sequence[str], **kwargs) -> None:
+    """Call ``rclpy.init``; raise RosArgumentsError (exit 2) for arguments rcl refuses.
+
+    rcl answers a bad remap rule (``-r __ns:=/1bad``) with an RCLError traceback.
+    """
+    try:
+        rclpy.init(args=argv, **kwargs)
+    except RCLError as exc:
+        rclpy.try_shutdown()
+        detail = _RCL_DETAIL.match(' '.join(str(exc).split())).group(1)
+        raise RosArgumentsError(f'rcl refused them: {detail} ({_NAME_RULES})') from None
+
+
+def non_ros_args(argv: Sequence[str]) -> list[str]:
+    """Return ``argv`` without its ROS arguments; RosArgumentsError for those rcl refuses."""
+    from rclpy.utilities import remove_ros_args
+    try:
+        return remove_ros_args(list(argv))
+    except RCLError as exc:
+        detail = _RCL_DETAIL.match(' '.join(str(exc).split())).group(1)
+        detail = detail.removeprefix('Failed to parse ROS arguments: ')
+        raise RosArgumentsError(f'rcl refused them: {detail} ({_NAME_RULES})') from None
+
+
+def bad_name(exc: Exception) -> RosArgumentsError:
+    """Return the refusal of a node name or namespace that rclpy refused at node creation."""
+    return RosArgumentsError(f'{" ".join(str(exc).split())} ({_NAME_RULES})')
+
+
+NAME_ERRORS = (InvalidNamespaceException, InvalidNodeNameException, RCLError)
 
 
 def changed(current: Mapping[str, Any], changes: Iterable[Parameter]) -> list[str]:

@@ -31,7 +31,6 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
-from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 import yaml
@@ -343,7 +342,7 @@ def main(args=None) -> int:
     logger = rclpy.logging.get_logger('zipline_replay')
     try:
         ros_params.check_params_files(argv)  # rcl would raise an RCLError traceback
-        overrides = parse_args(remove_ros_args(argv)[1:])
+        overrides = parse_args(ros_params.non_ros_args(argv)[1:])
     except ParameterError as exc:
         print(f'[ERROR] [zipline_replay]: {exc}', file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -358,8 +357,11 @@ def main(args=None) -> int:
     signals = StopSignals(on_stop)
     code = EXIT_OK
     try:
-        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-        node = ZiplineReplay(parameter_overrides=overrides)
+        ros_params.init(argv, signal_handler_options=SignalHandlerOptions.NO)
+        try:
+            node = ZiplineReplay(parameter_overrides=overrides)
+        except ros_params.NAME_ERRORS as exc:
+            raise ros_params.bad_name(exc) from None
         if signals.received:
             node.stop_requested = True
         executor = SingleThreadedExecutor()
