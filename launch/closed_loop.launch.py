@@ -4,7 +4,8 @@ Every launch argument is checked first, in an OpaqueFunction (slide_sim.ros.laun
 bad one (``rider_mass:=abc``) fails the launch with the reason before any node starts, so no
 simulator is left running without its controller. The launch ends when the simulator ends
 (its duration, the arrival, or an error): the controller has nothing left to control, and
-launch would otherwise wait for Ctrl-C.
+launch would otherwise wait for Ctrl-C. A simulator that fails (any exit status but 0) fails
+the launch: launch reports the exception and exits 1.
 """
 
 import os
@@ -39,10 +40,15 @@ def _nodes(context):
     controller = Node(package='slide_sim', executable='brake_controller',
                       name='brake_controller', output='screen',
                       parameters=[{'use_sim_time': True, 'rider.mass': args['rider_mass']}])
+    def sim_ended(event, context):
+        # A failed simulator fails the launch (exit status 1), so that a script sees it.
+        why = launch_args.simulator_failed('zipline_sim', event.returncode)
+        if why is not None:
+            raise RuntimeError(f'closed_loop.launch.py: {why}')
+        return [EmitEvent(event=Shutdown(reason='zipline_sim ended'))]
+
     return [sim, controller,
-            RegisterEventHandler(OnProcessExit(
-                target_action=sim,
-                on_exit=[EmitEvent(event=Shutdown(reason='zipline_sim ended'))]))]
+            RegisterEventHandler(OnProcessExit(target_action=sim, on_exit=sim_ended))]
 
 
 def generate_launch_description():

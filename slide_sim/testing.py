@@ -30,7 +30,9 @@ from rclpy.context import Context
 from rclpy.parameter import Parameter
 
 from slide_sim import analysis
-from slide_sim.core.params import SPEC_BY_NAME
+from slide_sim.core import scenarios
+from slide_sim.core.params import SPEC_BY_NAME, ParameterError
+from slide_sim.ros import ros_params
 from slide_sim.ros.serve import make_executor
 from slide_sim.ros.zipline_sim import ZiplineSim
 
@@ -62,10 +64,17 @@ class ClosedLoop:
 
     def __init__(self, overrides: dict, params_file: str | None, keep_mcap: str | None,
                  lockstep_timeout: float):
-        self.context = Context()
         args = ['slide_sim_testing', '--ros-args']
         if params_file:
-            args += ['--params-file', params_file]
+            # A shipped scenario by name ('zipline_controlled'), as `slide_sim simulate`
+            # takes it; a path is read by the one params reader (rcl would raise RCLError).
+            try:
+                path = scenarios.resolve(params_file)
+            except FileNotFoundError as exc:
+                raise ParameterError('params_file', params_file, str(exc)) from None
+            args += ['--params-file', path]
+            ros_params.check_params_files(args)
+        self.context = Context()
         rclpy.init(context=self.context, args=args)
         self._overrides = dict(overrides)
         self._keep = keep_mcap
@@ -135,7 +144,10 @@ def closed_loop(overrides: dict | None = None, params_file: str | None = None,
                 keep_mcap: str | None = None, lockstep_timeout: float = 10.0):
     """Yield a :class:`ClosedLoop` for simulator parameter ``overrides`` (dotted names).
 
-    They apply on top of ``params_file``; ``keep_mcap`` keeps the recording at that path.
+    They apply on top of ``params_file``: a params file, or a shipped scenario by name
+    (``'zipline_controlled'``, as ``slide_sim simulate`` takes it; ``slide_sim scenarios``
+    lists them). A missing or bad file raises ParameterError naming it, before ROS starts.
+    ``keep_mcap`` keeps the recording at that path.
     """
     loop = ClosedLoop(overrides or {}, params_file, keep_mcap, lockstep_timeout)
     try:

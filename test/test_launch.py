@@ -148,3 +148,34 @@ def test_closed_loop_launch_ends_with_the_simulator_and_takes_an_int_mass(tmp_pa
     assert 'summary: t = 2.000 s' in log, log   # the simulator ran its duration in lockstep
     # ... and then launch ended the controller by itself (no Ctrl-C was sent).
     assert "sending signal 'SIGINT' to process[brake_controller" in log, log
+
+
+def test_a_params_file_with_a_typo_is_refused_before_any_node(tmp_path):
+    path = tmp_path / 'typo.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    body.mas: 90.0\n')
+    with pytest.raises(ParameterError, match="'body.mas'.*did you mean 'body.mass'"):
+        launch_args.closed_loop({'params_file': str(path), 'rider_mass': '85'})
+    with pytest.raises(ParameterError, match='body.mas'):
+        launch_args.params_file(str(path))
+
+
+@pytest.mark.parametrize('code, why', [(0, None), (None, None),
+                                       (2, 'zipline_sim exited with status 2'),
+                                       (1, 'zipline_sim exited with status 1'),
+                                       (-9, 'zipline_sim was killed by signal 9')])
+def test_a_simulator_that_fails_fails_the_launch(code, why):
+    """What the launch files' OnProcessExit handler raises (launch then exits 1)."""
+    said = launch_args.simulator_failed('zipline_sim', code)
+    assert (said is None) if why is None else said.startswith(why), said
+
+
+def test_closed_loop_launch_fails_when_the_simulator_fails(tmp_path):
+    pytest.importorskip('launch_ros', reason=NO_LAUNCH_ROS)
+    taken = tmp_path / 'taken.mcap'
+    taken.write_bytes(b'mine')  # an existing record.path: zipline_sim exits 2 at start
+    params = tmp_path / 'fails.yaml'
+    params.write_text(f'/**:\n  ros__parameters:\n    record.path: {taken}\n')
+    proc, log = _launch(tmp_path, [f'params_file:={params}'])
+    assert proc.returncode != 0, log
+    assert 'zipline_sim exited with status 2' in log, log
+    assert taken.read_bytes() == b'mine' and _group_gone(proc.pid)

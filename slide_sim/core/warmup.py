@@ -1,13 +1,22 @@
 """Compile (or load from the cache) every physics kernel before simulated time starts.
 
-The first use of the numba kernels after an install compiles them (about 4 s on this kind
-of machine); a realtime run that did that inside its first step would start seconds behind
+The first use of the numba kernels after an install compiles them (a minute or more); a
+realtime run that did that inside its first step would start seconds behind
 its schedule.  Every entry point that keeps a schedule calls :func:`compile_kernels` first.
 """
 
 import time
 
 from slide_sim.core import _jit
+
+# What a first compile takes on a 2-core machine (a fresh colcon install: about 95 s), for the
+# message said before it starts; a loaded machine takes longer.
+FIRST_COMPILE_S = 90
+
+
+def is_cached() -> bool:
+    """Say whether the kernels are on disk (False: the next use compiles them)."""
+    return _jit.is_cached()
 
 
 def compile_kernels() -> tuple[bool, float]:

@@ -9,16 +9,37 @@ arguments in an ``OpaqueFunction`` and creates the nodes only when every one is 
 import math
 
 from slide_sim.control.braking_curve import SPEC_BY_NAME_CONTROLLER
-from slide_sim.core.params import ParameterError
+from slide_sim.core.params import ParameterError, Params
+from slide_sim.core.params_file import load_params_file
 from slide_sim.ros import ros_params
 
 
 def params_file(path: str) -> str:
-    """Return ``path`` if it is a readable params file; else raise ParameterError."""
+    """Return ``path`` if it is a readable params file zipline_sim takes; else ParameterError.
+
+    Its names and values are checked as the node will check them (a typo ``body.mas``,
+    with the closest names), so that a bad file starts no node at all.
+    """
     if not path:
         raise ParameterError('params_file', path, 'the path of a zipline_sim params file')
     ros_params.check_params_files(['launch', '--ros-args', '--params-file', path])
+    Params(load_params_file(path))
     return path
+
+
+def simulator_failed(name: str, returncode: int | None) -> str | None:
+    """Say why the launch must fail when node ``name`` exited with ``returncode``, or None.
+
+    The launch files end the launch when the simulator ends; a simulator that failed (exit
+    status 2 for bad input, 1 for a failed run, a signal) must make ``ros2 launch`` fail too,
+    so that a script sees it: the launch files raise this text, which launch reports as
+    "Caught exception in launch" and exits 1.
+    """
+    if returncode == 0 or returncode is None:
+        return None
+    how = (f'was killed by signal {-returncode}' if returncode < 0
+           else f'exited with status {returncode}')
+    return f'{name} {how}; see its log above'
 
 
 def double(name: str, text: str, spec_name: str) -> float:

@@ -29,7 +29,7 @@ from slide_sim.core.params import NODE_NAME, SPEC_BY_NAME, SPECS, ParameterError
 from slide_sim.core.run import FAILED, Run
 from slide_sim.core.simulator import IntegrationError
 from slide_sim.core.units import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, stamp_ns
-from slide_sim.core.warmup import compile_kernels
+from slide_sim.core.warmup import FIRST_COMPILE_S, compile_kernels, is_cached
 from slide_sim.messages import topics
 from slide_sim.recording.emitter import StepEmitter
 from slide_sim.ros import lockstep, ros_params, usage
@@ -50,13 +50,17 @@ class ZiplineSim(Node):
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
-        compiled, seconds = compile_kernels()  # before simulated time starts
-        if compiled:
-            self.get_logger().info(f'compiled the physics kernels in {seconds:.1f} s '
-                                   '(first run after an install; cached from now on)')
+        # The parameters are checked before the kernels compile (minutes on a first start).
         values = ros_params.declare_all(self, SPECS)
         ros_params.refuse_unknown(self, SPECS)  # a typo in a params file is not a default
-        self.simulation = Run(Params(values))  # raises ParameterError, InitialConditionError
+        params = Params(values)                # raises ParameterError
+        if not is_cached():
+            self.get_logger().info('compiling the physics kernels (once after an install, '
+                                   f'about {FIRST_COMPILE_S} s; cached from then on)')
+        compiled, seconds = compile_kernels()  # before simulated time starts
+        if compiled:
+            self.get_logger().info(f'compiled the physics kernels in {seconds:.1f} s')
+        self.simulation = Run(params)          # raises ParameterError, InitialConditionError
         self._accepted = None                  # the batch the on-set callback just validated
         self.exit_code = EXIT_OK
         self._stop_requested = self._paused = False
@@ -274,8 +278,11 @@ def main(args=None) -> int:
     signals = StopSignals(on_stop=lambda: node is not None and node.request_stop())
     try:
         ros_params.check_params_files(argv)  # rclpy would answer a bad file with a traceback
-        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-        node = ZiplineSim()
+        ros_params.init(argv, signal_handler_options=SignalHandlerOptions.NO)
+        try:
+            node = ZiplineSim()
+        except ros_params.NAME_ERRORS as exc:
+            raise ros_params.bad_name(exc) from None
         if signals.received:
             node.request_stop()
         executor = make_executor(kind=node.simulation.params['sim.executor'])
