@@ -243,3 +243,24 @@ def test_a_key_is_a_name_in_the_cli_and_the_node_alike(tmp_path):
     assert load_params_file(str(path)) == {'obstacle1.y': 2.5, 'obstacle1.n': 1.0}
     path.write_text(HEAD + '    obstacle1:\n      y: 2.5\n')
     assert Params(load_params_file(str(path)))['obstacle1.y'] == 2.5
+
+
+def test_the_yaml_loader_for_other_inputs_reads_numbers_as_the_params_files(tmp_path):
+    """``read_yaml_file``: the loader the RIDES.yaml reader and campaign specs can share."""
+    from slide_sim.core.params_file import read_yaml_file
+    path = tmp_path / 'RIDES.yaml'
+    path.write_text('rides:\n  - name: a\n    rate: 8.0e1\n    big: 1.0e6\n    ratio: 1:20\n'
+                    '    id: 1_0.0\n    note:\n')
+    assert read_yaml_file(str(path), 'rides file') == {'rides': [
+        {'name': 'a', 'rate': 80.0, 'big': 1e6, 'ratio': '1:20', 'id': '1_0.0', 'note': None}]}
+    for text, fragment in (('set: {body.mass: 070}\n', 'leading zero'),
+                           ('a: &h [1, 2]\nb: *h\n', 'anchor or alias'),
+                           ('a: ' + '[' * 100 + ']' * 100 + '\n', 'nested deeper'),
+                           ('a: 1\na: 2\n', 'given again')):
+        path.write_text(text)
+        with pytest.raises(ParameterError, match=fragment) as info:
+            read_yaml_file(str(path), 'rides file')
+        assert 'rides file' in str(info.value) and str(path) in str(info.value)
+    path.write_text('a: ' + 'x' * 100 + '\n')
+    with pytest.raises(ParameterError, match='at most 50 bytes'):
+        read_yaml_file(str(path), 'rides file', max_bytes=50)

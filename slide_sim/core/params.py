@@ -103,6 +103,10 @@ class Spec:
 
 
 _G = 'physics'
+# The one table of chunk compressions: record.compression -> the MCAP chunk's compression
+# field ('' = none). The recorder, the writer and recover take it from here.
+RECORD_COMPRESSION = {'zstd': 'zstd', 'lz4': 'lz4', 'none': ''}
+
 SPECS: tuple[Spec, ...] = (
     # Cable and supports (paper section 2, model.md).
     Spec('cable.span', 600.0, 'm', 'horizontal distance l from the upper to the lower support',
@@ -374,7 +378,7 @@ SPECS: tuple[Spec, ...] = (
          'MCAP file to write; empty = $ROS_HOME/slide_sim/runs/zipline_sim_<UTC time>.mcap',
          group='node'),
     Spec('record.compression', 'zstd', '', 'chunk compression',
-         choices=('zstd', 'lz4', 'none'), group='node'),
+         choices=tuple(RECORD_COMPRESSION), group='node'),
     Spec('record.topics', '', '',
          'topics to record, separated by spaces or commas, as published (empty = all)',
          group='node'),

@@ -249,6 +249,52 @@ def _short(text: str) -> str:
     return text if len(text) <= 60 else text[:57] + '...'
 
 
+def read_yaml_file(path: str, what: str = 'YAML file', empty: bool = True,
+                   max_bytes: int | None = None) -> Any:
+    """Read any slide_sim YAML input by the params reader's rules; raise ParameterError.
+
+    The one loader of YAML inputs that are not ROS params files (campaign specs, RIDES.yaml):
+    the same numbers as the params files and the node (YAML 1.2 where it and rcl agree: no
+    octal, no sexagesimal ``1:20``, ``1_0.0`` a string, ``8.0e1`` and ``1.0e6`` numbers, a
+    leading zero refused), keys as names, no anchors or aliases (no alias bomb), no tags, a
+    nesting of at most MAX_DEPTH, one document, at most ``max_bytes`` (default
+    MAX_FILE_BYTES), UTF-8 text, a regular file (a FIFO does not block).  ``empty``: an empty
+    value is None (else refused, as ROS does).  The ParameterError names ``what`` and
+    ``path``, and the line for a fault in the text.
+    """
+    return _read_yaml(path, what, empty, MAX_FILE_BYTES if max_bytes is None else max_bytes)
+
+
+def _read_yaml(path: str, what: str, empty: bool, max_bytes: int) -> Any:
+    if not os.path.exists(path):
+        raise ParameterError(what, path, 'an existing file (there is no such file or folder; '
+                             f'relative paths are read from {os.getcwd()})')
+    if os.path.isdir(path):
+        raise ParameterError(what, path, 'a YAML file (this is a folder)')
+    try:
+        with open_regular(path) as stream:
+            raw = stream.read(max_bytes + 1)
+    except NotRegularFile as exc:
+        raise ParameterError(what, path, f'a regular YAML file (this is {exc.kind})') from None
+    except OSError as exc:
+        raise ParameterError(what, path, f'a readable file ({exc.strerror})') from None
+    if len(raw) > max_bytes:
+        raise ParameterError(what, path, f'a {what} of at most {max_bytes} bytes')
+    try:
+        text = raw.decode('utf-8')
+    except UnicodeDecodeError as exc:
+        raise ParameterError(what, path, 'a UTF-8 YAML text file (byte '
+                             f'{exc.start} is not UTF-8: a binary file?)') from None
+    if '\0' in text:
+        raise ParameterError(what, path, 'a UTF-8 YAML text file (it holds NUL bytes: a binary '
+                             'file?)')
+    try:
+        return parse_params_text(text, f'{what} {path}', empty=empty)
+    except ParamsFileError as exc:
+        exc.value = path  # the file is what was given; the line is in the message
+        raise
+
+
 def read_params_yaml(path: str) -> Any:
     """Read a params file as rcl reads it; raise ParameterError naming the path and the fault.
 
@@ -259,34 +305,7 @@ def read_params_yaml(path: str) -> Any:
     ``ros_params.check_params_files`` (rcl would otherwise raise an RCLError traceback from
     ``rclpy.init``, or take the last of two values given for one name).
     """
-    what = 'params file'
-    if not os.path.exists(path):
-        raise ParameterError(what, path, 'an existing file (there is no such file or folder; '
-                             f'relative paths are read from {os.getcwd()})')
-    if os.path.isdir(path):
-        raise ParameterError(what, path, 'a YAML file (this is a folder)')
-    try:
-        with open_regular(path) as stream:
-            raw = stream.read(MAX_FILE_BYTES + 1)
-    except NotRegularFile as exc:
-        raise ParameterError(what, path, f'a regular YAML file (this is {exc.kind})') from None
-    except OSError as exc:
-        raise ParameterError(what, path, f'a readable file ({exc.strerror})') from None
-    if len(raw) > MAX_FILE_BYTES:
-        raise ParameterError(what, path, f'a params file of at most {MAX_FILE_BYTES} bytes')
-    try:
-        text = raw.decode('utf-8')
-    except UnicodeDecodeError as exc:
-        raise ParameterError(what, path, 'a UTF-8 YAML text file (byte '
-                             f'{exc.start} is not UTF-8: a binary file?)') from None
-    if '\0' in text:
-        raise ParameterError(what, path, 'a UTF-8 YAML text file (it holds NUL bytes: a binary '
-                             'file?)')
-    try:
-        return parse_params_text(text, f'params file {path}')
-    except ParamsFileError as exc:
-        exc.value = path  # the file is what was given; the line is in the message
-        raise
+    return _read_yaml(path, 'params file', False, MAX_FILE_BYTES)
 
 
 MAX_FILE_BYTES = 1 << 20  # a params file is a few kB; a larger one is a mistake

@@ -4,8 +4,8 @@
 state in the ROS world frame (:func:`world_values`, which :meth:`State.world` reads too), the
 cable tension and the applied brake force, the anchors' forces, the rider's acceleration,
 the wind, the rider's pose in the trolley's frame (/tf) and every device's stroke, power
-and force.  The per-step messages are patched
-from this array (:mod:`slide_sim.messages.state`, :class:`slide_sim.recording.cdr.StepTemplate`);
+and force.  The per-step messages are patched from this array
+(:mod:`slide_sim.messages.state`, :meth:`slide_sim.recording.cdr.Template.of_step`);
 in Python the same read would cost more in calls than in arithmetic.
 
 World frame (REP 103, z up): x = a toward the lower support, y lateral, z = -f.

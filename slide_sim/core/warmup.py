@@ -19,8 +19,18 @@ def is_cached() -> bool:
     return _jit.is_cached()
 
 
-def compile_kernels() -> tuple[bool, float]:
-    """Run a short ride that reaches every kernel; return (whether it compiled, seconds)."""
+def compile_kernels(say=None) -> tuple[bool, float]:
+    """Run a short ride that reaches every kernel; return (whether it compiled, seconds).
+
+    ``say(text)``, if given, is told before a compile starts (with how long it takes) and
+    when it is done; a load from the cache says nothing.
+    """
+    if say is not None and not is_cached():
+        say(f'compiling the physics kernels (once after an install, about {FIRST_COMPILE_S} s;'
+            ' cached from then on)')
+        compiled, seconds = compile_kernels()
+        say(f'compiled the physics kernels in {seconds:.1f} s')
+        return compiled, seconds
     from slide_sim.core.params import Params
     from slide_sim.core.run import run
     from slide_sim.core.simulator import Simulator

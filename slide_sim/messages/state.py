@@ -92,7 +92,7 @@ class StateMessages:
         angular, ...); ``clock`` is ``(sec, nanosec)``, ``devices`` ``(names, position,
         velocity, effort)``; plus ``ns``, the stamp.  From the simulator's one read-out
         (:meth:`Simulator.readout`) through :meth:`slots`, which the encoder's template
-        (``cdr.StepTemplate``) is built from too, so both carry the same numbers; and
+        (``cdr.Template.of_step``) is built from too, so both carry the same numbers; and
         :meth:`set_values` fills the message objects from these.
         """
         return self.values_from(sim.readout(), stamp_ns(sim.t), self.slots(sim))

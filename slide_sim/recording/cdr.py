@@ -381,23 +381,33 @@ def _sentinel(k: int) -> float:
 
 
 class Template:
-    """The CDR bytes of a message whose layout is fixed, with its variable numbers patched.
+    """CDR bytes of messages whose layout is fixed, their numbers patched in place.
 
-    ``fields`` are (object, attribute) pairs of float64 fields inside ``msg``, ``stamps`` the
-    builtin_interfaces/Time objects inside it (an object that the message holds in several
-    places, such as one stamp in every header, is patched at each). Built by encoding the
-    message once with a unique sentinel in each field, through the schema-driven encoder, and
-    finding where the sentinels landed; the original values are put back. :meth:`pack` then
-    writes the values into a copy of those bytes: the result equals :func:`encode` of the
-    message holding those values, byte for byte (checked per run in the tests).
+    Built by encoding the message(s) once with a unique sentinel in each float64 field and in
+    the stamp, through the schema-driven encoder, and finding where the sentinels landed;
+    :meth:`pack` then writes the numbers into a copy of those bytes in one numpy assignment.
+    The result equals the encoder's bytes for the same numbers, byte for byte (the tests
+    check).  Two ways to build one:
 
-    ``fill()``, if given, is called with the sentinels in place, to let objects that the
-    message takes from elsewhere (a pose it copies) pick them up.
+    ``Template(msg, fields, stamps=(), fill=None)``: one message. ``fields`` are (object,
+    attribute) pairs of float64 fields inside ``msg``, ``stamps`` the builtin_interfaces/Time
+    objects inside it (an object that the message holds in several places, such as one stamp
+    in every header, is patched at each); the original values are put back.  ``fill()``, if
+    given, is called with the sentinels in place, to let objects that the message takes from
+    elsewhere (a pose it copies) pick them up.  ``pack(values, sec, nanosec)`` takes one value
+    per field, in order, and returns the message's bytes.
+
+    ``Template.of_step(encoder, slots, tf=None)``: every state message of a step, from one
+    read-out array.  ``encoder`` is a :class:`StateEncoder`, ``slots``
+    (:meth:`slide_sim.messages.state.StateMessages.slots`) the read-out slot of each float
+    field, per topic; each message starts 8-aligned in one buffer, so that every float64 of
+    every message is one element of one array view.  ``tf``, if given, is ``(packer,
+    where)``: a :class:`TransformPacker` of two transforms and the read-out slots of their
+    14 floats; its /tf message comes last.  ``pack(out, sec, nanosec)`` takes the read-out
+    array and returns each message's bytes, in order.
     """
 
     def __init__(self, msg, fields, stamps=(), fill=None):
-        import numpy as np
-        self._np = np
         saved = [getattr(obj, name) for obj, name in fields]
         saved_stamps = [(s.sec, s.nanosec) for s in stamps]
         for k, (obj, name) in enumerate(fields):
@@ -413,51 +423,14 @@ class Template:
             stamp.sec, stamp.nanosec = sec, nanosec
         if fill is not None:
             fill()
-        self._buffer = bytearray(data)
-        # CDR aligns a float64 to 8 bytes after the 4-byte header, a uint32 to 4 bytes.
-        self._doubles = np.frombuffer(self._buffer, dtype='<f8', offset=4,
-                                      count=(len(data) - 4) // 8)
-        self._words = np.frombuffer(self._buffer, dtype='<u4', count=len(data) // 4)
-        index, source = [], []
-        for k in range(len(fields)):
-            found = _doubles_at(data, k)
-            if not found:
-                raise ValueError(f'template: field {k} ({fields[k][1]}) is not in the message')
-            index += found
-            source += [k] * len(found)
-        self._index = np.array(index, dtype=np.intp)
-        self._source = np.array(source, dtype=np.intp)
-        stamp_at = _stamps_at(data)
-        if stamps and not stamp_at:
+        self._build([data], list(range(len(fields))), whole=True,
+                    names=[name for _, name in fields])
+        if stamps and not len(self._sec):
             raise ValueError('template: no stamp of the message was found')
-        self._sec = np.array(stamp_at, dtype=np.intp)
-        self.size = len(data)
 
-    def pack(self, values, sec: int = 0, nanosec: int = 0) -> bytes:
-        """Return the bytes with ``values`` (one per field, in order) and the stamp."""
-        self._doubles[self._index] = self._np.asarray(values, dtype='<f8')[self._source]
-        if len(self._sec):
-            self._words[self._sec] = sec
-            self._words[self._sec + 1] = nanosec
-        return bytes(self._buffer)
-
-
-class StepTemplate:
-    """The bytes of every state message of a step, patched from one read-out array at once.
-
-    Built from ``encoder`` (a :class:`StateEncoder`) and ``slots``
-    (:meth:`slide_sim.messages.state.StateMessages.slots`: per topic, the read-out slot of
-    each of its float fields): each message is encoded once with a unique sentinel in every
-    float field and in the stamp, into one buffer where each message starts 8-aligned, so
-    that every float64 of every message is one element of one array view. :meth:`pack`
-    writes all of them in one numpy assignment, then cuts the messages out: the result
-    equals ``encoder.encode_values`` of the same numbers, byte for byte (the tests check).
-    ``tf``, if given, is ``(packer, where)``: a :class:`TransformPacker` of two transforms
-    and the read-out slots of their 14 floats; its /tf message comes last.
-    """
-
-    def __init__(self, encoder: StateEncoder, slots: dict, tf=None):
-        import numpy as np
+    @classmethod
+    def of_step(cls, encoder: StateEncoder, slots: dict, tf=None) -> 'Template':
+        """Build the template of a step's state messages (see the class docstring)."""
         values, source, k = {}, [], 0
 
         def sentinels(where):
@@ -479,40 +452,65 @@ class StepTemplate:
             packer, where = tf
             floats = sentinels(where)
             parts.append(packer.pack(_SENTINEL_SEC, _SENTINEL_NANOSEC, (floats[:7], floats[7:])))
+        self = cls.__new__(cls)
+        self._build(parts, source, whole=False, names=None)
+        return self
+
+    def _build(self, parts: list[bytes], inputs: list[int], whole: bool, names) -> None:
+        """Lay ``parts`` out 8-aligned and find sentinel k (taken from ``inputs[k]``)."""
+        import numpy as np
+        self._np = np
         spans, at = [], 0
         for part in parts:
             at += -at % 8
             spans.append((at, at + len(part)))
             at += len(part)
-        self._buffer = buffer = bytearray(at + -at % 8 + 8)
+        # One message is its own bytes; several get padding, so that the views cover them all.
+        buffer = bytearray(parts[0]) if whole else bytearray(at + -at % 8 + 8)
         for (start, end), part in zip(spans, parts, strict=True):
             buffer[start:end] = part
+        self._buffer = buffer
         # A message's float64 fields sit 8-aligned after its 4-byte header: at start + 4 + 8j.
         self._doubles = np.frombuffer(buffer, dtype='<f8', offset=4,
                                       count=(len(buffer) - 4) // 8)
-        self._words = np.frombuffer(buffer, dtype='<u4')
-        index = [None] * k
-        stamps = []
+        self._words = np.frombuffer(buffer, dtype='<u4', count=len(buffer) // 4)
+        index, source, stamps = [], [], []
+        for k in range(len(inputs)):
+            found = [i for (start, _), part in zip(spans, parts, strict=True)
+                     for i in _doubles_at(part, k, start)]
+            if not found:
+                what = f' ({names[k]})' if names else ''
+                raise ValueError(f'template: field {k}{what} is not in the '
+                                 + ('message' if whole else 'bytes'))
+            if len(found) > 1 and not whole:
+                raise ValueError(f'step template: field {k} is in the bytes twice')
+            index += found
+            source += [inputs[k]] * len(found)
         for (start, _), part in zip(spans, parts, strict=True):
-            for j in range(k):
-                found = _doubles_at(part, j, start)
-                if len(found) > 1:
-                    raise ValueError(f'step template: field {j} is in the bytes twice')
-                if found:
-                    index[j] = found[0]
             stamps += _stamps_at(part, start)
-        if None in index:
-            raise ValueError(f'step template: field {index.index(None)} is not in the bytes')
         self._index = np.array(index, dtype=np.intp)
         self._source = np.array(source, dtype=np.intp)
         self._sec = np.array(stamps, dtype=np.intp)
         self._nanosec = self._sec + 1
         self._spans = spans
+        self.size = len(parts[0]) if whole else at
         # The messages cut out of the buffer's copy in one C call
         self._cut = operator.itemgetter(*(slice(a, b) for a, b in spans))
+        # No test per call on the hot path: the pack of this kind is bound once.
+        self.pack = self._pack_message if whole else self._pack_step
 
-    def pack(self, out, sec: int, nanosec: int) -> list[bytes]:
-        """Return each state message's bytes for the read-out array ``out`` and the stamp."""
+    def pack(self, values, sec: int = 0, nanosec: int = 0):
+        """Return the bytes for ``values`` and the stamp (see the class docstring)."""
+        raise NotImplementedError  # replaced per instance in _build
+
+    def _pack_message(self, values, sec: int = 0, nanosec: int = 0) -> bytes:
+        self._doubles[self._index] = self._np.asarray(values, dtype='<f8')[self._source]
+        if len(self._sec):
+            self._words[self._sec] = sec
+            self._words[self._nanosec] = nanosec
+        return bytes(self._buffer)
+
+    def _pack_step(self, out, sec: int, nanosec: int) -> list[bytes]:
         self._doubles[self._index] = out[self._source]
         words = self._words
         words[self._sec] = sec

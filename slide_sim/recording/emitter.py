@@ -94,7 +94,7 @@ class StepEmitter:
         self._tf = TfState(frame) if tf or recorded_tf else None
         # /tf comes out of the same pack as the state, last (its two transforms' floats are
         # read-out slots too).
-        self._template = cdr.StepTemplate(
+        self._template = cdr.Template.of_step(
             encoder, self._slots,
             tf=(self._tf.packer, ro.TF_SLOTS) if self._tf is not None else None)
         self._poses = np.array(self._slots['trolley_pose'] + self._slots['payload_pose'])
@@ -124,7 +124,7 @@ class StepEmitter:
         """Encode (and record) the state ``run`` is in now; return the bytes.
 
         One compiled read of the state (:meth:`Simulator.readout`), patched into every state
-        message's bytes at once (:class:`slide_sim.recording.cdr.StepTemplate`); the message
+        message's bytes at once (:meth:`slide_sim.recording.cdr.Template.of_step`); the message
         objects of ``state`` are filled only for the faulted copy.
 
         ``first``, if given, is called with the bytes of the :data:`MOTION` topics (/clock,

@@ -47,7 +47,9 @@ from mcap.records import (
 from mcap.writer import LIBRARY_IDENTIFIER, MCAP0_MAGIC
 import numpy as np
 
-COMPRESSORS = ('zstd', 'lz4', '')  # '': none
+from slide_sim.core.params import RECORD_COMPRESSION
+
+COMPRESSORS = tuple(RECORD_COMPRESSION.values())  # '': none
 
 _MESSAGE_HEAD = struct.Struct('<BQHI')  # opcode, record length, channel, sequence
 _TIMES = struct.Struct('<QQ')           # log time, publish time

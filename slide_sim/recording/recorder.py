@@ -31,10 +31,11 @@ from typing import Callable
 
 import yaml
 
+from slide_sim.core.params import RECORD_COMPRESSION
 from slide_sim.recording.mcap_writer import StepWriter
 from slide_sim.recording.message_definitions import full_definition, type_hash, type_name
 
-COMPRESSION = {'zstd': 'zstd', 'lz4': 'lz4', 'none': ''}  # record.compression -> the chunks'
+COMPRESSION = RECORD_COMPRESSION  # record.compression -> the chunks' compression
 ROSBAG2_METADATA = 'rosbag2'  # the metadata record rosbag2_storage_mcap reads
 # What Fast DDS reports for "unspecified" durations and liveliness in Jazzy, as rosbag2 records.
 _INFINITE = (9223372036, 854775807)

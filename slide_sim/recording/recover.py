@@ -18,6 +18,7 @@ import os
 from mcap.records import Attachment, Channel, Header, Message, Metadata, Schema
 from mcap.writer import CompressionType, Writer
 
+from slide_sim.core.params import RECORD_COMPRESSION, SPEC_BY_NAME
 from slide_sim.core.units import SIM_EPOCH_NS
 from slide_sim.recording import bag
 from slide_sim.recording.recorder import (
@@ -111,8 +112,13 @@ def recover(path: str, out: str | None = None) -> Recovery:
     return result
 
 
+# A recovered file is written with record.compression's default, in mcap's own terms.
+RECOVER_COMPRESSION = CompressionType[
+    (RECORD_COMPRESSION[SPEC_BY_NAME['record.compression'].default] or 'none').upper()]
+
+
 def _copy(run, stream, header, target, path, out) -> Recovery:
-    writer = Writer(target, chunk_size=4 * 1024 * 1024, compression=CompressionType.ZSTD,
+    writer = Writer(target, chunk_size=4 * 1024 * 1024, compression=RECOVER_COMPRESSION,
                     enable_data_crcs=True)
     writer.start(profile=header.profile, library=header.library)
     schemas: dict[int, int] = {}

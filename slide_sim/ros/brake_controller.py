@@ -212,10 +212,7 @@ def main(args=None) -> int:
     node = None
     code = EXIT_OK
     try:
-        try:
-            node = BrakeController()
-        except ros_params.NAME_ERRORS as exc:
-            raise ros_params.bad_name(exc) from None
+        node = ros_params.create(BrakeController)
         # The EventsExecutor's C++ dispatch: in lockstep each step waits on this process.
         executor = make_executor()
         executor.add_node(node)

@@ -247,12 +247,15 @@ def non_ros_args(argv: Sequence[str]) -> list[str]:
         raise RosArgumentsError(f'rcl refused them: {detail} ({_NAME_RULES})') from None
 
 
-def bad_name(exc: Exception) -> RosArgumentsError:
-    """Return the refusal of a node name or namespace that rclpy refused at node creation."""
-    return RosArgumentsError(f'{" ".join(str(exc).split())} ({_NAME_RULES})')
-
-
-NAME_ERRORS = (InvalidNamespaceException, InvalidNodeNameException, RCLError)
+def create(node_class, **kwargs):
+    """Create the node; RosArgumentsError for a node name or namespace rclpy refuses."""
+    try:
+        return node_class(**kwargs)
+    except (InvalidNamespaceException, InvalidNodeNameException, RCLError) as exc:
+        text = ' '.join(str(exc).split())
+        if isinstance(exc, RCLError) and 'name' not in text.lower():
+            raise  # not about the names: a fault of rcl, not of the arguments
+        raise RosArgumentsError(f'{text} ({_NAME_RULES})') from None
 
 
 def changed(current: Mapping[str, Any], changes: Iterable[Parameter]) -> list[str]:

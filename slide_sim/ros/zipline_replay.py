@@ -358,10 +358,7 @@ def main(args=None) -> int:
     code = EXIT_OK
     try:
         ros_params.init(argv, signal_handler_options=SignalHandlerOptions.NO)
-        try:
-            node = ZiplineReplay(parameter_overrides=overrides)
-        except ros_params.NAME_ERRORS as exc:
-            raise ros_params.bad_name(exc) from None
+        node = ros_params.create(ZiplineReplay, parameter_overrides=overrides)
         if signals.received:
             node.stop_requested = True
         executor = SingleThreadedExecutor()

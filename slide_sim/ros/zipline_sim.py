@@ -29,7 +29,7 @@ from slide_sim.core.params import NODE_NAME, SPEC_BY_NAME, SPECS, ParameterError
 from slide_sim.core.run import FAILED, Run
 from slide_sim.core.simulator import IntegrationError
 from slide_sim.core.units import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, stamp_ns
-from slide_sim.core.warmup import FIRST_COMPILE_S, compile_kernels, is_cached
+from slide_sim.core.warmup import compile_kernels
 from slide_sim.messages import topics
 from slide_sim.recording.emitter import StepEmitter
 from slide_sim.ros import lockstep, ros_params, usage
@@ -50,16 +50,10 @@ class ZiplineSim(Node):
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
-        # The parameters are checked before the kernels compile (minutes on a first start).
-        values = ros_params.declare_all(self, SPECS)
+        values = ros_params.declare_all(self, SPECS)  # checked before the kernels compile
         ros_params.refuse_unknown(self, SPECS)  # a typo in a params file is not a default
         params = Params(values)                # raises ParameterError
-        if not is_cached():
-            self.get_logger().info('compiling the physics kernels (once after an install, '
-                                   f'about {FIRST_COMPILE_S} s; cached from then on)')
-        compiled, seconds = compile_kernels()  # before simulated time starts
-        if compiled:
-            self.get_logger().info(f'compiled the physics kernels in {seconds:.1f} s')
+        compile_kernels(self.get_logger().info)  # before simulated time starts
         self.simulation = Run(params)          # raises ParameterError, InitialConditionError
         self._accepted = None                  # the batch the on-set callback just validated
         self.exit_code = EXIT_OK
@@ -279,10 +273,7 @@ def main(args=None) -> int:
     try:
         ros_params.check_params_files(argv)  # rclpy would answer a bad file with a traceback
         ros_params.init(argv, signal_handler_options=SignalHandlerOptions.NO)
-        try:
-            node = ZiplineSim()
-        except ros_params.NAME_ERRORS as exc:
-            raise ros_params.bad_name(exc) from None
+        node = ros_params.create(ZiplineSim)
         if signals.received:
             node.request_stop()
         executor = make_executor(kind=node.simulation.params['sim.executor'])
