@@ -50,13 +50,11 @@ class ZiplineSim(Node):
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
-        compiled, seconds = compile_kernels()  # before simulated time starts
-        if compiled:
-            self.get_logger().info(f'compiled the physics kernels in {seconds:.1f} s '
-                                   '(first run after an install; cached from now on)')
-        values = ros_params.declare_all(self, SPECS)
+        values = ros_params.declare_all(self, SPECS)  # checked before the kernels compile
         ros_params.refuse_unknown(self, SPECS)  # a typo in a params file is not a default
-        self.simulation = Run(Params(values))  # raises ParameterError, InitialConditionError
+        params = Params(values)                # raises ParameterError
+        compile_kernels(self.get_logger().info)  # before simulated time starts
+        self.simulation = Run(params)          # raises ParameterError, InitialConditionError
         self._accepted = None                  # the batch the on-set callback just validated
         self.exit_code = EXIT_OK
         self._stop_requested = self._paused = False
@@ -274,8 +272,8 @@ def main(args=None) -> int:
     signals = StopSignals(on_stop=lambda: node is not None and node.request_stop())
     try:
         ros_params.check_params_files(argv)  # rclpy would answer a bad file with a traceback
-        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-        node = ZiplineSim()
+        ros_params.init(argv, signal_handler_options=SignalHandlerOptions.NO)
+        node = ros_params.create(ZiplineSim)
         if signals.received:
             node.request_stop()
         executor = make_executor(kind=node.simulation.params['sim.executor'])
