@@ -18,7 +18,6 @@ from rclpy.executors import (
     TimeoutException,
 )
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-from rclpy.task import Future
 
 try:  # rclpy >= 7.1 (Jazzy) ships it as experimental; it dispatches in C++
     from rclpy.experimental import EventsExecutor
@@ -76,29 +75,36 @@ def make_executor(context=None, kind: str = 'events'):
     return SingleThreadedExecutor(context=context)
 
 
-_NEVER = Future()  # completed by nobody: serve()'s events-executor spin runs out its time
 SERVE_BUDGET = 0.002  # s of wall time one service may spend on callbacks that are ready
 
 
+def _noop() -> None:
+    """Do nothing: :func:`serve` queues this behind what is ready (events executor)."""
+
+
 def serve(executor, timeout: float, budget: float = SERVE_BUDGET) -> None:
-    """Wait up to ``timeout`` s for work, then run every callback that is ready.
+    """Wait up to ``timeout`` s for work, then run the callbacks that are ready, for ``budget``.
 
     ``spin_once`` runs one callback per call and rebuilds the executor's wait set whenever
     its timeout changes, so an entity late in the executor's order (a parameter service, a
     second subscription) can starve behind one that is ready at every step.  This runs the
-    whole ready set (within ``budget``); when nothing is ready it costs one wait, like
-    ``spin_once``. With the events executor and ``timeout`` 0 it runs what is queued (no
-    budget); with a ``timeout`` it waits for and runs one callback, and callers loop until
-    their deadline.
+    ready set in order, for at most ``budget`` s of wall time: a flood on one topic that
+    refills the set as fast as it is served cannot hold the caller, and what is left runs at
+    the next service. When nothing is ready it costs one wait, like ``spin_once``. With the
+    events executor and a ``timeout`` it waits for and runs one callback, and callers loop
+    until their deadline.
     """
     if not hasattr(executor, 'wait_for_ready_callbacks'):
         # rclpy's EventsExecutor (C++): its spin_once runs one callback, ready or waited for.
-        # Spinning until a future that never completes, for no time, runs every callback
-        # queued when it is called (a backlog of 5 000 took one call, and returned).
         if timeout > 0.0:
             executor.spin_once(timeout_sec=timeout)
-        else:
-            executor.spin_until_future_complete(_NEVER, timeout_sec=0.0)
+            return
+        # Its queue is first in, first out, and a task goes into it like an event: spinning
+        # until a no-op task queued now has run takes every callback queued before it, and
+        # nothing that arrives after; the budget ends it early under a backlog (the marker
+        # then runs, harmlessly, at a later service).
+        marker = executor.create_task(_noop)
+        executor.spin_until_future_complete(marker, timeout_sec=budget)
         return
     end = None
     while True:
