@@ -3,7 +3,8 @@
 * ``realtime``: one step of ``1/sim.rate`` simulated seconds per ``1/sim.rate`` wall seconds,
   against deadlines ``anchor + k/rate`` from :class:`slide_sim.core.pacing.Pacer`, so jitter
   never accumulates into drift; a step already due (the run fell behind) still first takes
-  what is ready, so a controller stays in the loop while the run catches up;
+  what is ready (for at most ``serve.SERVE_BUDGET``), so a controller stays in the loop while
+  the run catches up and a flood on ``brake/command`` does not hold the step;
 * ``accelerated``: the same at ``sim.time_scale`` times real time;
 * ``max``: at once; the executor is served every ``SERVE_PERIOD`` of wall time, not every
   step, because one ``spin_once`` costs about 50 steps;
@@ -79,7 +80,8 @@ class Schedule:
         if deadline <= time.perf_counter():
             # Behind schedule: the step is due now, but what is ready is still taken first (a
             # controller's command, a service call). Without this a run that fell behind took
-            # no command and answered no service until it caught up or re-anchored.
+            # no command and answered no service until it caught up or re-anchored. serve()
+            # bounds it (SERVE_BUDGET), so a flood of commands cannot hold the step instead.
             serve(executor, 0.0)
             if self._reanchor or self._interrupted():
                 return False

@@ -12,17 +12,14 @@ between steps, so callbacks never race the integrator.
 
 import gc
 import sys
-import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
-from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
 
 from slide_sim import summary_text
-from slide_sim.core.brake_input import ALLOWED as ALLOWED_COMMAND
 from slide_sim.core.initial_conditions import InitialConditionError
 from slide_sim.core.loads import passed_support_warning
 from slide_sim.core.pacing import Pacer
@@ -34,14 +31,13 @@ from slide_sim.core.warmup import compile_kernels
 from slide_sim.messages import topics
 from slide_sim.recording.emitter import StepEmitter
 from slide_sim.ros import lockstep, ros_params, usage
+from slide_sim.ros.commands import CommandIntake
 from slide_sim.ros.diagnostics import ERROR, Diagnostics
 from slide_sim.ros.outputs import Outputs
 from slide_sim.ros.recordings import NodeRecordings
 from slide_sim.ros.schedule import Schedule, describe
 from slide_sim.ros.serve import ContextWatch, StopSignals, make_executor, serve
 from slide_sim.topic_names import BRAKE_COMMAND, DIAGNOSTICS
-
-REFUSAL_LOG_PERIOD = 1.0  # s of wall time between warnings about refused commands
 
 
 class ZiplineSim(Node):
@@ -66,14 +62,14 @@ class ZiplineSim(Node):
         self._watch = ContextWatch(self.context)  # a flag, not ok() at every step
         self._pacer = Pacer()
         self._step = None                      # the bytes of the state last published
-        self._refused_unlogged = 0             # refused commands not yet in a warning
-        self._refusal_logged = -REFUSAL_LOG_PERIOD
         self._out = Outputs(self, lambda info: self.lockstep.reader_matched(info))
-        command = topics.TOPIC_BY_NAME[BRAKE_COMMAND]
-        self._command_sub = self.create_subscription(command.kind, command.name,
-                                                     self.brake_callback, command.qos())
         self.lockstep = lockstep.Lockstep(self, self._out.state, self._resend_state,
                                           self._keep_waiting)
+        command = topics.TOPIC_BY_NAME[BRAKE_COMMAND]
+        self.brake_callback = CommandIntake(self.simulation, lambda: self._recordings.current,
+                                            self.lockstep.answered, self.get_logger())
+        self._command_sub = self.create_subscription(command.kind, command.name,
+                                                     self.brake_callback, command.qos())
         self._schedule = Schedule(self.simulation, self._pacer, self.lockstep,
                                   self.get_logger(), self._interrupted, self._fail)
         self._recordings = NodeRecordings(self.get_logger(), self._topic_names, lambda why: (
@@ -114,33 +110,6 @@ class ZiplineSim(Node):
                            [c for c in changes if c.name in SPEC_BY_NAME])
         if deferred:
             self.get_logger().info(f'{", ".join(deferred)}: will apply on ~/reset')
-
-    def brake_callback(self, msg: Float64) -> None:
-        """Take a brake force (N); refuse NaN, infinities and negatives.
-
-        "Latest wins": each valid command replaces the one held, and a step holds the newest
-        taken before it. A refusal costs a comparison and a count here; it is logged at most
-        once a second, with how many were refused since, so that a flood of bad values costs
-        what a flood of good ones does (rclpy's throttled logger inspects the caller's frame
-        on every call, logged or not).
-        """
-        rec = self._recordings.current
-        if rec is not None:  # stamped with the start of the step it applies to
-            rec.write(rec.command_channel, stamp_ns(self.simulation.t), msg)
-        if self.simulation.offer_command(msg.data):
-            self.lockstep.answered()
-            return
-        self._refused_unlogged += 1
-        now = time.monotonic()
-        if now < self._refusal_logged + REFUSAL_LOG_PERIOD:
-            return
-        self._refusal_logged = now
-        count, self._refused_unlogged = self._refused_unlogged, 0
-        self.get_logger().warning(
-            f'brake/command {msg.data!r} N refused'
-            + (f' (and {count - 1} more since the last such warning)' if count > 1 else '')
-            + f': allowed is {ALLOWED_COMMAND} (brake.max_force = '
-            f'{self.simulation.params["brake.max_force"]:g} N)')
 
     # --- services -----------------------------------------------------------------------
     def reset_callback(self, request, response):
