@@ -20,9 +20,7 @@ as the code has them); ``--topics`` and ``--remap`` take either.
 
 import argparse
 import importlib
-import re
 import sys
-import time
 
 import rclpy
 from rclpy.exceptions import InvalidParameterValueException, InvalidTopicNameException
@@ -40,13 +38,13 @@ from slide_sim.core.params import ParameterError
 from slide_sim.core.units import EXIT_BAD_INPUT, EXIT_OK, sim_time
 from slide_sim.messages import qos
 from slide_sim.recording import bag
+from slide_sim.recording.playback import Playback
 from slide_sim.ros import ros_params, usage
 from slide_sim.ros.replay_specs import REPLAY_SPECS
 from slide_sim.ros.serve import StopSignals, serve
-from slide_sim.topic_names import CLOCK, TROLLEY_POSE
+from slide_sim.topic_names import CLOCK
 
 RCLError = _rclpy.RCLError  # what rcl raises for a payload it cannot publish
-SLIDE_SIM_TOPIC = TROLLEY_POSE  # a file without it is not a slide_sim recording
 SPEC = {spec.name: spec for spec in REPLAY_SPECS}
 LIVE = frozenset(('rate', 'loop'))  # applied by the playing loop at once
 
@@ -94,77 +92,20 @@ class ZiplineReplay(Node):
         for name, value in p.items():  # the open ends and non-finite values rclpy lets by
             SPEC[name].coerce(value)
         self._p = p
-        if not p['file']:
-            raise ParameterError('file', '', 'the path of an MCAP recording to play')
-        self._wanted = {t.strip('/') for t in re.split(r'[\s,]+', p['topics']) if t} or None
-        self._remap = {}
-        for rule in p['remap'].split():
-            source, sep, target = rule.partition(':=')
-            if not sep or not source or not target:
-                raise ParameterError('remap', rule, 'FROM:=TO, for example '
-                                     'trolley/pose:=replay/trolley/pose')
-            self._remap[source.strip('/')] = target
-        # A first pass finds the channels (and whether the file is whole) before any publish.
-        run = self._run = bag.RunFile(p['file'])
-        first = last = None
-        self.messages = 0
-        for _, ns, _, _ in bag.messages(run):
-            self.messages += 1
-            first = ns if first is None else first
-            last = ns if last is None else max(last, ns)
-        local = {run.topic_of(c): c for c in run.channels.values()}
-        if SLIDE_SIM_TOPIC not in local:
-            raise bag.BagError(f'{p["file"]} has no slide_sim topics (no {SLIDE_SIM_TOPIC}); '
-                               f'it has: {run.topic_list()}')
-        if first is not None and p['start'] * 1e9 > last - first:
-            raise ParameterError('start', p['start'], f'at most the length of {p["file"]}, '
-                                 f'{(last - first) * 1e-9:.3f} s')
-        if run.problem:
-            self.get_logger().warning(f'{p["file"]} is incomplete: {run.problem}; '
+        self.playback = Playback(p)  # the file, its checks and the schedule (no ROS)
+        if self.playback.problem:
+            self.get_logger().warning(f'{p["file"]} is incomplete: {self.playback.problem}; '
                                       'playing what it holds')
-        if self._wanted is not None:
-            unknown = sorted(t for t in self._wanted if not any(
-                t in _names(run, c) for c in run.channels.values()))
-            if unknown:
-                raise ParameterError('topics', ' '.join(unknown), f'topics of {p["file"]}: '
-                                     f'{run.topic_list()}')
+        self.messages = self.playback.messages
         self._publishers_by_topic = {}
-        for channel in run.channels.values():
-            if channel.topic == CLOCK and p['clock']:
-                continue
-            names = _names(run, channel)
-            if self._wanted is not None and not names & self._wanted:
-                continue
-            schema = run.schemas[channel.schema_id]
-            name = next((self._remap[n] for n in sorted(names) if n in self._remap),
-                        channel.topic)
-            try:
-                kind = message_class(schema.name)
-            except (ImportError, AttributeError, ValueError):
-                # e.g. /tf where tf2_msgs is not installed (or a damaged type name): play
-                # the rest.
-                self.get_logger().warning(f'{channel.topic} is not played: its type '
-                                          f'{schema.name!r} is not installed here')
-                continue
-            try:
-                publisher = self.create_publisher(kind, name, self._qos_of(channel))
-            except InvalidTopicNameException as exc:
-                why = str(exc).splitlines()[0]
-                if name != channel.topic:  # the user's --remap target
-                    raise ParameterError('remap', name, f'a valid ROS topic name ({why})'
-                                         ) from None
-                self.get_logger().warning(f'{channel.topic!r} is not played: not a valid '
-                                          f'topic name ({why}; a damaged file?)')
-                continue
-            self._publishers_by_topic[channel.topic] = publisher
+        for channel, schema_name, name in self.playback.channels():
+            publisher = self._publisher(channel, schema_name, name)
+            if publisher is not None:
+                self._publishers_by_topic[channel.topic] = publisher
         self._clock_pub = (self.create_publisher(Clock, CLOCK, qos.clock_qos())
                            if p['clock'] else None)
-        self._paused = p['start_paused']
-        self._step_requested = False
-        self.passes = 0
         self.published = 0
         self.skipped = 0  # recorded messages the middleware refused (damaged bytes)
-        self._origin = None
         self.stop_requested = False  # SIGINT, SIGTERM: end after the message in progress
         self.create_service(SetBool, '~/pause', self.pause_callback)
         self.create_service(Trigger, '~/step', self.step_callback)
@@ -174,6 +115,30 @@ class ZiplineReplay(Node):
         self.get_logger().info(
             f'playing {p["file"]} ({self.messages} messages, {len(self._publishers_by_topic)} '
             f'topics) at x{p["rate"]:g}' + (', looping' if p['loop'] else ''))
+
+    def _publisher(self, channel, schema_name: str, name: str):
+        """Create the publisher of one recorded channel; None (said) when it cannot be."""
+        try:
+            kind = message_class(schema_name)
+        except (ImportError, AttributeError, ValueError):
+            # e.g. /tf where tf2_msgs is not installed (or a damaged type name): play the rest.
+            self.get_logger().warning(f'{channel.topic} is not played: its type '
+                                      f'{schema_name!r} is not installed here')
+            return None
+        try:
+            return self.create_publisher(kind, name, self._qos_of(channel))
+        except InvalidTopicNameException as exc:
+            why = str(exc).splitlines()[0]
+            if name != channel.topic:  # the user's --remap target
+                raise ParameterError('remap', name, f'a valid ROS topic name ({why})'
+                                     ) from None
+            self.get_logger().warning(f'{channel.topic!r} is not played: not a valid '
+                                      f'topic name ({why}; a damaged file?)')
+            return None
+
+    @property
+    def passes(self) -> int:
+        return self.playback.passes
 
     def _qos_of(self, channel) -> QoSProfile:
         profile = recorded_qos(channel)
@@ -201,55 +166,35 @@ class ZiplineReplay(Node):
 
     def parameters_applied_callback(self, changes):
         for param in changes:
-            if param.name == 'rate' and param.value != self._p['rate']:
-                self._rebase(float(param.value))
+            if param.name == 'rate':
+                self.playback.set_rate(float(param.value))  # the position stays continuous
             if param.name in LIVE:
                 self._p[param.name] = param.value
                 self.get_logger().info(f'{param.name} = {param.value} (applied)')
 
-    def _rebase(self, rate: float) -> None:
-        """Keep the playback position continuous across a change of rate."""
-        if self._origin is not None:
-            wall, log = self._origin
-            now = time.perf_counter()
-            self._origin = (now, log + int((now - wall) * self._p['rate'] * 1e9))
-
     def pause_callback(self, request, response):
-        self._paused = bool(request.data)
-        response.success, response.message = True, 'paused' if self._paused else 'playing'
+        self.playback.pause(bool(request.data))
+        response.success = True
+        response.message = 'paused' if self.playback.paused else 'playing'
         return response
 
     def step_callback(self, request, response):
-        if not self._paused:
+        if not self.playback.request_step():
             response.success, response.message = False, 'not paused: call ~/pause first'
             return response
-        self._step_requested = True
         response.success, response.message = True, 'next message'
         return response
 
     def run(self, executor) -> int:
         """Play (and loop) until done or shutdown; return the exit status."""
-        p = self._p
-        start_ns = bag_epoch = None
         while self._playing():
-            self.passes += 1
-            self._origin = None  # (wall time, log time) the schedule counts from
-            last_clock = None
-            for topic, ns, data, _ in bag.messages(bag.RunFile(p['file']), recorded=True):
-                if bag_epoch is None:
-                    bag_epoch = ns
-                    start_ns = bag_epoch + int(p['start'] * 1e9)
-                if ns < start_ns or (topic not in self._publishers_by_topic):
-                    continue
-                if self._origin is None:
-                    self._origin = (time.perf_counter(), ns)
+            for topic, ns, data, tick in self.playback.one_pass(self._publishers_by_topic):
                 if not self._wait_until(executor, ns):
                     return EXIT_OK
-                if self._clock_pub is not None and (last_clock is None or ns > last_clock):
+                if tick and self._clock_pub is not None:
                     clock = Clock()
                     clock.clock.sec, clock.clock.nanosec = divmod(ns, 1_000_000_000)
                     self._clock_pub.publish(clock)
-                    last_clock = ns
                 try:
                     self._publishers_by_topic[topic].publish(data)
                 except RCLError as exc:
@@ -260,7 +205,7 @@ class ZiplineReplay(Node):
                                               throttle_duration_sec=5.0)
                     continue
                 self.published += 1
-            if not p['loop']:
+            if not self.playback.loop:
                 return EXIT_OK
         return EXIT_OK
 
@@ -270,30 +215,14 @@ class ZiplineReplay(Node):
     def _wait_until(self, executor, ns) -> bool:
         """Serve the executor until message time ``ns`` is due (or a step is asked for)."""
         while self._playing():
-            if self._paused:
-                if self._step_requested:
-                    self._step_requested = False
-                    # Continue the schedule from this message once playing again.
-                    self._origin = (time.perf_counter(), ns)
-                    return True
-                started = time.perf_counter()
+            remaining = self.playback.remaining(ns)
+            if remaining is None:  # paused
                 serve(executor, 0.05)
-                # Paused time does not count: move the schedule's origin on by it.
-                wall, log = self._origin
-                self._origin = (wall + time.perf_counter() - started, log)
-                continue
-            wall, log = self._origin
-            due = wall + (ns - log) * 1e-9 / self._p['rate']  # read each time: it is live
-            remaining = due - time.perf_counter()
-            if remaining <= 0.0:
+            elif remaining <= 0.0:
                 return True
-            serve(executor, remaining)
+            else:
+                serve(executor, remaining)
         return False
-
-
-def _names(run, channel) -> set[str]:
-    """Every name a user may give a channel: as recorded, without the slash, the code's."""
-    return {channel.topic, channel.topic.strip('/'), run.topic_of(channel).strip('/')}
 
 
 def _allowed(name) -> str:
