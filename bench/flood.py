@@ -8,10 +8,11 @@
 
 The simulator runs in this process (its executor as ``sim.executor`` says), the flooder in
 another (bench/flooder.py), each run on a DDS domain of its own. The state rate is the steps
-taken per wall second while the flood lasted; a command's latency is from its publish to the
-start of the step that holds it (valid commands only; "latest wins", so most are overtaken
-before a step and never held). With the controller: the states it answered and how many of
-its answers the simulator took (the flood is invalid then, so a valid command is an answer).
+taken per wall second while the flood lasted (from the first step on); a command's latency
+is from its publish to the start of the step that holds it (valid commands only; "latest
+wins", so most are overtaken before a step and never held). With the controller: the states
+it answered and how many of its answers the simulator took (the flood is invalid then, so a
+valid command is an answer).
 Machine-speed figures: bench/RESULTS.md, never asserted in tests.
 """
 
@@ -93,6 +94,9 @@ def one_run(flood_rate: float, seconds: float, controller: bool, mode: str) -> d
         out = proc.communicate(timeout=60)[0].split('\n')
         sent = int(out[0].split()[1])
         start, end = (float(v) for v in out[1].split()[1:3])
+        # From the later of the flood's start and the first step: the node starts its clock
+        # (after a garbage collection) once the flooder has matched, and the flood at once.
+        start = max(start, steps[0][0]) if steps else start
         inside = [t for t, _ in steps if start <= t <= end]
         latencies, held = [], None
         if mode == 'mixed':

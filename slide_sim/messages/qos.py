@@ -14,8 +14,15 @@ def state_qos() -> QoSProfile:
 
 
 def command_qos() -> QoSProfile:
-    """Brake commands: reliable, so that a lockstep controller's answer is never dropped."""
-    return _reliable(10, DurabilityPolicy.VOLATILE)
+    """Brake commands: reliable, so that a lockstep controller's answer is never dropped.
+
+    One keep-last queue holds every publisher's commands: when another publisher floods the
+    topic faster than the node takes for a moment (a step, the machine busy elsewhere), the
+    oldest are pushed out, a controller's answer among them. A deep queue rides out such
+    bursts (a step needs only the newest valid command, and the node takes the queue in
+    order); no depth helps against a flood that outruns the node for good.
+    """
+    return _reliable(100, DurabilityPolicy.VOLATILE)
 
 
 def clock_qos() -> QoSProfile:
