@@ -17,11 +17,9 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
-from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
 
 from slide_sim import summary_text
-from slide_sim.core.brake_input import ALLOWED as ALLOWED_COMMAND
 from slide_sim.core.initial_conditions import InitialConditionError
 from slide_sim.core.loads import passed_support_warning
 from slide_sim.core.pacing import Pacer
@@ -33,6 +31,7 @@ from slide_sim.core.warmup import compile_kernels
 from slide_sim.messages import topics
 from slide_sim.recording.emitter import StepEmitter
 from slide_sim.ros import lockstep, ros_params, usage
+from slide_sim.ros.commands import CommandIntake
 from slide_sim.ros.diagnostics import ERROR, Diagnostics
 from slide_sim.ros.outputs import Outputs
 from slide_sim.ros.recordings import NodeRecordings
@@ -62,11 +61,13 @@ class ZiplineSim(Node):
         self._pacer = Pacer()
         self._step = None                      # the bytes of the state last published
         self._out = Outputs(self, lambda info: self.lockstep.reader_matched(info))
-        command = topics.TOPIC_BY_NAME[BRAKE_COMMAND]
-        self._command_sub = self.create_subscription(command.kind, command.name,
-                                                     self.brake_callback, command.qos())
         self.lockstep = lockstep.Lockstep(self, self._out.state, self._resend_state,
                                           self._keep_waiting)
+        command = topics.TOPIC_BY_NAME[BRAKE_COMMAND]
+        self.brake_callback = CommandIntake(self.simulation, lambda: self._recordings.current,
+                                            self.lockstep.answered, self.get_logger())
+        self._command_sub = self.create_subscription(command.kind, command.name,
+                                                     self.brake_callback, command.qos())
         self._schedule = Schedule(self.simulation, self._pacer, self.lockstep,
                                   self.get_logger(), self._interrupted, self._fail)
         self._recordings = NodeRecordings(self.get_logger(), self._topic_names, lambda why: (
@@ -107,19 +108,6 @@ class ZiplineSim(Node):
                            [c for c in changes if c.name in SPEC_BY_NAME])
         if deferred:
             self.get_logger().info(f'{", ".join(deferred)}: will apply on ~/reset')
-
-    def brake_callback(self, msg: Float64) -> None:
-        """Take a brake force (N); refuse NaN, infinities and negatives."""
-        rec = self._recordings.current
-        if rec is not None:  # stamped with the start of the step it applies to
-            rec.write(rec.command_channel, stamp_ns(self.simulation.t), msg)
-        if self.simulation.offer_command(msg.data):
-            self.lockstep.answered()
-            return
-        self.get_logger().warning(
-            f'brake/command {msg.data!r} N refused: allowed is {ALLOWED_COMMAND} (brake.'
-            f'max_force = {self.simulation.params["brake.max_force"]:g} N)',
-            throttle_duration_sec=1.0)
 
     # --- services -----------------------------------------------------------------------
     def reset_callback(self, request, response):
