@@ -1,4 +1,5 @@
-# Quick start: `make run` (set-up + the main job) and `make test` (set-up + every test).
+# Quick start: `make run` (set-up + the main job), `make test` (set-up + lint + every test) and
+# `make check` (lint + the tests that start no process, in about a minute).
 # Set-up creates .venv if it is missing and installs the pinned requirements and this package.
 
 VENV ?= .venv
@@ -14,7 +15,7 @@ export AMENT_PREFIX_PATH := $(abspath $(VENV))
 # Keep DDS discovery on this machine unless the caller widens it (see README, "Network").
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: setup run test lint bench bench-connect bench-reliability clean
+.PHONY: setup run test check lint bench bench-connect bench-reliability clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -41,8 +42,17 @@ run: setup
 lint: setup
 	$(VENV)/bin/ruff check .
 
+# Every test, in parallel pytest-xdist workers: most of a node test's time is spent waiting
+# (discovery, a ride in real time), so more workers than cores pay. Each worker is on a DDS
+# domain of its own (test/conftest.py). TEST_WORKERS=0 runs them in this one process.
+TEST_WORKERS ?= 4
 test: setup lint
-	$(VENV)/bin/pytest -q
+	$(VENV)/bin/pytest -q -n $(TEST_WORKERS) --durations=15
+
+# Lint and the tests that start no process and no ROS context (CHECK_FILES in
+# test/conftest.py, which fails such a test if it starts one).
+check: setup lint
+	$(VENV)/bin/pytest -q -m check
 
 bench: setup
 	$(PY) bench/physics.py

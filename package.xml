@@ -54,6 +54,11 @@
   <exec_depend>python3-gpxpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <!-- every test's time limit (setup.cfg's timeout); and the workers of `make test`
+       (pytest -n; colcon test runs without them unless its pytest-args option says -n N).
+       rosdistro's rosdep/python.yaml keys. -->
+  <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>python3-pytest-xdist</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-sympy</test_depend>
   <!-- the independent MCAP reader the recording tests decode with -->

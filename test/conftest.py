@@ -2,14 +2,22 @@
 
 import faulthandler
 import os
+import sys
 import tempfile
 
-import pytest
+# The ROS wheels find their packages through the ament index. Where the caller did not say
+# where it is (pytest run from an activated venv, without make), it is the running
+# interpreter's prefix, if slide_sim is registered there.
+if not os.environ.get('AMENT_PREFIX_PATH') and os.path.exists(os.path.join(
+        sys.prefix, 'share', 'ament_index', 'resource_index', 'packages', 'slide_sim')):
+    os.environ['AMENT_PREFIX_PATH'] = sys.prefix
 
-from slide_sim.core.params import Params
-from slide_sim.core.params_file import load_params_file
-from slide_sim.core.scenarios import resolve
-from slide_sim.ros.domains import free_domain
+import pytest  # noqa: E402
+
+from slide_sim.core.params import Params  # noqa: E402
+from slide_sim.core.params_file import load_params_file  # noqa: E402
+from slide_sim.core.scenarios import resolve  # noqa: E402
+from slide_sim.ros.domains import free_domain, own_domain  # noqa: E402
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -44,10 +52,36 @@ def repo() -> str:
 
 
 # Keep this test session's DDS traffic to itself: its own domain, discovery on loopback.
-os.environ.setdefault('ROS_DOMAIN_ID', str(10 + os.getpid() % 80))
+# Low ids (10..99): free_domain hands out 100..232 for nodes a test kills.
+os.environ.setdefault('ROS_DOMAIN_ID', str(10 + os.getpid() % 90))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 # Recordings with an automatic name land under $ROS_HOME: keep them out of the user's ~/.ros.
 os.environ['ROS_HOME'] = tempfile.mkdtemp(prefix='slide_sim_test_ros_home_')
+
+
+def worker_domain(own: int, index: int) -> int:
+    """Return the DDS domain of pytest-xdist worker ``index`` in a run on domain ``own``.
+
+    Worker 0 keeps the run's domain; the others take the next ones in 10..99 (wrapping), so
+    that no two workers' nodes, services and topics ever see each other, and none is in the
+    100..232 that free_domain hands out for killed nodes.
+    """
+    if index == 0:
+        return own
+    low = own - 10 if 10 <= own < 100 else own
+    return 10 + (low + index) % 90
+
+
+def pytest_configure(config):
+    workerinput = getattr(config, 'workerinput', None)  # set in a pytest-xdist worker only
+    if workerinput is not None:
+        index = int(workerinput['workerid'].removeprefix('gw'))
+        os.environ['ROS_DOMAIN_ID'] = str(worker_domain(own_domain(), index))
+    config.addinivalue_line('markers', 'check: starts no process and no ROS context (make check)')
+    _guard_check_tests()
+    if not config.pluginmanager.hasplugin('timeout'):
+        config.addinivalue_line('markers', 'timeout(seconds): the time limit of this test (kept '
+                                'by the watchdog where pytest-timeout is not installed)')
 
 
 def killable_env() -> dict:
@@ -64,6 +98,56 @@ def killable_env() -> dict:
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(free_domain())
     return env
+
+
+# --- make check: the tests that start no process ---------------------------------------
+# The test files none of whose tests starts a process (a node, a subprocess, a Dask worker, a
+# fork) or an rclpy context: `make check` runs them alone (pytest -m check). While one of
+# them runs, starting either fails it with the reason, so that this list stays true.
+CHECK_FILES = frozenset({
+    'test_campaign_devices.py', 'test_catenary.py', 'test_devices.py', 'test_faults.py',
+    'test_figures.py', 'test_mcap_writer.py', 'test_node_connect.py', 'test_paper.py',
+    'test_params.py', 'test_physics.py', 'test_readout.py', 'test_run.py', 'test_sampling.py',
+})
+_PROCESS_EVENTS = frozenset({'subprocess.Popen', 'os.fork', 'os.forkpty', 'os.posix_spawn',
+                             'os.exec', 'os.spawn', 'os.system', 'pty.spawn'})
+_check_item = None  # the check test running now, if any
+
+
+def _not_in_check(what: str):
+    if _check_item is not None:
+        raise RuntimeError(
+            f'{_check_item} started {what}, and its file is in CHECK_FILES (test/conftest.py): '
+            'a `make check` test starts no process and no ROS context; move the test or take '
+            'its file off the list')
+
+
+def _guard_check_tests():
+    def audit(event, args):
+        if event in _PROCESS_EVENTS:
+            _not_in_check(f'a process ({event} {args[0] if args else ""})')
+
+    sys.addaudithook(audit)
+    # Process.start of the spawn and forkserver methods runs no audited call; rclpy.init and
+    # every Node need Context.init.
+    import multiprocessing.process
+
+    import rclpy.context
+    for cls, name in ((multiprocessing.process.BaseProcess, 'start'),
+                      (rclpy.context.Context, 'init')):
+        original = getattr(cls, name)
+
+        def guarded(self, *args, _original=original, _what=f'{cls.__name__}.{name}', **kwargs):
+            _not_in_check(_what)
+            return _original(self, *args, **kwargs)
+
+        setattr(cls, name, guarded)
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.path.name in CHECK_FILES:
+            item.add_marker(pytest.mark.check)
 
 
 # --- no test may hang -------------------------------------------------------------------
@@ -99,6 +183,18 @@ def pytest_sessionfinish(session, exitstatus):
             os.remove(WATCHDOG_FILE)
 
 
+# Where pytest-timeout is not installed (colcon test on a system without it), setup.cfg's
+# timeout and the tests' timeout marks are still read, and the watchdog alone guards each
+# test: at its timeout it dumps the stacks and ends the run (nothing else would stop a hang).
+TIMEOUT_OPTIONS = ('timeout', 'timeout_method')
+
+
+def pytest_addoption(parser, pluginmanager):
+    if not pluginmanager.hasplugin('timeout'):
+        for name in TIMEOUT_OPTIONS:
+            parser.addini(name, f'{name} of pytest-timeout (read by the watchdog)')
+
+
 def _timeout_of(item) -> float:
     mark = item.get_closest_marker('timeout')
     if mark is not None and mark.args:
@@ -110,10 +206,13 @@ def _timeout_of(item) -> float:
 def pytest_runtest_protocol(item, nextitem):
     timeout = _timeout_of(item)
     if timeout > 0:
-        faulthandler.dump_traceback_later(timeout + WATCHDOG_GRACE, exit=True,
-                                          file=_watchdog_dump())
+        grace = WATCHDOG_GRACE if item.config.pluginmanager.hasplugin('timeout') else 0.0
+        faulthandler.dump_traceback_later(timeout + grace, exit=True, file=_watchdog_dump())
+    global _check_item
+    _check_item = item.nodeid if item.get_closest_marker('check') else None
     try:
         yield
     finally:
+        _check_item = None
         if timeout > 0:
             faulthandler.cancel_dump_traceback_later()

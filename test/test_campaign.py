@@ -317,6 +317,17 @@ def test_a_ctrl_c_inside_a_dask_call_is_raised_at_the_wait_for_the_next_batch():
     # Raised inside distributed's sync() (future.result(), scatter...), a KeyboardInterrupt
     # makes its event loop log a NameError traceback; so the press is held until the wait.
     from slide_sim.campaign.execute import _held_ctrl_c
+    # A run started in the background (nohup ... &) inherits SIGINT ignored: this test needs
+    # Python's own Ctrl-C (KeyboardInterrupt) in place, as in a terminal, and puts back the
+    # inherited one after.
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _ctrl_c_held_then_raised_at_the_wait(_held_ctrl_c)
+    finally:
+        signal.signal(signal.SIGINT, inherited)
+
+
+def _ctrl_c_held_then_raised_at_the_wait(_held_ctrl_c):
     before = signal.getsignal(signal.SIGINT)
     with _held_ctrl_c() as points:
         try:                                     # (not left to stop the whole test run)

@@ -59,6 +59,8 @@ def test_the_kill_9_and_recover_tests_pass_for_a_user_on_domain_150():
     # that failed on the colcon route: 150 + 100 is no domain).
     env = {**os.environ, 'ROS_DOMAIN_ID': '150'}
     env.pop('PYTEST_ADDOPTS', None)  # colcon's (its junit file, -q) are the outer run's
+    for name in [n for n in env if n.startswith('PYTEST_XDIST')]:
+        env.pop(name)               # those of an xdist worker running this test
     out = subprocess.run(
         [sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider',
          'test/test_recording.py::test_kill_9_leaves_a_file_readable_up_to_its_last_flush',
