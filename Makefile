@@ -44,10 +44,11 @@ lint: setup
 
 # Every test, in parallel pytest-xdist workers: most of a node test's time is spent waiting
 # (discovery, a ride in real time), so more workers than cores pay. Each worker is on a DDS
-# domain of its own (test/conftest.py). TEST_WORKERS=0 runs them in this one process.
+# domain of its own (test/conftest.py); the tests that compile every kernel share one
+# (loadgroup). TEST_WORKERS=0 runs them all in this one process.
 TEST_WORKERS ?= 4
 test: setup lint
-	$(VENV)/bin/pytest -q -n $(TEST_WORKERS) --durations=15
+	$(VENV)/bin/pytest -q -n $(TEST_WORKERS) --dist loadgroup --durations=15
 
 # Lint and the tests that start no process and no ROS context (CHECK_FILES in
 # test/conftest.py, which fails such a test if it starts one).

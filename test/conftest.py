@@ -79,6 +79,8 @@ def pytest_configure(config):
         os.environ['ROS_DOMAIN_ID'] = str(worker_domain(own_domain(), index))
     config.addinivalue_line('markers', 'check: starts no process and no ROS context (make check)')
     _guard_check_tests()
+    if not config.pluginmanager.hasplugin('xdist'):
+        config.addinivalue_line('markers', 'xdist_group(name): run on one xdist worker')
     if not config.pluginmanager.hasplugin('timeout'):
         config.addinivalue_line('markers', 'timeout(seconds): the time limit of this test (kept '
                                 'by the watchdog where pytest-timeout is not installed)')
@@ -105,8 +107,8 @@ def killable_env() -> dict:
 # fork) or an rclpy context: `make check` runs them alone (pytest -m check). While one of
 # them runs, starting either fails it with the reason, so that this list stays true.
 CHECK_FILES = frozenset({
-    'test_campaign_devices.py', 'test_catenary.py', 'test_devices.py', 'test_faults.py',
-    'test_figures.py', 'test_mcap_writer.py', 'test_node_connect.py', 'test_paper.py',
+    'test_catenary.py', 'test_devices.py', 'test_faults.py',
+    'test_figures.py', 'test_mcap_writer.py', 'test_paper.py',
     'test_params.py', 'test_physics.py', 'test_readout.py', 'test_run.py', 'test_sampling.py',
 })
 _PROCESS_EVENTS = frozenset({'subprocess.Popen', 'os.fork', 'os.forkpty', 'os.posix_spawn',
@@ -144,10 +146,23 @@ def _guard_check_tests():
         setattr(cls, name, guarded)
 
 
+# The tests that compile every kernel from scratch (a minute or two of one core each): in
+# one pytest-xdist group (make test: --dist loadgroup), so that they run one after another
+# on one worker and never make each other run past their timeouts.
+COMPILE_TESTS = frozenset({
+    'test_after_the_warm_up_a_new_process_compiles_nothing',
+    'test_the_first_run_compiles_its_kernels_before_simulated_time_starts',
+    'test_a_new_device_is_one_table_entry',
+})
+
+
+@pytest.hookimpl(tryfirst=True)  # before xdist's, which reads the groups
 def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.path.name in CHECK_FILES:
             item.add_marker(pytest.mark.check)
+        if item.name in COMPILE_TESTS:
+            item.add_marker(pytest.mark.xdist_group('compile'))
 
 
 # --- no test may hang -------------------------------------------------------------------
