@@ -19,6 +19,7 @@ from slide_sim.core.params_file import load_params_file
 # room for noise and a tailwind) is a wrong unit, a wrong body or another line.
 FRICTIONLESS = {'resistance.rolling': 0.0, 'resistance.viscous': 0.0,
                 'resistance.drag_area': 0.0}
+MIN_RATE, MAX_RATE = 1.0, 1000.0   # Hz: --rate; above, a fit of a long ride does not finish
 LIMIT_FACTOR, LIMIT_MARGIN = 1.1, 0.5   # allowed: 1.1 x the frictionless top speed + 0.5 m/s
 
 
@@ -88,8 +89,14 @@ def calibrate(line: str, rides, fit: list[str] | str, out: str | None = None,
                                 ride_list)
     base = {**Params(base).physics(), **base}
     fitting.check_bounds(names, bounds)
-    if not (rate > 0.0):
-        raise CalibrationError(f'--rate {rate!r}: allowed is a number of ticks per second > 0')
+    if not (MIN_RATE <= rate <= MAX_RATE):
+        raise CalibrationError(f'--rate {rate!r}: allowed is a number of ticks per simulated '
+                               f'second from {MIN_RATE:g} to {MAX_RATE:g}')
+    if out:
+        inputs = [path, *paths] + [r.path for r in ride_list]
+        inputs += [s for s in (os.path.splitext(r.path)[0] + '.yaml' for r in ride_list)
+                   if os.path.exists(s)]
+        check_out(out, ride_list, inputs)
     ev = Evaluator(base, ride_list, names, rate, workers, serial)
     files: dict[str, str] = {}
     try:
@@ -105,27 +112,88 @@ def calibrate(line: str, rides, fit: list[str] | str, out: str | None = None,
     return Calibration(result, ride_list, path, files)
 
 
+OUTPUTS = ('calibrated.yaml', 'fit.json', 'report.html')
+
+
+def output_names(out: str, rides) -> list[str]:
+    """Return every path ``out`` will hold: the three files and one figure per ride."""
+    from slide_sim.calibrate import report
+    names = [os.path.join(out, n) for n in OUTPUTS]
+    names.append(os.path.join(out, 'plots', 'joint_interval.png'))
+    names += [os.path.join(out, 'plots', report.figure_name(r)) for r in rides]
+    return names
+
+
+def check_out(out: str, rides, inputs: list[str]) -> None:
+    """Refuse ``--out`` before any work: not a folder, not writable, or holding an input."""
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise CalibrationError(f'--out {out}: allowed is a folder (new or existing); this is '
+                               'a file')
+    probe = os.path.abspath(out)
+    while not os.path.exists(probe):
+        probe = os.path.dirname(probe)
+    if not os.path.isdir(probe) or not os.access(probe, os.W_OK | os.X_OK):
+        raise CalibrationError(f'--out {out}: allowed is a folder this user can write '
+                               f'({probe} is not writable)')
+    names = output_names(out, rides)
+    if os.path.isdir(os.path.join(out, 'plots')) is False and \
+            os.path.exists(os.path.join(out, 'plots')):
+        raise CalibrationError(f'--out {out}: plots is a file there; allowed is a folder '
+                               'without one (the figures go into plots/)')
+    real = {os.path.realpath(p): p for p in inputs}
+    seen = set()
+    for name in names:
+        r = os.path.realpath(name)
+        if r in real:
+            raise CalibrationError(f'--out {out}: it would replace the input {real[r]} '
+                                   f'(as {os.path.basename(name)}); allowed is a folder that '
+                                   'holds none of the inputs under these names')
+        if r in seen:
+            raise CalibrationError(f'--out {out}: two rides would write the figure '
+                                   f'{os.path.basename(name)}; give them other names')
+        seen.add(r)
+
+
 def write_outputs(ev: Evaluator, result, line: str, rides_files: list[str], out: str,
                   settings: dict) -> dict[str, str]:
+    """Write every output into a staging folder inside ``out``, then rename each in place.
+
+    A failure part way leaves ``out`` as it was (the staging folder is removed).
+    """
+    import shutil
+    import tempfile
+
     from slide_sim.calibrate import report
     os.makedirs(out, exist_ok=True)
-    files = {'calibrated': outputs.write_calibrated(
-        line, os.path.join(out, 'calibrated.yaml'), rides_files, ev.rides, result)}
-    files['fit'] = outputs.write_fit_json(os.path.join(out, 'fit.json'), line, rides_files,
-                                          ev.rides, result, settings)
-    x = np.array([result.values[n] for n in result.names])
-    x0 = np.array([result.initial[n] for n in result.names])
-    fitted, initial = ev.traces(x), ev.traces(x0)
-    plots = os.path.join(out, 'plots')
-    os.makedirs(plots, exist_ok=True)
-    images = []
-    if report.plot_joint(result, os.path.join(plots, 'joint_interval.png')):
-        images.append(os.path.join(plots, 'joint_interval.png'))
-    for ride, tr, tr0 in zip(ev.rides, fitted, initial, strict=True):
-        p = os.path.join(plots, report.figure_name(ride))
-        report.plot_ride(ride, tr, tr0, result, p)
-        images.append(p)
-    files['report'] = os.path.join(out, 'report.html')
-    report.write_html(files['report'], line, ev.rides, result, images, files['calibrated'])
-    files['plots'] = plots
-    return files
+    stage = tempfile.mkdtemp(prefix='.calibrate-', dir=out)
+    try:
+        final = {'calibrated': os.path.join(out, 'calibrated.yaml'),
+                 'fit': os.path.join(out, 'fit.json'),
+                 'report': os.path.join(out, 'report.html'),
+                 'plots': os.path.join(out, 'plots')}
+        outputs.write_calibrated(line, os.path.join(stage, 'calibrated.yaml'), rides_files,
+                                 ev.rides, result)
+        outputs.write_fit_json(os.path.join(stage, 'fit.json'), line, rides_files, ev.rides,
+                               result, settings)
+        x = np.array([result.values[n] for n in result.names])
+        x0 = np.array([result.initial[n] for n in result.names])
+        fitted, initial = ev.traces(x), ev.traces(x0)
+        plots = os.path.join(stage, 'plots')
+        os.makedirs(plots)
+        images = []
+        if report.plot_joint(result, os.path.join(plots, 'joint_interval.png')):
+            images.append(os.path.join(plots, 'joint_interval.png'))
+        for ride, tr, tr0 in zip(ev.rides, fitted, initial, strict=True):
+            p = os.path.join(plots, report.figure_name(ride))
+            report.plot_ride(ride, tr, tr0, result, p)
+            images.append(p)
+        report.write_html(os.path.join(stage, 'report.html'), line, ev.rides, result, images,
+                          final['calibrated'])
+        os.makedirs(final['plots'], exist_ok=True)
+        for p in images:
+            os.replace(p, os.path.join(final['plots'], os.path.basename(p)))
+        for key in ('calibrated', 'fit', 'report'):
+            os.replace(os.path.join(stage, os.path.basename(final[key])), final[key])
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return final

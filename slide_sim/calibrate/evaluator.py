@@ -8,6 +8,7 @@ where it pays, when one serial evaluation takes longer than ``POOL_THRESHOLD_S``
 """
 
 import concurrent.futures as cf
+import os
 import time
 
 import numpy as np
@@ -73,7 +74,8 @@ class Evaluator:
         if self._pool is None and self.workers > 1:
             self._pool = cf.ProcessPoolExecutor(max_workers=self.workers,
                                                 mp_context=execute._context(),
-                                                initializer=execute._ignore_sigint)
+                                                initializer=execute._worker_start,
+                                                initargs=(os.getpid(),))
             self.parallel = True
 
     def traces(self, x, extra: dict | None = None) -> list[Trace]:

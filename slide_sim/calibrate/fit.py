@@ -303,7 +303,9 @@ def judge(names, x, lows, highs, scale, intervals, corr, rank, result) -> list[s
                            f'about as well.{why}')
     for j, nm in enumerate(names):
         iv = intervals.get(nm)
-        if abs(x[j] - lows[j]) <= 1e-6 * scale[j] or abs(x[j] - highs[j]) <= 1e-6 * scale[j]:
+        width = highs[j] - lows[j]
+        tol = max(1e-6 * scale[j], 1e-4 * width if math.isfinite(width) else 0.0)
+        if abs(x[j] - lows[j]) <= tol or abs(x[j] - highs[j]) <= tol:
             out.append(f'{nm} ended at its bound ({x[j]:.6g}); the interval of a value on its '
                        'bound is not meaningful: widen it with --bound if the bound is not '
                        'physical.')

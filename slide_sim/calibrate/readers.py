@@ -36,7 +36,7 @@ def read_csv(ride: str, path: str, columns: Any, scale: float) -> Series:
     if not isinstance(columns, Mapping) or 'speed' not in columns \
             or not ({'time', 'position'} & set(columns)) \
             or any(k not in CSV_ROLES for k in columns):
-        raise CalibrationError(f'{where(ride, path)}: columns = {columns!r}: allowed is '
+        raise CalibrationError(f'{where(ride, path)}: columns = {repr(columns)[:60]}: allowed is '
                                '{time: NAME, speed: NAME} and/or position: NAME (the CSV '
                                "header's names), in the ride or in a YAML beside the CSV")
     try:
@@ -138,6 +138,11 @@ def read_gpx(ride: str, path: str, frame: LineFrame, max_offset: float,
         if p.time is None:
             raise CalibrationError(f'{where(ride, path, k, "point")}: a fix without a time; a '
                                    'speed test needs the time of every fix')
+        if t0 is not None and (p.time.tzinfo is None) != (t0.tzinfo is None):
+            raise CalibrationError(f'{where(ride, path, k, "point")}: time {p.time} is '
+                                   f'{"without" if p.time.tzinfo is None else "with"} a time '
+                                   f'zone, the first fix ({t0}) is not: allowed is every '
+                                   '<time> in UTC (ending in Z) or every one without a zone')
         t0 = t0 or p.time
         times.append((p.time - t0).total_seconds())
         lat.append(p.latitude)
@@ -195,7 +200,8 @@ def read_mcap(ride: str, path: str, topic: Any, scale: float,
                 schema = run.schemas.get(channel.schema_id)
                 kind = schema.name if schema is not None else ''
                 if kind not in TOPIC_TYPES:
-                    raise CalibrationError(f'{where(ride, path)}: topic {topic!r} has the type '
+                    raise CalibrationError(f'{where(ride, path)}: topic {repr(topic)[:60]}'
+                                           f' has the type '
                                            f'{kind or "(no schema)"}; allowed are '
                                            + ', '.join(TOPIC_TYPES))
             msg = decode()
@@ -221,7 +227,8 @@ def read_mcap(ride: str, path: str, topic: Any, scale: float,
     except bag.BagError as exc:
         raise CalibrationError(f'{where(ride, path)}: {exc}') from None
     if kind is None:
-        raise CalibrationError(f'{where(ride, path)}: no message on topic {topic!r}; the file '
+        raise CalibrationError(f'{where(ride, path)}: no message on topic {repr(topic)[:60]}'
+                               f'; the file '
                                f'has {run.topic_list()}')
     notes = []
     if run.problem:

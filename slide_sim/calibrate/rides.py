@@ -36,13 +36,13 @@ import os
 from typing import Any, Mapping
 
 import numpy as np
-import yaml
 
 from slide_sim.calibrate import readers
 from slide_sim.calibrate.errors import CalibrationError, where
 from slide_sim.calibrate.line_frame import LineFrame, Support
 from slide_sim.calibrate.series import Series
 from slide_sim.core.params import SPEC_BY_NAME, ParameterError
+from slide_sim.core.params_file import ParamsFileError, read_params_yaml
 
 BODIES = ('rider', 'trolley')
 QUANTITIES = ('speed', 'ground_speed')
@@ -54,6 +54,10 @@ RIDE_KEYS = ('file', 'name', 'columns', 'speed_unit', 'set', 'body', 'quantity',
              'release_time', 'sigma', 'topic', 'supports', 'max_offset')
 TOP_KEYS = ('rides', 'supports', 'max_offset', 'description')
 DEFAULT_MAX_OFFSET = 15.0
+SIGMA_RANGE = (1e-3, 100.0)   # m/s: a speed uncertainty a real instrument can have
+MAX_RIDE_S = 1200.0           # s from the release: no ride on a line lasts longer
+NAME_CHARS = frozenset('abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.-+')
+MAX_NAME = 64                 # characters: a ride's name becomes its figure's file name
 
 
 @dataclass
@@ -97,7 +101,8 @@ class Ride:
 
 def _choice(ride: str, path: str, key: str, value: Any, allowed) -> str:
     if value not in allowed:
-        raise CalibrationError(f'{where(ride, path)}: {key} = {value!r}: allowed is one of '
+        raise CalibrationError(f'{where(ride, path)}: {key} = {_short(repr(value))}'
+                               f': allowed is one of '
                                + ', '.join(map(repr, allowed)))
     return value
 
@@ -109,7 +114,8 @@ def _number(ride: str, path: str, key: str, value: Any, low: float | None = None
         ok = value > low if low_open else value >= low
     if not ok:
         bound = '' if low is None else f' {">" if low_open else ">="} {low}'
-        raise CalibrationError(f'{where(ride, path)}: {key} = {value!r}: allowed is a finite '
+        raise CalibrationError(f'{where(ride, path)}: {key} = {_short(repr(value))}'
+                               f': allowed is a finite '
                                f'number{bound}')
     return float(value)
 
@@ -118,18 +124,20 @@ def supports_from(value: Any, context: str) -> LineFrame:
     """Build the line's frame from ``{upper: {lat, lon, ele}, lower: {...}}``."""
     shape = '{upper: {lat: .., lon: .., ele: ..}, lower: {lat: .., lon: .., ele: ..}}'
     if not isinstance(value, Mapping) or set(value) != {'upper', 'lower'}:
-        raise CalibrationError(f'{context}: supports = {value!r}: allowed is {shape}')
+        raise CalibrationError(f'{context}: supports = {_short(repr(value))}: allowed is {shape}')
     ends = {}
     for end in ('upper', 'lower'):
         point = value[end]
         if not isinstance(point, Mapping) or set(point) != {'lat', 'lon', 'ele'}:
-            raise CalibrationError(f'{context}: supports.{end} = {point!r}: allowed is '
+            raise CalibrationError(f'{context}: supports.{end} = {_short(repr(point))}'
+                                   f': allowed is '
                                    '{lat: degrees, lon: degrees, ele: m}')
         for key, low, high in (('lat', -89.0, 89.0), ('lon', -180.0, 180.0),
                                ('ele', -1e4, 1e5)):
             v = point[key]
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not low <= v <= high:
-                raise CalibrationError(f'{context}: supports.{end}.{key} = {v!r}: allowed is '
+                raise CalibrationError(f'{context}: supports.{end}.{key} = {_short(repr(v))}'
+                                       f': allowed is '
                                        f'a number in [{low}, {high}]')
         ends[end] = Support(float(point['lat']), float(point['lon']), float(point['ele']))
     try:
@@ -142,13 +150,15 @@ def _overrides(ride: str, path: str, value: Any) -> dict[str, Any]:
     if value is None:
         return {}
     if not isinstance(value, Mapping):
-        raise CalibrationError(f'{where(ride, path)}: set = {value!r}: allowed is a mapping '
+        raise CalibrationError(f'{where(ride, path)}: set = {_short(repr(value))}'
+                               f': allowed is a mapping '
                                'of parameter names to values, e.g. {body.mass: 82.0}')
     out = {}
     for name, v in value.items():
         spec = SPEC_BY_NAME.get(name)
         if spec is None or spec.group != 'physics':
-            raise CalibrationError(f'{where(ride, path)}: set: {name!r} is not a physics '
+            raise CalibrationError(f'{where(ride, path)}: set: {_short(repr(name))}'
+                                   f' is not a physics '
                                    'parameter (see slide_sim/core/params.py, e.g. body.mass, '
                                    'resistance.wind_speed, cable.temperature)')
         try:
@@ -165,13 +175,7 @@ def load(path: str, line_span: float | None = None, body: str = 'rider') -> list
     coordinates do not match the line, and bounds the positions.  ``body`` is the body of a
     ride that does not name its own.
     """
-    if not os.path.isfile(path):
-        raise CalibrationError(f'RIDES file {path!r}: no such file')
-    try:
-        with open(path, encoding='utf-8') as stream:
-            doc = yaml.safe_load(stream)
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise CalibrationError(f'RIDES file {path!r} is not YAML: {exc}') from None
+    doc = read_yaml(path, f'RIDES file {path!r}')
     if not isinstance(doc, Mapping) or not isinstance(doc.get('rides'), list) \
             or not doc['rides']:
         raise CalibrationError(f'RIDES file {path!r}: allowed is a mapping with rides: a '
@@ -192,6 +196,37 @@ def load(path: str, line_span: float | None = None, body: str = 'rider') -> list
     return rides
 
 
+def read_yaml(path: str, what: str) -> Any:
+    """Read a RIDES file (or the YAML beside a CSV) with the params files' reader.
+
+    The same number rules (YAML 1.2 as ROS 2 reads them: ``8.0e1`` a number, ``1:20`` and
+    ``1_0.0`` strings) and the same limits (size, nesting, no anchors or aliases, no key
+    given twice), so that one file means one thing wherever slide_sim reads it.
+    """
+    try:
+        return read_params_yaml(path)
+    except ParamsFileError as exc:
+        reason = str(exc).replace(f'params file {path}', '', 1).lstrip(':, ')
+        raise CalibrationError(f'{what}: {reason}') from None
+    except ParameterError as exc:
+        raise CalibrationError(f'{what}: allowed is {exc.allowed}') from None
+
+
+def check_name(name: Any, file: str, k: int) -> str:
+    """Refuse a ride name that cannot be a file name inside --out (it names the figure)."""
+    text = str(name)
+    if not (0 < len(text) <= MAX_NAME and set(text) <= NAME_CHARS
+            and not text.startswith('.')):
+        raise CalibrationError(f'rides[{k}] ({os.path.basename(file)}): name = {_short(text)!r}'
+                               f': allowed is 1 to {MAX_NAME} letters, digits and _ . - + '
+                               "(not starting with .): it names the ride's figure in --out")
+    return text
+
+
+def _short(text: str) -> str:
+    return text if len(text) <= 40 else text[:37] + '...'
+
+
 SIDECAR_KEYS = ('columns', 'speed_unit')
 
 
@@ -200,14 +235,10 @@ def sidecar(name: str, file: str) -> dict[str, Any]:
     path = os.path.splitext(file)[0] + '.yaml'
     if not os.path.isfile(path):
         return {}
-    try:
-        with open(path, encoding='utf-8') as stream:
-            doc = yaml.safe_load(stream)
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise CalibrationError(f'{where(name, path)}: not YAML ({exc})') from None
+    doc = read_yaml(path, where(name, path))
     if not isinstance(doc, Mapping) or any(k not in SIDECAR_KEYS for k in doc):
         raise CalibrationError(f'{where(name, path)}: the YAML beside a CSV holds '
-                               + ' and '.join(SIDECAR_KEYS) + f', not {doc!r}')
+                               + ' and '.join(SIDECAR_KEYS) + f', not {_short(repr(doc))}')
     return dict(doc)
 
 
@@ -215,10 +246,12 @@ def read_entry(entry: Any, folder: str, top: Mapping, k: int,
                line_span: float | None = None, body: str = 'rider') -> Ride:
     """Read and check one ``rides:`` entry (``k`` counts from 0)."""
     if not isinstance(entry, Mapping) or not isinstance(entry.get('file'), str):
-        raise CalibrationError(f'rides[{k}] = {entry!r}: allowed is a mapping with file: '
+        raise CalibrationError(f'rides[{k}] = {_short(repr(entry))}'
+                               f': allowed is a mapping with file: '
                                'PATH (.csv, .gpx or .mcap)')
     file = os.path.join(folder, entry['file'])
-    name = str(entry.get('name') or os.path.splitext(os.path.basename(file))[0])
+    name = check_name(entry.get('name') or os.path.splitext(os.path.basename(file))[0],
+                      file, k)
     unknown = [key for key in entry if key not in RIDE_KEYS]
     if unknown:
         raise CalibrationError(f'{where(name, file)}: unknown key(s) '
@@ -230,8 +263,9 @@ def read_entry(entry: Any, folder: str, top: Mapping, k: int,
     if fmt == 'csv':
         entry = {**sidecar(name, file), **entry}
     unit = entry.get('speed_unit', 'm/s')
-    if unit not in SPEED_UNITS:
-        raise CalibrationError(f'{where(name, file)}: speed_unit = {unit!r}: allowed is one of '
+    if not isinstance(unit, str) or unit not in SPEED_UNITS:
+        raise CalibrationError(f'{where(name, file)}: speed_unit = {_short(repr(unit))}'
+                               f': allowed is one of '
                                + ', '.join(SPEED_UNITS))
     max_offset = _number(name, file, 'max_offset',
                          entry.get('max_offset', top.get('max_offset', DEFAULT_MAX_OFFSET)),
@@ -261,6 +295,9 @@ def read_entry(entry: Any, folder: str, top: Mapping, k: int,
     at = _choice(name, file, 'at', entry.get('at', 'position' if series.position is not None
                                              else 'time'), ABSCISSAE)
     sigma = _number(name, file, 'sigma', entry.get('sigma', 1.0), 0.0, low_open=True)
+    if not SIGMA_RANGE[0] <= sigma <= SIGMA_RANGE[1]:
+        raise CalibrationError(f'{where(name, file)}: sigma = {sigma!r}: allowed is a speed '
+                               f'uncertainty from {SIGMA_RANGE[0]:g} to {SIGMA_RANGE[1]:g} m/s')
     release = entry.get('release_time')
     if release is not None:
         release = _number(name, file, 'release_time', release)
@@ -283,7 +320,7 @@ def prepare(name: str, path: str, s: Series, at: str, release_time: float | None
     for i in range(n):
         v = float(s.speed[i])
         if not math.isfinite(v):
-            fail(i, f'speed {v!r}: allowed is a finite number')
+            fail(i, f'speed {_short(repr(v))}: allowed is a finite number')
         if v < 0.0:
             fail(i, f'speed {v!r} m/s: a speed is >= 0 (a signed velocity along the line '
                  'is not a speed)')
@@ -314,6 +351,12 @@ def prepare(name: str, path: str, s: Series, at: str, release_time: float | None
         if before.any():
             notes.append(f'{int(before.sum())} point(s) before the release left out')
         keep &= ~before
+        late = np.flatnonzero(t > MAX_RIDE_S)
+        if late.size:
+            fail(int(late[0]), f'time {float(s.time[late[0]])!r} s is '
+                 f'{float(t[late[0]]):.6g} s after the release: allowed is at most '
+                 f'{MAX_RIDE_S:g} s (no ride lasts longer: times in ms, or another clock? '
+                 'give them in seconds, with release_time:)')
         x = t
     else:
         if s.position is None:
@@ -342,6 +385,13 @@ def prepare(name: str, path: str, s: Series, at: str, release_time: float | None
                 notes.append(f'{int(after.sum())} point(s) after the furthest position '
                              f'({x[last]:.1f} m) left out')
             keep &= np.arange(n) <= last
+    moving = keep & (s.speed >= MIN_MOVING_SPEED)
+    if keep.any() and not moving.any():
+        raise CalibrationError(f'{where(name, path)}: every speed is below '
+                               f'{MIN_MOVING_SPEED:g} m/s (the largest is '
+                               f'{float(np.max(s.speed[keep])):.3g} m/s): a stuck or '
+                               'unplugged instrument, or the wrong column; a ride down the '
+                               'line moves')
     if keep.sum() < MIN_POINTS:
         raise CalibrationError(f'{where(name, path)}: {int(keep.sum())} usable point(s) of '
                                f'{n}; a ride needs at least {MIN_POINTS}'

@@ -132,6 +132,11 @@ def riders(count: int, rng: np.random.Generator) -> list[dict]:
     return out
 
 
+class _NoAliases(yaml.SafeDumper):
+    def ignore_aliases(self, data):
+        return True
+
+
 def speed_tests(line: str, out: str, count: int = 6, truth: dict | None = None,
                 seed: int = 1, end_position: float = 480.0, kinds=('radar', 'gps'),
                 sets: list[dict] | None = None, radar_range=(20.0, None)) -> str:
@@ -163,7 +168,9 @@ def speed_tests(line: str, out: str, count: int = 6, truth: dict | None = None,
     with open(path, 'w', encoding='utf-8') as stream:
         stream.write(f'# Synthetic speed tests of {os.path.basename(line)} (seed {seed}); the '
                      f'true values: {truth or {}}\n')
-        yaml.safe_dump({'supports': supports, 'rides': entries}, stream, sort_keys=False)
+        # Written out in full: the RIDES reader, like ROS 2, refuses anchors and aliases.
+        yaml.dump({'supports': supports, 'rides': entries}, stream, Dumper=_NoAliases,
+                  sort_keys=False)
     return path
 
 
