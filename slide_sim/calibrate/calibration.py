@@ -6,7 +6,7 @@ import os
 import numpy as np
 
 from slide_sim.calibrate import fit as fitting
-from slide_sim.calibrate import outputs
+from slide_sim.calibrate import outputs, window
 from slide_sim.calibrate import rides as ride_files
 from slide_sim.calibrate.errors import CalibrationError
 from slide_sim.calibrate.evaluator import Evaluator
@@ -19,6 +19,7 @@ from slide_sim.core.params_file import load_params_file
 # room for noise and a tailwind) is a wrong unit, a wrong body or another line.
 FRICTIONLESS = {'resistance.rolling': 0.0, 'resistance.viscous': 0.0,
                 'resistance.drag_area': 0.0}
+REWINDOW = 2   # refits after the windows move at the fitted values
 MIN_RATE, MAX_RATE = 1.0, 1000.0   # Hz: --rate; above, a fit of a long ride does not finish
 LIMIT_FACTOR, LIMIT_MARGIN = 1.1, 0.5   # allowed: 1.1 x the frictionless top speed + 0.5 m/s
 
@@ -102,7 +103,13 @@ def calibrate(line: str, rides, fit: list[str] | str, out: str | None = None,
     try:
         x0 = np.array([float(base[n]) for n in names])
         check_speeds(ev, x0)
+        window.apply(ev, x0)
         result = fitting.fit(ev, bounds, loss, f_scale)
+        for _ in range(REWINDOW):
+            x = np.array([result.values[n] for n in names])
+            if not window.apply(ev, x):
+                break
+            result = fitting.fit(ev, bounds, loss, f_scale)
         if out:
             files = write_outputs(ev, result, path, paths, out,
                                   {'loss': loss, 'f_scale': f_scale, 'rate_hz': rate,

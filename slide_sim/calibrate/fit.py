@@ -27,6 +27,62 @@ FORWARD_STEP = 1e-4      # of a parameter's scale, for the Jacobian during the i
 CENTRAL_STEP = 1e-3      # of its scale, for the intervals at the solution
 INSEPARABLE = 0.95       # |correlation| above which two parameters are not told apart
 LEVEL = 0.95
+MISFIT_RATIO = 1.5       # a ride's residual rms above this x its noise: the model misses it
+MISFIT_LOCAL = 3.0       # a stretch whose running rms is above this x the noise is named
+RUN_POINTS = 5           # points of the running rms
+PLAUSIBLE = {'resistance.drag_area': (0.2, 1.2, 'm^2', "a rider's drag area"),
+             'resistance.rolling': (0.001, 0.05, '', 'a rolling resistance coefficient')}
+
+
+def noise_of(speed: np.ndarray) -> float:
+    """Return the measurement noise (m/s) from the scatter about a smooth curve.
+
+    Second differences of consecutive points remove a smooth speed (its curvature over a
+    few samples is far below the noise); of white noise they have the variance 6 sigma^2.
+    The median absolute value makes it robust to a few glitches and to a kink.
+    """
+    if len(speed) < 5:
+        return math.nan
+    d2 = speed[2:] - 2.0 * speed[1:-1] + speed[:-2]
+    return float(1.4826 * np.median(np.abs(d2)) / math.sqrt(6.0))
+
+
+def weight_sigma(ride) -> float:
+    """Return the speed uncertainty a ride is weighted with: its sigma:, else its scatter."""
+    if ride.sigma_given:
+        return ride.sigma
+    noise = noise_of(ride.speed)
+    return noise if math.isfinite(noise) and noise >= NOISE_FLOOR else 1.0
+
+
+NOISE_FLOOR = 1e-3   # m/s: a scatter below this is a quantised or constant record
+
+
+def correlation_time(e: np.ndarray) -> float:
+    """Integrated autocorrelation time of a ride's residuals, >= 1 (1: independent).
+
+    ``1 + 2 sum rho_k``, summed while the autocorrelation stays above what independent
+    residuals show by chance (2 / sqrt(n); Geyer's initial positive sequence, cut at noise).
+    Rows interpolated from fewer measurements, or a stretch the model misses, carry less
+    information than their number: the covariance counts each ride's points as ``n / tau``.
+    """
+    n = len(e)
+    if n < 10:
+        return 1.0
+    d = e - e.mean()
+    var = float(d @ d)
+    if var <= 0.0:
+        return 1.0
+    size = 1 << (2 * n - 1).bit_length()
+    f = np.fft.rfft(d, size)
+    acf = np.fft.irfft(f * np.conj(f), size)[:n] / var
+    tau = 1.0
+    noise_level = 2.0 / math.sqrt(n)   # the autocorrelation of independent residuals: +-2/sqrt(n)
+    for k in range(1, n // 2):
+        if acf[k] <= noise_level:
+            break
+        tau += 2.0 * acf[k]
+    return max(1.0, tau)
 
 
 class FitError(RuntimeError):
@@ -157,7 +213,7 @@ def fit(ev: Evaluator, bounds: dict[str, tuple[float, float]] | None = None,
     scale = np.array([scale_of(n, v, lo, hi)
                       for n, v, lo, hi in zip(names, x0, lows, highs, strict=True)])
     measured = np.concatenate([r.speed for r in ev.rides])
-    sigma = np.concatenate([np.full(r.n, r.sigma) for r in ev.rides])
+    sigma = np.concatenate([np.full(r.n, weight_sigma(r)) for r in ev.rides])
     n, p = len(measured), len(names)
     if n <= p:
         raise CalibrationError(f'{n} points for {p} parameters: a fit needs more points '
@@ -203,12 +259,23 @@ def fit(ev: Evaluator, bounds: dict[str, tuple[float, float]] | None = None,
     r = residuals_of(preds[0])
     J = np.column_stack([(residuals_of(preds[1 + j]) - residuals_of(preds[1 + p + j]))
                          / (up[j] - down[j]) for j in range(p)])
-    w = np.sqrt(loss_weights(r, loss, f_scale))
+    # Each ride's points count n / tau (correlated residuals carry less than their number).
+    taus, per = [], []
+    start = 0
+    for ride in ev.rides:
+        e = r[start:start + ride.n]
+        taus.append(correlation_time(e))
+        per.append(np.full(ride.n, 1.0 / taus[-1]))
+        start += ride.n
+    a = np.concatenate(per)
+    w = np.sqrt(loss_weights(r, loss, f_scale) * a)
     Jw, rw = J * w[:, None], r * w
-    dof = n - p
+    n_eff = float(a.sum())
+    dof = max(n_eff - p, 1.0)
     s2 = float(rw @ rw) / dof
     cov, rank = _covariance(Jw, s2)
     tq = float(stats.t.ppf(0.5 + LEVEL / 2.0, dof))
+    dof = int(round(dof))
     values = {nm: float(v) for nm, v in zip(names, x, strict=True)}
     se, intervals = {}, {}
     for j, nm in enumerate(names):
@@ -225,12 +292,16 @@ def fit(ev: Evaluator, bounds: dict[str, tuple[float, float]] | None = None,
             if math.isfinite(d) and d > 0.0:
                 corr[i][j] = float(cov[i, j] / math.sqrt(d))
     per_ride = []
-    for ride, pred in zip(ev.rides, preds[0], strict=True):
+    for ride, pred, tau in zip(ev.rides, preds[0], taus, strict=True):
         e = pred - ride.speed
+        noise = ride.sigma if ride.sigma_given else noise_of(ride.speed)
         per_ride.append({'ride': ride.name, 'points': ride.n, 'rms_m_s': float(np.sqrt(
             np.mean(e ** 2))), 'bias_m_s': float(np.mean(e)), 'max_abs_m_s': float(
-            np.max(np.abs(e)))})
+            np.max(np.abs(e))), 'noise_m_s': noise,
+            'noise_from': 'sigma' if ride.sigma_given else 'scatter',
+            'correlation_time': tau, 'misfit_from': misfit_from(ride, e, noise)})
     statements = judge(names, x, lows, highs, scale, intervals, corr, rank, result)
+    statements = said_out_loud(names, values, per_ride, ev.rides, statements)
     return FitResult(
         names=names, values=values,
         initial={nm: float(v) for nm, v in zip(names, x0, strict=True)},
@@ -241,6 +312,59 @@ def fit(ev: Evaluator, bounds: dict[str, tuple[float, float]] | None = None,
         cost=float(result.cost), loss=loss, f_scale=f_scale, success=bool(result.success),
         message=str(result.message), nfev=int(result.nfev), njev=int(result.njev or 0),
         simulations=ev.evaluations, parallel=ev.parallel, predictions=preds[0])
+
+
+def misfit_from(ride, e: np.ndarray, noise: float) -> str | None:
+    """Return where a ride's running rms first exceeds MISFIT_LOCAL x its noise, or None."""
+    if not (noise > 0.0) or len(e) < RUN_POINTS:
+        return None
+    run = np.sqrt(np.convolve(e ** 2, np.ones(RUN_POINTS) / RUN_POINTS, mode='valid'))
+    over = np.flatnonzero(run > MISFIT_LOCAL * noise)
+    if not over.size:
+        return None
+    i = int(over[0])
+    unit = 's' if ride.at == 'time' else 'm'
+    return f'from {ride.x[i]:.1f} {unit} ({ride.row_label} {int(ride.rows[i])})'
+
+
+def said_out_loud(names, values, per_ride, rides, statements) -> list[str]:
+    """Add a misfit and implausible values to the statements; drop "determined" then."""
+    bad = [r for r in per_ride if math.isfinite(r['noise_m_s']) and r['noise_m_s'] > 0.0
+           and r['rms_m_s'] > MISFIT_RATIO * r['noise_m_s']]
+    out = list(statements)
+    flagged = False
+    if bad:
+        flagged = True
+        parts = []
+        for r in bad:
+            where = f', {r["misfit_from"]}' if r['misfit_from'] else ''
+            parts.append(f'{r["ride"]!r} (rms {r["rms_m_s"]:.3g} m/s, '
+                         f'{r["rms_m_s"] / r["noise_m_s"]:.1f} x its noise '
+                         f'{r["noise_m_s"]:.3g} m/s from '
+                         f'{"sigma:" if r["noise_from"] == "sigma" else "the scatter"}{where})')
+        out.append('The model does not fit these rides: ' + '; '.join(parts) + '. The values '
+                   'and intervals are not to be trusted: look at the stretches named (an '
+                   'impact, a device, a clock offset, a wrong unit or body), cut them with '
+                   'window: [FROM, TO], or fit what differs.')
+    odd = []
+    for nm in names:
+        if nm in PLAUSIBLE:
+            lo, hi, unit, what = PLAUSIBLE[nm]
+            v = values[nm]
+            if not lo <= v <= hi:
+                u = f' {unit}' if unit else ''
+                odd.append(f'{nm} = {v:.4g}{u} is outside what is plausible for {what} '
+                           f'(about {lo:g} to {hi:g}{u})')
+    if odd:
+        flagged = True
+        units = sorted({getattr(r, 'unit', 'm/s') for r in rides})
+        out.append('; '.join(odd) + '. A value the data need only this far out usually '
+                   'means the speeds are in another unit than declared (speed_unit: '
+                   + ', '.join(units) + '; km/h read as m/s makes the drag area about 13 '
+                   'times too large), the wrong body (rider or trolley), or the wrong line.')
+    if flagged:
+        out = [s for s in out if not s.startswith('Every fitted parameter is determined')]
+    return out
 
 
 def _predict(ev: Evaluator, xs):

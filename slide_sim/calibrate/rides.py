@@ -51,7 +51,7 @@ SPEED_UNITS = {'m/s': 1.0, 'km/h': 1.0 / 3.6, 'mph': 0.44704, 'kn': 1852.0 / 360
 MIN_POINTS = 5          # a ride with fewer usable points is refused
 MIN_MOVING_SPEED = 1.0  # m/s: slower fixes are left out of a ride compared by position
 RIDE_KEYS = ('file', 'name', 'columns', 'speed_unit', 'set', 'body', 'quantity', 'at',
-             'release_time', 'sigma', 'topic', 'supports', 'max_offset')
+             'release_time', 'sigma', 'topic', 'supports', 'max_offset', 'window')
 TOP_KEYS = ('rides', 'supports', 'max_offset', 'description')
 DEFAULT_MAX_OFFSET = 15.0
 SIGMA_RANGE = (1e-3, 100.0)   # m/s: a speed uncertainty a real instrument can have
@@ -82,6 +82,13 @@ class Ride:
     sigma: float = 1.0
     notes: list[str] = field(default_factory=list)
     fmt: str = ''
+    window: tuple[float, float] | None = None   # the ride's own window: no default cut
+    sigma_given: bool = False                    # sigma: in the ride (else from the data)
+    unit: str = 'm/s'                            # the speed unit the file was declared in
+
+    def keep(self, mask: np.ndarray) -> None:
+        """Keep only the points where ``mask`` is true."""
+        self.x, self.speed, self.rows = self.x[mask], self.speed[mask], self.rows[mask]
 
     @property
     def n(self) -> int:
@@ -301,14 +308,31 @@ def read_entry(entry: Any, folder: str, top: Mapping, k: int,
     release = entry.get('release_time')
     if release is not None:
         release = _number(name, file, 'release_time', release)
-    ride = prepare(name, file, series, at, release, line_span)
+    window = _window(name, file, entry.get('window'))
+    ride = prepare(name, file, series, at, release, line_span, window)
+    ride.window = window
+    ride.sigma_given = 'sigma' in entry
+    ride.unit = unit
     ride.set = _overrides(name, file, entry.get('set'))
     ride.body, ride.quantity, ride.sigma, ride.fmt = body, quantity, sigma, fmt
     return ride
 
 
+def _window(ride: str, path: str, value: Any) -> tuple[float, float] | None:
+    if value is None:
+        return None
+    ok = isinstance(value, list) and len(value) == 2 and all(
+        not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
+        for v in value) and value[0] < value[1]
+    if not ok:
+        raise CalibrationError(f'{where(ride, path)}: window = {_short(repr(value))}: allowed '
+                               "is [FROM, TO], FROM < TO, in the ride's abscissa (s since the "
+                               'release for at: time, m from the upper support for at: position)')
+    return float(value[0]), float(value[1])
+
+
 def prepare(name: str, path: str, s: Series, at: str, release_time: float | None,
-            line_span: float | None = None) -> Ride:
+            line_span: float | None = None, window: tuple[float, float] | None = None) -> Ride:
     """Check a series and cut it to the points a simulation is compared with."""
     notes = list(s.notes)
     n = len(s.speed)
@@ -385,6 +409,12 @@ def prepare(name: str, path: str, s: Series, at: str, release_time: float | None
                 notes.append(f'{int(after.sum())} point(s) after the furthest position '
                              f'({x[last]:.1f} m) left out')
             keep &= np.arange(n) <= last
+    if window is not None:
+        outside = keep & ((x < window[0]) | (x > window[1]))
+        if outside.any():
+            notes.append(f'{int(outside.sum())} point(s) outside window [{window[0]:g}, '
+                         f'{window[1]:g}] left out')
+        keep &= ~outside
     moving = keep & (s.speed >= MIN_MOVING_SPEED)
     if keep.any() and not moving.any():
         raise CalibrationError(f'{where(name, path)}: every speed is below '
