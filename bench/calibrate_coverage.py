@@ -71,6 +71,7 @@ def main() -> None:
     args = parser.parse_args()
     line = resolve('zipline')
     inside = {n: 0 for n in TRUTH}
+    z = {n: [] for n in TRUTH}   # (fitted - true) / reported standard error
     with_impact = handled = 0
     print(f'load average {os.getloadavg()[0]:.1f} at the start; data to {args.to:g} s')
     start = time.perf_counter()
@@ -85,6 +86,8 @@ def main() -> None:
             iv = fit.intervals[n]
             ok = iv is not None and iv[0] <= v <= iv[1]
             inside[n] += ok
+            if fit.std_errors[n]:
+                z[n].append((fit.values[n] - v) / fit.std_errors[n])
             row.append(f'{n.split(".")[1]} {fit.values[n]:.5g} '
                        + ('[-]' if iv is None else f'[{iv[0]:.5g}, {iv[1]:.5g}]')
                        + (' in' if ok else ' OUT'))
@@ -106,6 +109,8 @@ def main() -> None:
               flush=True)
     print(f'{args.sets} data sets to {args.to:g} s: truth inside the 95 % interval: '
           + ', '.join(f'{n} {k}/{args.sets}' for n, k in inside.items())
+          + '; sd of (fitted - true) / reported standard error: '
+          + ', '.join(f'{n} {np.std(k):.2f}' for n, k in z.items())
           + f'; data sets with an impact {with_impact}, handled (windowed or misfit said) '
           f'{handled}; {time.perf_counter() - start:.0f} s; load average '
           f'{os.getloadavg()[0]:.1f} at the end')

@@ -86,11 +86,15 @@ def test_the_calibrated_scenario_reproduces_its_rides_and_runs_everywhere(six_ri
     assert 'ride01_radar' in text and 'ride06_gps' in text
     Params(values)
     # Each ride, simulated from the calibrated file with its own set, has the residual the fit
-    # reported (the file holds what was fitted, and nothing of a ride's own values).
-    for ride, reported in zip(rides.load(path, 600.0), fit['residuals'], strict=True):
+    # reported (the file holds what was fitted, and nothing of a ride's own values) on the
+    # points the fit compared (fit.json's data: a ride's window may leave some out).
+    for ride, reported, data in zip(rides.load(path, 600.0), fit['residuals'], fit['data'],
+                                    strict=True):
+        x = np.array(data['x'])
+        assert len(x) <= ride.n and np.array_equal(x, ride.x[:len(x)])
         q = Query(ride.name, {**values, **ride.set}, ride.body, ride.quantity, ride.at,
-                  ride.x, fit['settings']['rate_hz'])
-        rms = float(np.sqrt(np.mean((predict(q) - ride.speed) ** 2)))
+                  x, fit['settings']['rate_hz'])
+        rms = float(np.sqrt(np.mean((predict(q) - np.array(data['measured_m_s'])) ** 2)))
         assert rms == pytest.approx(reported['rms_m_s'], rel=1e-9)
     sim = subprocess.run([executable('slide_sim'), 'simulate', calibrated, '--json'],
                          capture_output=True, text=True, timeout=300)

@@ -22,7 +22,7 @@ SLIDING = {'body.pendulum_length': 0.0, 'body.radius_of_gyration': 0.0}
 
 
 def ride_file(folder, name, mass, seed, to=28.0, hz=5.0, offset=0.0, scale=1.0, rows=None,
-              truth=TRUTH):
+              truth=TRUTH, extra=''):
     """Write one ride's CSV (times shifted by ``offset``, speeds times ``scale``)."""
     values = {**load_params_file(LINE), **truth, **SLIDING, 'body.mass': mass}
     ts = np.arange(1, int(round(to * hz)) + 1) / hz
@@ -37,7 +37,7 @@ def ride_file(folder, name, mass, seed, to=28.0, hz=5.0, offset=0.0, scale=1.0, 
                                     for a, b in zip(ts, v, strict=True)))
     return (f'  - file: {name}.csv\n    columns: {{time: t, speed: v}}\n    body: trolley\n'
             f'    set: {{body.mass: {mass!r}, body.pendulum_length: 0.0, '
-            'body.radius_of_gyration: 0.0}\n')
+            'body.radius_of_gyration: 0.0}\n' + extra)
 
 
 def rides_yaml(folder, entries):
@@ -73,8 +73,10 @@ def test_rows_interpolated_from_the_same_measurements_do_not_narrow_the_interval
 
 
 def test_a_clock_offset_is_a_misfit_said_out_loud_naming_the_ride(tmp_path):
-    entries = [ride_file(tmp_path, 'early', 70.0, 1), ride_file(tmp_path, 'late', 110.0, 2,
-                                                               offset=-3.0)]
+    # The ride says its clock is the release's (release_time: 0): nothing is fitted for it.
+    entries = [ride_file(tmp_path, 'early', 70.0, 1),
+               ride_file(tmp_path, 'late', 110.0, 2, offset=-3.0,
+                         extra='    release_time: 0.0\n')]
     result = calibrate(LINE, rides_yaml(tmp_path, entries),
                        'resistance.rolling,resistance.drag_area', serial=True).result
     said = ' '.join(result.statements)
@@ -110,3 +112,66 @@ def test_a_ride_into_the_arrest_bottom_out_is_cut_there_and_says_so(tmp_path):
     for name, value in TRUTH.items():
         low, high = cal.result.intervals[name]
         assert low <= value <= high, (name, cal.result.intervals)
+
+
+@pytest.mark.parametrize('how', ['found', 'asked'])
+def test_a_clock_started_3_s_after_the_release_is_fitted_back(tmp_path, how):
+    extra = '    release_time: fit\n' if how == 'asked' else ''
+    entries = [ride_file(tmp_path, 'a', 60.0, 1), ride_file(tmp_path, 'b', 120.0, 2),
+               ride_file(tmp_path, 'late', 90.0, 3, offset=-3.0, extra=extra)]
+    cal = calibrate(LINE, rides_yaml(tmp_path, entries),
+                    'resistance.rolling,resistance.drag_area', serial=True)
+    off = cal.result.offsets['release_time[late]']
+    low, high = off['interval']
+    assert low <= 3.0 <= high and high - low < 0.5, off
+    assert set(cal.result.offsets) == {'release_time[late]'}
+    if how == 'found':
+        late = [r for r in cal.rides if r.name == 'late'][0]
+        assert any('its release time is fitted' in n for n in late.notes), late.notes
+    assert not any('does not fit' in s for s in cal.result.statements), cal.result.statements
+    for name, value in TRUTH.items():
+        lo, hi = cal.result.intervals[name]
+        assert lo <= value <= hi, (name, cal.result.intervals)
+
+
+def test_positions_at_a_support_are_left_out_with_a_note(tmp_path):
+    from slide_sim.calibrate import rides
+    a = np.arange(0.5, 120.0, 4.0)
+    (tmp_path / 'g.csv').write_text('a,v\n' + ''.join(f'{x:.1f},{2.0 + x / 20:.2f}\n'
+                                                      for x in a))
+    path = rides_yaml(tmp_path, ['  - file: g.csv\n    columns: {position: a, speed: v}\n'])
+    [ride] = rides.load(path, 600.0)
+    assert ride.x[0] >= 5.0 and ride.n == int(np.sum(a >= 5.0))
+    assert any('within 5 m of a support left out' in n for n in ride.notes), ride.notes
+
+
+@pytest.mark.timeout(600)
+def test_a_bootstrap_gives_intervals_saying_their_method_and_cost(tmp_path):
+    import json
+    import subprocess
+
+    from conftest import executable
+    entries = [ride_file(tmp_path, f'r{k}', m, 20 + k) for k, m in enumerate((60.0, 120.0))]
+    out = tmp_path / 'out'
+    run = subprocess.run([executable('slide_sim'), 'calibrate', LINE,
+                          rides_yaml(tmp_path, entries), '--fit',
+                          'resistance.rolling,resistance.drag_area', '--bootstrap', '20',
+                          '--serial', '--out', str(out)],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    assert 'intervals: parametric bootstrap: 20 refits' in run.stdout, run.stdout
+    fit = json.loads((out / 'fit.json').read_text())
+    assert fit['interval_method'].startswith('parametric bootstrap: 20 refits')
+    for name, value in TRUTH.items():
+        low, high = fit['intervals'][name]
+        wlow, whigh = fit['linearised_intervals'][name]
+        assert low <= value <= high, (name, fit['intervals'])
+        # The model fits these rides: the two methods agree on the width within 2x.
+        assert 0.5 < (high - low) / (whigh - wlow) < 2.0, (fit['intervals'],
+                                                           fit['linearised_intervals'])
+    bad = subprocess.run([executable('slide_sim'), 'calibrate', LINE,
+                          rides_yaml(tmp_path, entries), '--fit', 'resistance.rolling',
+                          '--bootstrap', '1', '--out', str(tmp_path / 'none')],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and '--bootstrap 1: allowed is' in bad.stderr, bad.stderr
+    assert not (tmp_path / 'none').exists()

@@ -1,6 +1,7 @@
 """``calibrate()``: read the rides, check them against the line, fit, write the outputs."""
 
 from dataclasses import dataclass, field
+import math
 import os
 
 import numpy as np
@@ -10,7 +11,7 @@ from slide_sim.calibrate import outputs, window
 from slide_sim.calibrate import rides as ride_files
 from slide_sim.calibrate.errors import CalibrationError
 from slide_sim.calibrate.evaluator import Evaluator
-from slide_sim.calibrate.trace import DEFAULT_RATE, PredictionError
+from slide_sim.calibrate.trace import DEFAULT_RATE, PredictionError, simulate
 from slide_sim.core import scenarios
 from slide_sim.core.params import ParameterError, Params
 from slide_sim.core.params_file import load_params_file
@@ -55,10 +56,30 @@ def check_speeds(ev: Evaluator, x0) -> None:
                 'this line')
 
 
+START_POINTS = 3      # first points compared with a ride released at the file's zero
+START_MISS = 1.5      # m/s (or 5 x the noise): further off, the clock is not the release's
+
+
+def find_release_offsets(ev: Evaluator, x0) -> None:
+    """Fit the release offset of a ride whose first speeds are not a ride released at 0."""
+    for ride in ev.rides:
+        if ride.at != 'time' or ride.release_given or ride.fit_release:
+            continue
+        trace = simulate(ev.query(x0, ride))
+        k = min(START_POINTS, ride.n)
+        miss = float(np.mean(np.abs(trace.at_times(ride.x[:k]) - ride.speed[:k])))
+        noise = fitting.noise_of(ride.speed)
+        if miss > max(START_MISS, 5.0 * (noise if math.isfinite(noise) else 0.0)):
+            ride.fit_release = True
+            ride.notes.append(f'its first speeds are {miss:.2f} m/s off a ride released at '
+                              f"t = 0 of the file's clock: its release time is fitted "
+                              '(release_time: S gives it, release_time: fit asks for it)')
+
+
 def calibrate(line: str, rides, fit: list[str] | str, out: str | None = None,
               bounds: dict | None = None, loss: str = 'linear', f_scale: float = 1.0,
               rate: float = DEFAULT_RATE, workers: int | None = None, serial: bool = False,
-              body: str = 'rider') -> Calibration:
+              body: str = 'rider', bootstrap: int | None = None) -> Calibration:
     """Fit the parameters ``fit`` of ``line`` to ``rides``; write ``out`` if given.
 
     ``line`` is a params file or a shipped scenario name, ``rides`` a RIDES.yaml path, a list
@@ -93,6 +114,8 @@ def calibrate(line: str, rides, fit: list[str] | str, out: str | None = None,
     if not (MIN_RATE <= rate <= MAX_RATE):
         raise CalibrationError(f'--rate {rate!r}: allowed is a number of ticks per simulated '
                                f'second from {MIN_RATE:g} to {MAX_RATE:g}')
+    if bootstrap is not None:
+        fitting.check_bootstrap(bootstrap)
     if out:
         inputs = [path, *paths] + [r.path for r in ride_list]
         inputs += [s for s in (os.path.splitext(r.path)[0] + '.yaml' for r in ride_list)
@@ -103,16 +126,21 @@ def calibrate(line: str, rides, fit: list[str] | str, out: str | None = None,
     try:
         x0 = np.array([float(base[n]) for n in names])
         check_speeds(ev, x0)
+        find_release_offsets(ev, x0)
         window.apply(ev, x0)
         result = fitting.fit(ev, bounds, loss, f_scale)
         for _ in range(REWINDOW):
-            x = np.array([result.values[n] for n in names])
+            x = np.array([result.values[n] for n in names]
+                         + [o['value'] for o in result.offsets.values()])
             if not window.apply(ev, x):
                 break
             result = fitting.fit(ev, bounds, loss, f_scale)
+        if bootstrap:
+            result = fitting.bootstrap(ev, result, bootstrap, bounds, loss, f_scale)
         if out:
             files = write_outputs(ev, result, path, paths, out,
                                   {'loss': loss, 'f_scale': f_scale, 'rate_hz': rate,
+                                   'bootstrap': bootstrap,
                                    'fit': names, 'bounds': result.bounds})
     finally:
         ev.close()

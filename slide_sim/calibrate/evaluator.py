@@ -35,14 +35,28 @@ class Evaluator:
         self.evaluations = 0      # ride simulations run
         self.parallel = False
 
+    @property
+    def offset_rides(self) -> list[Ride]:
+        """The rides whose release time is fitted: one more entry of x each, after names."""
+        return [r for r in self.rides if r.fit_release]
+
     def values(self, x, ride: Ride, extra: dict | None = None) -> dict:
-        out = {**self.base, **dict(zip(self.names, map(float, x), strict=True)), **ride.set}
+        p = len(self.names)
+        out = {**self.base, **dict(zip(self.names, map(float, x[:p]), strict=True)),
+               **ride.set}
         out.update(extra or {})
         return out
 
+    def abscissa(self, x, ride: Ride) -> np.ndarray:
+        """Return the ride's points as the model sees them: shifted by its release offset."""
+        if not ride.fit_release or len(x) == len(self.names):
+            return ride.x
+        k = len(self.names) + [r.name for r in self.offset_rides].index(ride.name)
+        return ride.x + float(x[k])
+
     def query(self, x, ride: Ride, extra: dict | None = None) -> Query:
         return Query(ride.name, self.values(x, ride, extra), ride.body, ride.quantity,
-                     ride.at, ride.x, self.rate)
+                     ride.at, self.abscissa(x, ride), self.rate)
 
     def predict_many(self, xs: list, extra: dict | None = None) -> list[list[np.ndarray]]:
         """Predicted speeds of every ride at each vector of ``xs``: ``[vector][ride]``."""

@@ -52,10 +52,10 @@ def weight_sigma(ride) -> float:
     if ride.sigma_given:
         return ride.sigma
     noise = noise_of(ride.speed)
-    return noise if math.isfinite(noise) and noise >= NOISE_FLOOR else 1.0
+    return max(noise, NOISE_FLOOR) if math.isfinite(noise) else 1.0
 
 
-NOISE_FLOOR = 1e-3   # m/s: a scatter below this is a quantised or constant record
+NOISE_FLOOR = 0.01   # m/s: below, a scatter is the record's rounding or the model's ticks
 
 
 def correlation_time(e: np.ndarray) -> float:
@@ -115,6 +115,9 @@ class FitResult:
     simulations: int
     parallel: bool
     predictions: list[np.ndarray] = field(default_factory=list)
+    offsets: dict = field(default_factory=dict)   # fitted release offsets (s) and intervals
+    method: str = ''                              # how the intervals were found, its cost
+    linearised: dict = field(default_factory=dict)   # the Wald intervals (with a bootstrap)
 
     def as_dict(self) -> dict:
         return {'values': self.values, 'intervals': self.intervals, 'level': LEVEL,
@@ -125,7 +128,9 @@ class FitResult:
                 'residual_sigma': self.residual_sigma, 'cost': self.cost, 'loss': self.loss,
                 'f_scale': self.f_scale, 'success': self.success, 'message': self.message,
                 'function_evaluations': self.nfev, 'jacobian_evaluations': self.njev,
-                'ride_simulations': self.simulations, 'parallel': self.parallel}
+                'ride_simulations': self.simulations, 'parallel': self.parallel,
+                'release_offsets': self.offsets, 'interval_method': self.method,
+                'linearised_intervals': self.linearised}
 
 
 def check_names(names: list[str], rides) -> list[str]:
@@ -201,19 +206,38 @@ def loss_weights(r: np.ndarray, loss: str, f_scale: float) -> np.ndarray:
 
 
 def fit(ev: Evaluator, bounds: dict[str, tuple[float, float]] | None = None,
-        loss: str = 'linear', f_scale: float = 1.0, max_nfev: int = 60) -> FitResult:
+        loss: str = 'linear', f_scale: float = 1.0, max_nfev: int = 60,
+        start: np.ndarray | None = None) -> FitResult:
     """Fit ``ev.names`` to ``ev.rides``; see the module docstring."""
     if loss not in LOSSES:
         raise CalibrationError(f'--loss {loss!r}: allowed is one of {", ".join(LOSSES)}')
     if not (f_scale > 0.0 and math.isfinite(f_scale)):
         raise CalibrationError(f'--f-scale {f_scale!r}: allowed is a number > 0 (m/s)')
-    names = ev.names
-    lows, highs = check_bounds(names, bounds)
-    x0 = np.minimum(np.maximum([float(ev.base[n]) for n in names], lows), highs)
+    line_names = ev.names
+    lows, highs = check_bounds(line_names, bounds)
+    x0 = np.minimum(np.maximum([float(ev.base[n]) for n in line_names], lows), highs)
     scale = np.array([scale_of(n, v, lo, hi)
-                      for n, v, lo, hi in zip(names, x0, lows, highs, strict=True)])
+                      for n, v, lo, hi in zip(line_names, x0, lows, highs, strict=True)])
+    # The release offsets (s), nuisance parameters after the line's: started from a scan.
+    offset_names = [f'release_time[{r.name}]' for r in ev.offset_rides]
+    if start is not None:   # a refit (the bootstrap): from a known point, not the line's
+        x0 = np.minimum(np.maximum(np.asarray(start[:len(line_names)], float), lows), highs)
+    if offset_names:
+        starts = [offset_start(ev, x0, r) for r in ev.offset_rides]
+        if start is not None:
+            starts = [(float(d), lo, hi) for d, (_, lo, hi)
+                      in zip(start[len(line_names):], starts, strict=True)]
+        x0 = np.concatenate([x0, [d for d, _, _ in starts]])
+        lows = np.concatenate([lows, [lo for _, lo, _ in starts]])
+        highs = np.concatenate([highs, [hi for _, _, hi in starts]])
+        scale = np.concatenate([scale, np.ones(len(starts))])
+    names = line_names + offset_names
     measured = np.concatenate([r.speed for r in ev.rides])
-    sigma = np.concatenate([np.full(r.n, weight_sigma(r)) for r in ev.rides])
+    # Weights relative to the median ride: residuals stay in m/s of a typical ride, so that
+    # --f-scale (m/s) means what it says; the intervals take the scale from the residuals.
+    ride_sigma = np.array([weight_sigma(r) for r in ev.rides])
+    ride_sigma /= float(np.median(ride_sigma))
+    sigma = np.concatenate([np.full(r.n, s) for r, s in zip(ev.rides, ride_sigma, strict=True)])
     n, p = len(measured), len(names)
     if n <= p:
         raise CalibrationError(f'{n} points for {p} parameters: a fit needs more points '
@@ -277,6 +301,7 @@ def fit(ev: Evaluator, bounds: dict[str, tuple[float, float]] | None = None,
     tq = float(stats.t.ppf(0.5 + LEVEL / 2.0, dof))
     dof = int(round(dof))
     values = {nm: float(v) for nm, v in zip(names, x, strict=True)}
+    offsets = {nm: values.pop(nm) for nm in offset_names}
     se, intervals = {}, {}
     for j, nm in enumerate(names):
         var = cov[j, j]
@@ -295,6 +320,7 @@ def fit(ev: Evaluator, bounds: dict[str, tuple[float, float]] | None = None,
     for ride, pred, tau in zip(ev.rides, preds[0], taus, strict=True):
         e = pred - ride.speed
         noise = ride.sigma if ride.sigma_given else noise_of(ride.speed)
+        noise = max(noise, NOISE_FLOOR) if math.isfinite(noise) else NOISE_FLOOR
         per_ride.append({'ride': ride.name, 'points': ride.n, 'rms_m_s': float(np.sqrt(
             np.mean(e ** 2))), 'bias_m_s': float(np.mean(e)), 'max_abs_m_s': float(
             np.max(np.abs(e))), 'noise_m_s': noise,
@@ -302,16 +328,45 @@ def fit(ev: Evaluator, bounds: dict[str, tuple[float, float]] | None = None,
             'correlation_time': tau, 'misfit_from': misfit_from(ride, e, noise)})
     statements = judge(names, x, lows, highs, scale, intervals, corr, rank, result)
     statements = said_out_loud(names, values, per_ride, ev.rides, statements)
+    pl = len(line_names)
+    nuisance = {nm: {'value': offsets[nm], 'interval': intervals.pop(nm),
+                     'std_error': se.pop(nm), 'unit': 's'} for nm in offset_names}
     return FitResult(
-        names=names, values=values,
+        names=line_names, values=values, offsets=nuisance,
         initial={nm: float(v) for nm, v in zip(names, x0, strict=True)},
         bounds={nm: [float(lo), float(hi)]
                 for nm, lo, hi in zip(names, lows, highs, strict=True)},
-        std_errors=se, intervals=intervals, correlation=corr, residuals=per_ride,
+        std_errors=se, intervals=intervals, correlation=[row[:pl] for row in corr[:pl]],
+        residuals=per_ride,
         statements=statements, points=n, dof=dof, residual_sigma=math.sqrt(s2),
         cost=float(result.cost), loss=loss, f_scale=f_scale, success=bool(result.success),
         message=str(result.message), nfev=int(result.nfev), njev=int(result.njev or 0),
-        simulations=ev.evaluations, parallel=ev.parallel, predictions=preds[0])
+        simulations=ev.evaluations, parallel=ev.parallel, predictions=preds[0],
+        method=f'linearised (Wald) at the optimum: t quantile x standard error from the '
+               f'central-difference Jacobian, each ride counting n / tau points '
+               f'({n_eff:.0f} of {n})')
+
+
+OFFSET_RANGE = (-30.0, 60.0)   # s: how far the release may lie from the file's clock start
+OFFSET_STEP = 0.05             # s: the scan that starts the fit of an offset
+
+
+def offset_start(ev: Evaluator, x0: np.ndarray, ride) -> tuple[float, float, float]:
+    """Return a release offset's starting value and bounds: the best of a scan at ``x0``.
+
+    One simulation of the ride at the line's values, compared at every shift on a grid: the
+    least-squares fit of the offset has many local minima on a ride that decelerates.
+    """
+    from slide_sim.calibrate.trace import Query, simulate
+    lo = max(OFFSET_RANGE[0], -float(np.max(ride.x)) / 2.0)
+    hi = OFFSET_RANGE[1]
+    q = Query(ride.name, ev.values(x0, ride), ride.body, ride.quantity, 'time',
+              np.array([float(np.max(ride.x)) + hi]), ev.rate)
+    tr = simulate(q)
+    shifts = np.arange(lo, hi + OFFSET_STEP / 2, OFFSET_STEP)
+    cost = [float(np.sum((np.interp(ride.x + d, tr.t, tr.speed) - ride.speed) ** 2))
+            for d in shifts]
+    return float(shifts[int(np.argmin(cost))]), lo, hi
 
 
 def misfit_from(ride, e: np.ndarray, noise: float) -> str | None:
@@ -367,12 +422,80 @@ def said_out_loud(names, values, per_ride, rides, statements) -> list[str]:
     return out
 
 
+MAX_BOOTSTRAP = 1000
+
+
+def check_bootstrap(count) -> None:
+    """Refuse a bootstrap count that is not a number of refits from 2 to MAX_BOOTSTRAP."""
+    if isinstance(count, bool) or not isinstance(count, int) or not 2 <= count <= MAX_BOOTSTRAP:
+        raise CalibrationError(f'--bootstrap {count!r}: allowed is a number of refits from 2 '
+                               f'to {MAX_BOOTSTRAP}')
+
+
+def bootstrap(ev: Evaluator, result: FitResult, count: int, bounds=None,
+              loss: str = 'linear', f_scale: float = 1.0, seed: int = 0) -> FitResult:
+    """Replace the intervals by a parametric bootstrap's percentiles; say the method, cost.
+
+    Each replicate: the rides simulated at the fitted values plus each ride's residuals
+    resampled in blocks as long as their correlation time (moving-block bootstrap: what
+    correlated residuals and a misfit carry stays in the replicate), refitted from the
+    fitted values.  The 2.5 and 97.5 percentiles of the refitted values are the intervals.
+    """
+    import time
+    check_bootstrap(count)
+    start_s, sims = time.perf_counter(), ev.evaluations
+    x_hat = np.array([result.values[n] for n in result.names]
+                     + [o['value'] for o in result.offsets.values()])
+    rng = np.random.default_rng(seed)
+    original = [r.speed for r in ev.rides]
+    taus = {r['ride']: r['correlation_time'] for r in result.residuals}
+    draws = []
+    failed = 0
+    try:
+        for _ in range(count):
+            for ride, pred, measured in zip(ev.rides, result.predictions, original,
+                                            strict=True):
+                e = measured - pred
+                block = max(1, min(ride.n, int(math.ceil(taus[ride.name]))))
+                idx = np.concatenate([np.arange(s, s + block) for s in rng.integers(
+                    0, ride.n - block + 1, size=ride.n // block + 1)])[:ride.n]
+                ride.speed = pred + e[idx]
+            try:
+                sub = fit(ev, bounds, loss, f_scale, start=x_hat)
+            except FitError:
+                failed += 1
+                continue
+            draws.append([sub.values[n] for n in result.names]
+                         + [o['value'] for o in sub.offsets.values()])
+    finally:
+        for ride, speed in zip(ev.rides, original, strict=True):
+            ride.speed = speed
+    if len(draws) < 2:
+        raise FitError(f'the bootstrap could not refit ({failed} of {count} refits failed)')
+    d = np.array(draws)
+    lo, hi = np.percentile(d, [50.0 * (1.0 - LEVEL), 50.0 * (1.0 + LEVEL)], axis=0)
+    result.linearised = dict(result.intervals)
+    p = len(result.names)
+    for j, nm in enumerate(result.names):
+        result.intervals[nm] = [float(lo[j]), float(hi[j])]
+    for k, nm in enumerate(result.offsets):
+        result.offsets[nm]['interval'] = [float(lo[p + k]), float(hi[p + k])]
+    seconds = time.perf_counter() - start_s
+    result.method = (f'parametric bootstrap: {len(draws)} refits of the rides simulated at the '
+                     'fitted values plus their residuals resampled in blocks of their '
+                     f'correlation time; 2.5-97.5 percentiles; {seconds:.0f} s, '
+                     f'{ev.evaluations - sims} ride simulations'
+                     + (f'; {failed} refits failed' if failed else ''))
+    result.simulations = ev.evaluations
+    return result
+
+
 def _predict(ev: Evaluator, xs):
     from slide_sim.calibrate.trace import PredictionError
     try:
         return ev.predict_many(xs)
     except PredictionError as exc:
-        at = dict(zip(ev.names, map(float, xs[-1]), strict=True))
+        at = dict(zip(ev.names, map(float, xs[-1][:len(ev.names)]), strict=True))
         raise FitError(f'the fit could not simulate a ride at {at}: {exc}; narrow the range '
                        'with --bound NAME=LOW:HIGH') from None
 

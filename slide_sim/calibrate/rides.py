@@ -21,7 +21,8 @@ default: the instrument measured the rider's centre of mass, as a radar gun or a
 rider does; or ``trolley``), ``quantity`` (``speed`` along the path, the default for CSV and
 TwistStamped, or ``ground_speed``, horizontal, the default for GPS), ``at`` (``time`` or
 ``position``: where the speeds are compared; default ``position`` when positions are
-measured), ``release_time`` (s on the file's clock at which the rider was let go; default 0,
+measured), ``release_time`` (s on the file's clock at which the rider was let go, or ``fit``:
+fitted as a nuisance parameter with its own interval; default 0,
 and for slide_sim recordings their simulated time), ``sigma`` (m/s, the speed uncertainty:
 weights the ride against the others, default 1), ``supports`` and ``max_offset`` (m, how far
 beside the line a GPS fix may lie, default 15) to override the file's top level.
@@ -55,6 +56,7 @@ RIDE_KEYS = ('file', 'name', 'columns', 'speed_unit', 'set', 'body', 'quantity',
 TOP_KEYS = ('rides', 'supports', 'max_offset', 'description')
 DEFAULT_MAX_OFFSET = 15.0
 SIGMA_RANGE = (1e-3, 100.0)   # m/s: a speed uncertainty a real instrument can have
+SUPPORT_MARGIN = 5.0          # m: positions this near a support are not compared
 MAX_RIDE_S = 1200.0           # s from the release: no ride on a line lasts longer
 NAME_CHARS = frozenset('abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.-+')
 MAX_NAME = 64                 # characters: a ride's name becomes its figure's file name
@@ -85,6 +87,8 @@ class Ride:
     window: tuple[float, float] | None = None   # the ride's own window: no default cut
     sigma_given: bool = False                    # sigma: in the ride (else from the data)
     unit: str = 'm/s'                            # the speed unit the file was declared in
+    fit_release: bool = False                    # release_time: fit (a nuisance parameter)
+    release_given: bool = False                  # release_time: in the ride
 
     def keep(self, mask: np.ndarray) -> None:
         """Keep only the points where ``mask`` is true."""
@@ -306,10 +310,19 @@ def read_entry(entry: Any, folder: str, top: Mapping, k: int,
         raise CalibrationError(f'{where(name, file)}: sigma = {sigma!r}: allowed is a speed '
                                f'uncertainty from {SIGMA_RANGE[0]:g} to {SIGMA_RANGE[1]:g} m/s')
     release = entry.get('release_time')
-    if release is not None:
+    fit_release = release == 'fit'
+    if fit_release:
+        if at != 'time' or series.time is None:
+            raise CalibrationError(f'{where(name, file)}: release_time = fit: allowed only for '
+                                   'a ride compared by time (at: time, with times)')
+        # The starting guess; the offset from it is fitted.
+        release = 0.0 if series.clock == 'release' else float(series.time[0])
+    elif release is not None:
         release = _number(name, file, 'release_time', release)
     window = _window(name, file, entry.get('window'))
     ride = prepare(name, file, series, at, release, line_span, window)
+    ride.fit_release = fit_release
+    ride.release_given = 'release_time' in entry
     ride.window = window
     ride.sigma_given = 'sigma' in entry
     ride.unit = unit
@@ -393,6 +406,13 @@ def prepare(name: str, path: str, s: Series, at: str, release_time: float | None
                 fail(0, f'no position lies on the line (0 to {line_span:g} m); the first is '
                      f'{x[0]:g} m')
             keep &= ~outside
+        if line_span is not None:
+            near = keep & ((x < SUPPORT_MARGIN) | (x > line_span - SUPPORT_MARGIN))
+            if near.any():
+                notes.append(f'{int(near.sum())} point(s) within {SUPPORT_MARGIN:g} m of a '
+                             'support left out (a position there scatters across the start, '
+                             "where the model's speed is still 0)")
+            keep &= ~near
         slow = s.speed < MIN_MOVING_SPEED
         if (slow & keep).any():
             notes.append(f'{int((slow & keep).sum())} point(s) slower than '

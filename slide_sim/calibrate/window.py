@@ -18,7 +18,8 @@ from slide_sim.core import device_table
 
 MARGIN_S = 0.5      # s before the impact (or the furthest point) the comparison ends
 MARGIN_M = 1.0      # m before an impact position the comparison ends (rides by position)
-TURN_M = 0.05       # m back from the furthest point: the trolley has turned
+TURN_M = 2.0        # m back from the furthest point: the trolley has turned (not the
+                    # to and fro of a light trolley under the rider's swing)
 
 
 def _defaults() -> dict:
@@ -84,7 +85,7 @@ def apply(ev, x) -> bool:
                 continue
             t, why = found
             stop, unit = t - MARGIN_S, 's'
-        after = ride.x > stop
+        after = ev.abscissa(x, ride) > stop
         if not after.any() or after.all():
             continue
         ride.notes.append(f'{int(after.sum())} point(s) after {stop:.1f} {unit} left out: '

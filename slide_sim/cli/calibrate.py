@@ -34,6 +34,9 @@ def add_parser(sub) -> None:
                      help=f'ticks per simulated second sampled (default {DEFAULT_RATE:g})')
     cal.add_argument('--workers', type=int, metavar='N',
                      help='worker processes (default: every core, where a pool pays)')
+    cal.add_argument('--bootstrap', type=int, metavar='N',
+                     help='intervals from N refits of resampled rides (a parametric bootstrap; '
+                     'N times the cost of the fit) instead of the linearised ones')
     cal.add_argument('--serial', action='store_true', help='run every ride in this process')
     cal.set_defaults(handler=run)
 
@@ -64,7 +67,7 @@ def run(args) -> int:
         result = calibrate(args.line, args.rides, args.fit, args.out,
                            bounds=_bounds(args, CalibrationError), loss=args.loss,
                            f_scale=args.f_scale, rate=args.rate, workers=args.workers,
-                           serial=args.serial, body=args.body)
+                           serial=args.serial, body=args.body, bootstrap=args.bootstrap)
     except CalibrationError as exc:
         print(f'slide_sim: error: {exc}', file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -91,6 +94,12 @@ def _print_result(result, seconds: float) -> None:
         text = 'no interval' if iv is None else f'95 % [{iv[0]:.5g}, {iv[1]:.5g}]'
         print(f'  {name:<28} {fit.values[name]:<12.6g} {text:<32} (line: '
               f'{fit.initial[name]:.6g})')
+    print(f'  intervals: {fit.method}')
+    for name, off in fit.offsets.items():
+        iv = off['interval']
+        text = 'no interval' if iv is None else f'95 % [{iv[0]:.4g}, {iv[1]:.4g}] s'
+        print(f'  {name:<28} {off["value"]:<+12.4g} {text} (fitted: the ride\'s clock '
+              'starts this long after the release)')
     for i in range(len(fit.names)):
         for j in range(i + 1, len(fit.names)):
             c = fit.correlation[i][j]
