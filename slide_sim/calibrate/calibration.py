@@ -21,7 +21,7 @@ from slide_sim.core.params_file import load_params_file
 FRICTIONLESS = {'resistance.rolling': 0.0, 'resistance.viscous': 0.0,
                 'resistance.drag_area': 0.0}
 REWINDOW = 2   # refits after the windows move at the fitted values
-MIN_RATE, MAX_RATE = 1.0, 1000.0   # Hz: --rate; above, a fit of a long ride does not finish
+MIN_RATE, MAX_RATE = 1.0, 200.0    # Hz: --rate; above, a fit of long rides does not finish soon
 LIMIT_FACTOR, LIMIT_MARGIN = 1.1, 0.5   # allowed: 1.1 x the frictionless top speed + 0.5 m/s
 
 
