@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from slide_sim.calibrate import calibrate, window
+from slide_sim.calibrate import calibrate
 from slide_sim.calibrate.trace import Query, simulate
 from slide_sim.core.params_file import load_params_file
 from slide_sim.core.scenarios import resolve
@@ -36,7 +36,11 @@ def write_set(line: str, folder: str, seed: int, to: float) -> tuple[str, int]:
     """Write the six rides and RIDES.yaml; return its path and how many rides meet the stop."""
     rng = np.random.default_rng(seed)
     values = {**load_params_file(line), **TRUTH, **SLIDING}
-    first = min(p for p, _ in window.impacts(values))   # the first hard contact on the line
+    try:
+        from slide_sim.calibrate import window
+        first = min(p for p, _ in window.impacts(values))   # the first hard contact
+    except ImportError:  # a version before the default window: the arrest's bottom-out
+        first = values['arrest.engage_position'] + values['arrest.stroke']
     entries, impacts = [], 0
     ts = np.arange(1, int(round(to * HZ)) + 1) / HZ
     for k, mass in enumerate(MASSES):
@@ -86,7 +90,7 @@ def main() -> None:
             iv = fit.intervals[n]
             ok = iv is not None and iv[0] <= v <= iv[1]
             inside[n] += ok
-            if fit.std_errors[n]:
+            if fit.std_errors.get(n):
                 z[n].append((fit.values[n] - v) / fit.std_errors[n])
             row.append(f'{n.split(".")[1]} {fit.values[n]:.5g} '
                        + ('[-]' if iv is None else f'[{iv[0]:.5g}, {iv[1]:.5g}]')
@@ -100,8 +104,8 @@ def main() -> None:
         if args.verbose:
             for r in fit.residuals:
                 print(f'    {r["ride"]}: {r["points"]} points, rms {r["rms_m_s"]:.3f}, noise '
-                      f'{r["noise_m_s"]:.3f}, tau {r["correlation_time"]:.1f}, '
-                      f'misfit from {r["misfit_from"]}')
+                      f'{r.get("noise_m_s", 0):.3f}, tau {r.get("correlation_time", 1):.1f}, '
+                      f'misfit from {r.get("misfit_from")}')
             for x in notes + fit.statements:
                 print(f'    {x}')
         print(f'seed {args.seed + s}: {"; ".join(row)}; rides meeting a hard contact {impacts}, '

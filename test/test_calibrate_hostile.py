@@ -201,3 +201,20 @@ def test_rides_numbers_follow_the_params_reader(tmp_path, text, expected):
     else:
         [r] = rides.load(path)
         assert r.set == {'body.mass': expected}
+
+
+@pytest.mark.timeout(600)
+def test_rate_100_runs_the_command_to_the_end_on_the_pool_where_it_pays(tmp_path):
+    # Six rides of 28 s at 100 Hz: one serial evaluation takes over the pool's threshold on
+    # this machine, so the command starts its pool (the path that crashed on an old function
+    # name); on a faster one it runs serially, and the forced-pool test above covers the pool.
+    entries = [{**csv_ride(tmp_path, 't,v\n' + ''.join(
+        f'{t:.1f},{min(1.5 * t, 14.0 + 0.05 * m / 10):.2f}\n' for t in np.arange(0.5, 28.0, 0.5)),
+        file=f'r{k}.csv'), 'set': {'body.mass': m}}
+        for k, m in enumerate((50.0, 65.0, 80.0, 95.0, 110.0, 125.0))]
+    run = calibrate_cli(LINE, write_rides(tmp_path, entries), '--fit', 'resistance.rolling',
+                        '--rate', '100', '--workers', '2', '--out', tmp_path / 'out',
+                        timeout=600)
+    assert run.returncode == 0, run.stderr
+    assert 'Traceback' not in run.stderr
+    assert (tmp_path / 'out' / 'calibrated.yaml').is_file()

@@ -10,7 +10,11 @@ At the solution a central-difference Jacobian ``J`` gives the covariance
 ``C = s² (JᵀJ)⁻¹``, ``s² = Σ r² / (n − p)`` (with a robust loss, ``J`` and ``r`` carry the
 loss's IRLS weights ``ρ'``), the 95 % intervals ``x ± t(0.975, n − p) √C_jj`` and the
 correlations ``C_ij / √(C_ii C_jj)``: the linearised (Wald) intervals of docs/model.md,
-"Calibration".
+"Calibration".  Each ride is weighted by its noise (``sigma:``, else the scatter of its
+speeds about a smooth curve) and its points count ``n / tau``, ``tau`` the correlation time
+of its residuals.  ``--bootstrap N`` replaces the intervals by a parametric bootstrap's.
+A ride whose residuals are well above its noise is named as a misfit, and values outside
+what is physical are flagged: "determined" is then not said.
 """
 
 from dataclasses import dataclass, field

@@ -107,7 +107,7 @@ def _print_result(result, seconds: float) -> None:
                   + ('-' if c is None else f'{c:+.3f}'))
     for r in fit.residuals:
         print(f'  {r["ride"]:<28} {r["points"]:>5} points  rms {r["rms_m_s"]:.3f} m/s  bias '
-              f'{r["bias_m_s"]:+.3f} m/s')
+              f'{r["bias_m_s"]:+.3f} m/s  noise {r["noise_m_s"]:.3f} m/s ({r["noise_from"]})')
     for statement in fit.statements:
         print(f'  {statement}')
     print(f'  written: {result.files["calibrated"]}, {result.files["fit"]}, '
