@@ -109,7 +109,8 @@ def killable_env() -> dict:
 CHECK_FILES = frozenset({
     'test_catenary.py', 'test_devices.py', 'test_faults.py',
     'test_figures.py', 'test_mcap_writer.py', 'test_paper.py',
-    'test_params.py', 'test_physics.py', 'test_readout.py', 'test_run.py', 'test_sampling.py',
+    'test_params.py', 'test_physics.py', 'test_readout.py', 'test_rider_figures.py',
+    'test_run.py', 'test_sampling.py',
 })
 _PROCESS_EVENTS = frozenset({'subprocess.Popen', 'os.fork', 'os.forkpty', 'os.posix_spawn',
                              'os.exec', 'os.spawn', 'os.system', 'pty.spawn'})
@@ -153,6 +154,7 @@ COMPILE_TESTS = frozenset({
     'test_after_the_warm_up_a_new_process_compiles_nothing',
     'test_the_first_run_compiles_its_kernels_before_simulated_time_starts',
     'test_a_new_device_is_one_table_entry',
+    'test_one_row_and_its_fold_add_a_figure_everywhere',
 })
 
 

@@ -364,6 +364,8 @@ def test_a_recording_has_the_records_mcaps_own_writer_writes(tmp_path, monkeypat
     monkeypatch.setattr(recorder, 'CHUNK_SIZE', chunk_size)
     params = Params({**load_params_file(CONFIG), 'sim.duration': 12.0})
     one_go, by_message = tmp_path / 'one_go' / 'run.mcap', tmp_path / 'by_message' / 'run.mcap'
+    one_go.parent.mkdir()
+    by_message.parent.mkdir()
     record_run(params, str(one_go))
     monkeypatch.setattr(recorder, 'StepWriter', _McapWriter)
     record_run(params, str(by_message))

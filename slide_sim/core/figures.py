@@ -145,8 +145,7 @@ def _stranded(value):
 
 
 def _low_point(r):
-    from slide_sim.core.simulator import rest_point
-    return rest_point(r.params)
+    return r.rest_point()
 
 
 def _passed_side(r):

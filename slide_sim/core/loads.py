@@ -47,9 +47,12 @@ class Reading:
     device_names = dev.DEVICE_NAMES
     obstacle_numbers = tuple(range(1, xt.N_OBST + 1))
 
-    def __init__(self, ext, params, P, y, t, drift, scale):
+    def __init__(self, ext, params, P, y, t, drift, scale, rest_point=None):
         self.ext, self.params, self.P, self.y, self.t = ext, params, P, y, t
         self.drift, self.scale = drift, scale
+        # The loaded line's rest point, where a stranded rider settles (a static solve the
+        # simulator knows how to make: Simulator.rest_point), asked only for a stranded rider.
+        self.rest_point = rest_point or (lambda: None)
         self.vel = xt.velocities(y, P)
         self.position = float(y[Y_A])
         self.lateral = bool(len(y) > xt.N_Y)
@@ -113,15 +116,17 @@ def nest(flat: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def summary(ext, params, P, y, t: float, drift: float, scale: float) -> dict[str, Any]:
+def summary(ext, params, P, y, t: float, drift: float, scale: float,
+            rest_point=None) -> dict[str, Any]:
     """Return the run summary from the read-outs ``ext`` at the state ``y`` and time ``t``.
 
     ``P`` is the packed parameter array of ``params``. ``drift`` is the relative energy
     drift and ``scale`` its energy scale (the simulator knows the energies). The figures are
     those of the table (:mod:`slide_sim.core.figures`) whose source is the run; the callers
     add theirs (``sim_time_s``, ``steps``, ...). The line's criteria are judged on them.
+    ``rest_point()`` returns the loaded line's rest point (a stranded rider's low point).
     """
-    flat = _evaluate(Reading(ext, params, P, y, t, drift, scale))
+    flat = _evaluate(Reading(ext, params, P, y, t, drift, scale, rest_point))
     s = nest(flat)
     judged = crit.judge(crit.line_criteria(params), flat)
     s['criteria'] = judged

@@ -253,7 +253,8 @@ class Simulator:
         lifting the total weight by 1 m).
         """
         drift, scale = self.energy_drift()
-        s = loads.summary(self._ext, self._params, self._P, self._y, self._t, drift, scale)
+        s = loads.summary(self._ext, self._params, self._P, self._y, self._t, drift, scale,
+                          lambda: rest_point(self._params))
         s['initial_tension_n'] = self.initial_tension
         s['cable_length_m'] = float(self._P[dyn.P_LEN])  # unstretched, at the ride temperature
         s['dissipated_work_j'] = self.dissipated_work()
