@@ -1,10 +1,11 @@
 # A controller-braked line: the paper's 600 m line with an active trolley brake (3 kN, 0.1 s lag)
-# that a brake controller commands over the braking zone 300-560 m (the example controller's
-# zone defaults: slide_sim/control/braking_curve.py), an EAD behind the zone that catches a rider
-# whose brake failed, the end stop 5 m before the lower support, and the landing zone where the
-# rider must come to rest. No passive arrest device: without a controller the EAD and the end
-# stop are all there is (slide_sim simulate zipline_controlled shows it). Used by
-# closed_loop.launch.py, the README's harness example and the controller_envelope campaign.
+# that a brake controller commands over the braking zone 300-530 m (the example controller,
+# slide_sim/control/braking_curve.py, declared below as control.controller), an EAD behind
+# the zone that catches a rider whose brake failed, the end stop 5 m before the lower support,
+# and the landing zone where the rider must come to rest. No passive arrest device: without a
+# controller the EAD and the end stop are all there is (slide_sim simulate zipline_controlled
+# --controller none shows it). Used by closed_loop.launch.py, the README's harness example and
+# the controller_envelope campaign.
 # This file feeds both the node (ros2 run slide_sim zipline_sim --ros-args --params-file ...)
 # and the headless CLI (slide_sim simulate config/zipline_controlled.yaml).
 /**:
@@ -44,8 +45,8 @@
     resistance.wind_speed: 0.0
     integrator.rtol: 1.0e-8
     # End of the line (docs/model.md, "Braking devices and the end of the line"): the braking
-    # zone ends at 560 m (the controller's zone.stop), the EAD waits at 565 m, the end stop 5 m
-    # before the lower support; the rider must be at rest between 550 and 590 m.
+    # zone ends at 530 m (the controller's zone.stop), the EAD waits at 565 m, the end stop 5 m
+    # before the lower support; the rider must be at rest between 505 and 560 m.
     devices.engagement_distance: 0.8
     ead.enabled: true
     ead.position: 565.0
@@ -59,9 +60,17 @@
     end_stop.clearance: 5.0
     end_stop.stiffness: 2.0e+5
     end_stop.damping: 0.2
-    landing.start: 550.0
-    landing.end: 590.0
+    landing.start: 505.0
+    landing.end: 560.0
     landing.hold_time: 3.0
+    # The line's brake controller: the example braking curve (slide_sim/control/braking_curve.py),
+    # run in-process by slide_sim simulate, campaign and calibrate; --controller none rides it
+    # uncontrolled (the EAD and the end stop are all there is). On the heavy rope the loaded
+    # low point lies at 520-555 m (150-40 kg): past it the rope climbs, and a rider braked to
+    # 2 m/s at 555 m (the defaults) stops uphill of it and rolls back 39 m, so the curve ends
+    # at 530 m instead (2 m/s at 525 m), where the brake holds every rider of 40-150 kg.
+    control.controller: example
+    control.settings: zone.stop=530
     # Run control
     sim.rate: 100.0
     sim.time_mode: accelerated

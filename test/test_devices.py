@@ -20,6 +20,11 @@ from slide_sim.core.params import ParameterError, Params
 from slide_sim.core.run import run
 from slide_sim.core.simulator import Simulator
 
+# The shipped zipline line with the massless cable it had before it got its rope (603.2 m,
+# EA 6 MN): for the laws of a massless cable (straight segments, eq. 12).
+MASSLESS = dict(cable__mass_per_length=0.0, cable__diameter=0.0,
+                cable__install_sag_ratio=0.0, cable__length=603.2, cable__axial_stiffness=6.0e6)
+
 # A level (or evenly sloped) line: a pretensioned, very stiff cable is straight to within
 # W x^2 / (2 T l) ~ 1e-5 m over the few metres these tests use, so gravity does no work along
 # it beyond the chord's slope.  The rider is a sliding mass without resistance.
@@ -164,7 +169,7 @@ def test_nothing_passes_the_lower_support(speed_kmh, mass, pendulum):
 
 
 def test_anchor_forces_are_the_tension_along_the_cable():
-    sim = Simulator(scenario('zipline'))
+    sim = Simulator(scenario('zipline', **MASSLESS))
     for _ in range(30):
         sim.step(1.0)
         a, f = sim.state.a, sim.state.f
@@ -177,16 +182,34 @@ def test_anchor_forces_are_the_tension_along_the_cable():
         assert np.allclose(force_b, tension * to_trolley_b, rtol=1e-12, atol=1e-9)
 
 
+def rope_weight_estimate(p) -> float:
+    """Return the rope's weight from the parabola of its install sag (not the catenary).
+
+    Arc length of a parabola of mid-span sag d (vertical) on the chord c: c + 8 (d cos b)^2
+    / (3 c); unstretched by the mean tension H / cos b with H = w s^2 / (8 d).
+    """
+    span, h = p['cable.span'], p['cable.height_difference']
+    w = p['cable.mass_per_length'] * p['gravity']
+    chord = math.hypot(span, h)
+    cos_b = span / chord
+    d = p['cable.install_sag_ratio'] * span
+    arc = chord + 8.0 * (d * cos_b) ** 2 / (3.0 * chord)
+    tension = w * span ** 2 / (8.0 * d) / cos_b
+    return w * arc / (1.0 + tension / p['cable.axial_stiffness'])
+
+
 def test_anchors_carry_the_weight_of_a_rider_at_rest():
-    # At the start (the static state of eqs. 12, 13b) and at the end of the default ride,
-    # held at rest by the arrest device: the vertical anchor forces add up to the weight, and
-    # the horizontal ones to the device's pull (Newton's third law on a massless cable).
+    # At the start (static) and at the end of the default ride, held at rest by the arrest
+    # device: the vertical anchor forces add up to the rider's and the rope's weight (the
+    # rope's from the parabola of its installation sag, 3.4 kN), and the horizontal ones to
+    # the device's pull (Newton's third law; the rope's weight is vertical).
     p = scenario('zipline')
-    weight = (p['body.mass'] + p['trolley.mass']) * p['gravity']
+    weight = (p['body.mass'] + p['trolley.mass']) * p['gravity'] + rope_weight_estimate(p)
+    assert 3300.0 < rope_weight_estimate(p) < 3500.0  # 0.576 kg/m x 9.81 x ~604 m
     sim = Simulator(p)
     force_a, force_b = sim.anchor_forces()
-    assert force_a[2] + force_b[2] == pytest.approx(-weight, rel=1e-9)
-    sim = run(p, 60.0, 100.0)
+    assert force_a[2] + force_b[2] == pytest.approx(-weight, rel=1e-3)
+    sim = run(p, 90.0, 100.0)
     s = sim.summary()
     assert s['rest_time_s'] is not None
     force_a, force_b = sim.anchor_forces()
@@ -198,26 +221,30 @@ def test_anchors_carry_the_weight_of_a_rider_at_rest():
 
 def test_the_default_ride_ends_at_rest_in_the_landing_zone():
     p = scenario('zipline')
-    s = run(p, 60.0, 100.0).summary()
+    assert p['cable.mass_per_length'] > 0.0  # the shipped line has a real rope
+    s = run(p, 90.0, 100.0).summary()
     json.dumps(s)  # the summary is JSON as it stands
     arrest = s['devices']['arrest']
     assert s['first_device'] == 'arrest' and 40.0 < s['first_device_entry_speed_kmh'] < 70.0
     assert 0.0 < arrest['max_stroke_m'] < arrest['stroke_available_m']
     assert s['devices']['ead']['entry_time_s'] is None and s['end_stop_impact_speed_kmh'] is None
-    assert s['rest_time_s'] is not None and s['rest_time_s'] < 55.0
+    assert s['rest_time_s'] is not None and s['rest_time_s'] < 85.0
     assert s['landing_rest_time_s'] == s['rest_time_s'] and s['ends_in_landing_zone']
     assert p['arrest.engage_position'] < s['final_position_m'] < p['ead.position']
     assert max(abs(s['theta_min_rad']), abs(s['theta_max_rad'])) < 1.5
     assert s['rider_peak_acceleration_g'] < 2.0 and s['criteria_pass']
     assert s['energy_drift_rel'] < 1e-7
-    assert s['cable_safety_factor'] == pytest.approx(64000.0 / s['max_tension_n'])
+    assert s['cable_safety_factor'] == pytest.approx(100500.0 / s['max_tension_n'])
+    assert s['cable_safety_factor'] >= 5.0
 
 
 def test_failed_arrest_device_the_ead_catches():
-    s = run(scenario('zipline_arrest_failed'), 60.0, 100.0).summary()
+    # On the rope the loaded path's low point (~525 m) lies before the EAD at 565 m: the
+    # rider climbs 40 m of rope into it and enters at ~31 km/h (62 km/h at 505 m).
+    s = run(scenario('zipline_arrest_failed'), 90.0, 100.0).summary()
     assert s['devices']['arrest']['entry_time_s'] is None
     ead = s['devices']['ead']
-    assert ead['entry_speed_kmh'] > 40.0 and not ead['bottomed_out']
+    assert 20.0 < ead['entry_speed_kmh'] < 45.0 and not ead['bottomed_out']
     assert s['end_stop_impact_speed_kmh'] is None
     assert s['energy_drift_rel'] < 1e-7
 
@@ -237,7 +264,8 @@ def test_late_and_weakened_devices():
 def test_every_device_active_conserves_energy():
     # A 150 kg rider through a weak magnetic brake, a nearly failed arrest device, a soft
     # bungee and a weakened EAD into the end stop: every device does work in one run.
-    p = scenario('zipline_rider_150kg', magnetic_brake__enabled=True,
+    # On the massless cable: on the rope, the rider stops short of the end stop (it climbs).
+    p = scenario('zipline_rider_150kg', **MASSLESS, magnetic_brake__enabled=True,
                  magnetic_brake__start=440.0, magnetic_brake__end=500.0,
                  magnetic_brake__peak_force=150.0, arrest__fault='weakened',
                  arrest__fault_factor=0.02, arrest__stroke=100.0, arrestor__enabled=True,

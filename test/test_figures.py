@@ -297,10 +297,11 @@ def test_the_12mm_rope_line_is_complete_and_passes():
 
 @pytest.mark.parametrize('mass', [40.0, 80.0, 150.0])
 def test_the_controlled_line_brings_every_rider_to_rest_with_the_example_controller(mass):
-    from slide_sim.control.braking_curve import for_ride
+    from slide_sim.control import declared
     p = scenario('zipline_controlled', body__mass=mass)
-    law = for_ride(p, {})
-    s = Run(p, controller=lambda t, sim: law(t, sim.state)).run_to_end().summary()
+    brake, name = declared.brake_for(p)  # the line's own: control.controller, its settings
+    assert name == 'example'
+    s = Run(p, controller=brake).run_to_end().summary()
     assert s['criteria_pass'], s['criteria_failed']
     assert s['devices']['ead']['entry_time_s'] is None  # the brake did it, not the EAD
     # Without the controller the EAD catches the rider, beyond the rider's limits.

@@ -28,6 +28,11 @@ from slide_sim.core.params import ParameterError, Params
 from slide_sim.core.run import Run
 from slide_sim.core.simulator import Simulator
 
+# The shipped zipline line with the massless cable it had before it got its rope (603.2 m,
+# EA 6 MN): for the laws of a massless cable (straight segments, eq. 12).
+MASSLESS = dict(cable__mass_per_length=0.0, cable__diameter=0.0,
+                cable__install_sag_ratio=0.0, cable__length=603.2, cable__axial_stiffness=6.0e6)
+
 # A level line, 200 m span, a stiff cable: the trolley near mid-span, the rider of the default.
 LEVEL = {'cable.span': 200.0, 'cable.height_difference': 0.0, 'cable.length': 200.5,
          'cable.axial_stiffness': 6e6, 'initial.position': 100.0, 'gravity': 9.81,
@@ -400,7 +405,7 @@ def test_the_cable_markers_swing_out_with_the_trolley():
     # The massless cable is two straight segments from the supports to the trolley, also
     # when the crosswind has pushed the trolley off the vertical plane (the markers of /tf's
     # swung cable).
-    p = scenario('zipline', wind__speed=10.0, wind__direction=90.0)
+    p = scenario('zipline', wind__speed=10.0, wind__direction=90.0, **MASSLESS)
     sim = Simulator(p)
     sim.step_to(20.0)
     n = 16

@@ -48,7 +48,7 @@ ALLOWED = {
     # Calibration drives the core, reads files through recording.bag and may use the
     # campaign's process pool; never a node (FORBIDDEN keeps it off the recorder).
     'calibrate': {'package', 'core', 'recording', 'campaign', 'topic_names'},
-    'cli': {'package', 'core', 'recording', 'analysis', 'campaign', 'calibrate',
+    'cli': {'package', 'core', 'control', 'recording', 'analysis', 'campaign', 'calibrate',
             'summary_text', 'topic_names'},
     'testing': {'package', 'core', 'analysis', 'recording', 'messages', 'ros', 'topic_names'},
     'venv_setup': {'package', 'core'},

@@ -12,6 +12,11 @@ from slide_sim.core.params import Params
 from slide_sim.core.run import run
 from slide_sim.core.simulator import Simulator
 
+# The shipped zipline line with the massless cable it had before it got its rope (603.2 m,
+# EA 6 MN): for the laws of a massless cable (straight segments, eq. 12).
+MASSLESS = dict(cable__mass_per_length=0.0, cable__diameter=0.0,
+                cable__install_sag_ratio=0.0, cable__length=603.2, cable__axial_stiffness=6.0e6)
+
 
 def _energy_run(params, duration=60.0, rate=100.0):
     energies = []
@@ -126,8 +131,9 @@ def test_heavy_damping_settles_at_the_analytic_equilibrium(lp, k, mt):
 
 
 def test_initial_conditions_solve_the_papers_equations():
-    for name in ('paper_long_mass', 'paper_short_mass', 'zipline'):
-        p = scenario(name)
+    for name, massless in (('paper_long_mass', {}), ('paper_short_mass', {}),
+                           ('zipline', MASSLESS)):
+        p = scenario(name, **massless)
         f0, t0 = solve_initial(p)
         a0, span, h, length, ea = (p['initial.position'], p['cable.span'],
                                    p['cable.height_difference'], p['cable.length'],
@@ -207,11 +213,12 @@ def test_the_body_hangs_where_the_cable_points():
 
 
 def test_a_valid_parameter_set_without_a_static_start_is_refused_with_the_reason():
-    # The default line with a near-weightless body (W = 1e-12 N, every value inside its
-    # range): the cable's elongation at the root, W L / (EA S) ~ 1e-16 m, is below the
-    # resolution of a 603 m length (~1e-13 m), so T0 = EA e / L rounds to 0 N. A cable cannot
-    # push: the solver refuses instead of starting from a zero-tension state.
-    params = scenario('zipline', body__mass=1e-6, gravity=1e-6, trolley__mass=0.0)
+    # The default line's massless cable with a near-weightless body (W = 1e-12 N, every
+    # value inside its range): the cable's elongation at the root, W L / (EA S) ~ 1e-16 m,
+    # is below the resolution of a 603 m length (~1e-13 m), so T0 = EA e / L rounds to 0 N.
+    # A cable cannot push: the solver refuses instead of starting from a zero-tension state.
+    params = scenario('zipline', body__mass=1e-6, gravity=1e-6, trolley__mass=0.0,
+                      **MASSLESS)
     with pytest.raises(InitialConditionError) as info:
         solve_initial(params)
     text = str(info.value)
@@ -220,5 +227,5 @@ def test_a_valid_parameter_set_without_a_static_start_is_refused_with_the_reason
     with pytest.raises(InitialConditionError):
         Simulator(params)
     # With the shipped 5 kg trolley (W = 5e-6 N, e ~ 1e-9 m) the same body has a root again.
-    f0, t0 = solve_initial(scenario('zipline', body__mass=1e-6, gravity=1e-6))
+    f0, t0 = solve_initial(scenario('zipline', body__mass=1e-6, gravity=1e-6, **MASSLESS))
     assert t0 > 0.0 and math.isfinite(f0)

@@ -3,9 +3,9 @@
 # passes every criterion. The operating limit an operator posts (README, "Wind limits").
 name: wind_limits
 description: >
-  The controller-braked line (config/zipline_controlled.yaml: a 3 kN trolley brake over the
-  braking zone 300-560 m, an EAD at 565 m, the end stop, the landing zone 550-590 m) under the
-  example brake controller, riders of 40, 90 and 140 kg with 0.5 m^2 of frontal and 0.7 m^2 of
+  The controller-braked line (config/zipline_controlled.yaml: a 12 mm steel rope, a 3 kN
+  trolley brake over the braking zone 300-530 m, an EAD at 565 m, the end stop, the landing
+  zone 505-560 m) under the example brake controller the line declares, riders of 40, 90 and 140 kg with 0.5 m^2 of frontal and 0.7 m^2 of
   side drag area, in a mean wind of 0 to 12 m/s from twelve directions (30 deg apart, in the
   line frame: 0 a tailwind, 90 toward +y, 180 a headwind). On the mean wind, the extreme
   operating gust of IEC 61400-1 (turbulence class B, its size from the mean wind) blows along
@@ -26,8 +26,6 @@ axes:
   wind.speed: {range: [0.0, 12.0, 1.0]}
   body.mass: {values: [40.0, 90.0, 140.0]}
   wind.gust_direction: {same_as: wind.direction}   # the gust blows along the mean wind
-controller:
-  callable: slide_sim.control.braking_curve:for_ride
 criteria:
   line_criteria: {}          # the line's own: stays on the line, rider limits, EAD, at rest ...
   rider_deceleration: {}     # <= 0.6 g along the path (the closed-loop acceptance figure)

@@ -7,6 +7,7 @@ simulate`` and the node drive, so a case's summary is the one a single run gives
 import math
 from typing import Any, Callable
 
+from slide_sim.control import declared
 from slide_sim.core.criteria import flatten
 from slide_sim.core.params import Params
 from slide_sim.core.run import Run
@@ -60,24 +61,20 @@ def make_brake(controller: Callable | None, params: Params, settings: dict,
                record: list | None = None):
     """Build ``brake(t, sim)`` from a controller factory, or None for no controller.
 
-    The factory is called as ``controller(params, settings)`` and returns ``law(t, state)``,
-    which sees the state by name (:class:`slide_sim.core.state.State`) each step and returns
-    the command in N.  ``record`` collects ``(t, command)`` when given.
+    The one builder, :func:`slide_sim.control.declared.make_brake`, that ``slide_sim
+    simulate`` uses for a line's declared controller; a bad command is a :class:`CaseError`.
     """
-    if controller is None:
+    brake = declared.make_brake(controller, params, settings, record)
+    if brake is None:
         return None
-    law = controller(params, settings)
 
-    def brake(t: float, sim) -> float:
-        command = float(law(t, sim.state))
-        if not (math.isfinite(command) and command >= 0.0):
-            raise CaseError(f'the controller commanded {command!r} N at t = {t:.6g} s; '
-                            'allowed is a finite force >= 0')
-        if record is not None:
-            record.append((t, command))
-        return command
+    def checked(t: float, sim) -> float:
+        try:
+            return brake(t, sim)
+        except ValueError as exc:
+            raise CaseError(str(exc)) from None
 
-    return brake
+    return checked
 
 
 def run_case(params: Params, duration: float, stop_on_arrival: bool,

@@ -381,6 +381,21 @@ def _load_callable(text: str):
     return obj
 
 
+def _declared_controller(values: Mapping) -> tuple[str | None, dict]:
+    """Return the line's declared controller (``module:callable`` or None) and settings."""
+    from slide_sim.control import declared
+    text = values.get(declared.PARAMETER, declared.NONE)
+    try:
+        path = declared.callable_path(text)
+        if path is None:
+            return None, {}
+        load_controller(path)
+        settings = declared.settings_of(values)
+    except ParameterError as exc:
+        raise SpecError(f'base with overrides: {exc}') from None
+    return path, {k: check_value(CONTROLLER_PREFIX + k, v) for k, v in settings.items()}
+
+
 def load_controller(text: str):
     """Import the controller factory ``module:function`` (or a class); raise SpecError."""
     return _load_callable(text)
@@ -470,6 +485,8 @@ def parse(doc: Any, path: str | None = None) -> CampaignSpec:
         settings = {k: check_value(CONTROLLER_PREFIX + k, v) for k, v in settings.items()}
     elif any(a.name.startswith(CONTROLLER_PREFIX) for a in axes):
         raise SpecError('axes on controller.<setting> need a controller: section')
+    else:  # the line's own controller (control.controller), as slide_sim simulate runs it
+        ctl_name, settings = _declared_controller(merged)
     criteria = crit.parse(doc.get('criteria'), merged)
     _check_criteria_names(criteria, [a.name for a in axes], merged)
     report = doc.get('report') or {}

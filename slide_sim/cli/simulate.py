@@ -12,6 +12,7 @@ import time
 
 from slide_sim import summary_text
 from slide_sim.cli.common import json_line, output_folder, refuse_same_file
+from slide_sim.control import declared
 from slide_sim.core import scenarios
 from slide_sim.core.loads import passed_support_warning
 from slide_sim.core.params import ParameterError
@@ -40,6 +41,10 @@ def add_parser(sub) -> None:
                      help="write the rider's clearance envelope (min/max y and z of the "
                           'centre of mass along the line) to DIR/clearance.csv and '
                           'DIR/clearance.png')
+    sim.add_argument('--controller', metavar='NAME',
+                     help="the brake controller run in-process each step: 'example', "
+                          "'module:callable' or 'none' (default: the line's "
+                          'control.controller)')
     sim.add_argument('--from-recording', metavar='RUN.mcap',
                      help='re-run a recorded run from its file: its parameters, commands and '
                           'parameter changes; reports whether every state matches')
@@ -49,7 +54,8 @@ def add_parser(sub) -> None:
 def _reproduce(args):
     """Re-run a recording; return (run, the figures of the reproduction, its result)."""
     from slide_sim.recording.headless import reproduce
-    if args.config or args.set or args.duration is not None or args.stop_on_arrival:
+    if (args.config or args.set or args.duration is not None or args.stop_on_arrival
+            or args.controller is not None):
         raise ParameterError('--from-recording', args.from_recording,
                              'alone (with --out and --json): the recording holds the '
                              'parameters, the duration and the commands')
@@ -94,11 +100,21 @@ def _ride(args):
     path = scenarios.resolve(args.config)
     refuse_same_file(args.out, [path])
     params = _params(args, path)
+    commands: list = []
+    brake, name = declared.brake_for(params, args.controller, record=commands)
+    extra = {'controller': name}
     if args.out:
+        # A controller's commands are taken from the in-process run and replayed into the
+        # recording at their stamps, as the node records a commanded ride.
+        from slide_sim.core.run import Event
+        from slide_sim.core.units import stamp_ns
         from slide_sim.recording.headless import record_run
-        result = record_run(params, args.out)
-        return result.run, path, {}, result
-    return Run(params).run_to_end(), path, {}, None
+        if brake is not None:
+            Run(params, controller=brake).run_to_end()
+        events = [Event(stamp_ns(t), 'command', c) for t, c in commands]
+        result = record_run(params, args.out, events=events)
+        return result.run, path, extra, result
+    return Run(params, controller=brake).run_to_end(), path, extra, None
 
 
 def _write_clearance(args, run, path, summary) -> bool:
@@ -117,8 +133,22 @@ def _write_clearance(args, run, path, summary) -> bool:
     return True
 
 
+def _controller_line(summary) -> str | None:
+    """Say which controller braked the run, and when a line built for one ran without."""
+    name, own = summary.get('controller'), summary.get('line_controller')
+    if name is None:
+        return None
+    if name == declared.NONE and own not in (None, declared.NONE):
+        return (f'  controller: none (UNCONTROLLED: this line declares control.controller = '
+                f'{own}; run without it because --controller none was given)')
+    return f'  controller: {name}' + (" (the line's own)" if name == own else '')
+
+
 def _print_table(path, summary, extra) -> None:
     print(f'slide_sim simulate {path}')
+    line = _controller_line(summary)
+    if line:
+        print(line)
     print(summary_text.table(summary))
     if 'reproduced_steps' in extra:
         verdict = ('matches the recording' if extra['matches_recording']
@@ -141,6 +171,10 @@ def run(args) -> int:
             return EXIT_FAILED
         extra['out'] = result.path
     summary = ride.summary()
+    if 'controller' in extra:
+        extra['line_controller'] = str(ride.params[declared.PARAMETER])
+        extra['uncontrolled'] = (extra['controller'] == declared.NONE
+                                 and extra['line_controller'] != declared.NONE)
     summary['wall_time_s'] = time.perf_counter() - start
     summary['config'] = path
     summary.update(extra)

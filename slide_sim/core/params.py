@@ -364,6 +364,16 @@ SPECS: tuple[Spec, ...] = (
          'what a stale brake command becomes: hold the last, release (0 N) or full force',
          choices=('hold', 'release', 'full'), live=True, group='node'),
     Spec('frame_id', 'world', '', 'frame of every published pose (REP 103, z up)', group='node'),
+    # The line's own brake controller (slide_sim/control/declared.py): run in-process by
+    # slide_sim simulate, campaign and calibrate unless --controller says otherwise.
+    Spec('control.controller', 'none', '',
+         "the brake controller the line is built for: 'none', 'example' (the example braking "
+         "curve, slide_sim.control.braking_curve) or a factory 'module:callable'",
+         group='control'),
+    Spec('control.settings', '', '',
+         "the declared controller's own settings, 'name=value' separated by spaces (for "
+         "'example': zone.stop=530 target.arrival_speed=2.0, the names of its table)",
+         group='control'),
     Spec('sim.executor', 'events', '',
          "the executor the node spins: rclpy's EventsExecutor (dispatch in C++; the fast "
          'choice) or the SingleThreadedExecutor', choices=('events', 'single_threaded'),
