@@ -31,6 +31,6 @@ criteria:
   rider_deceleration: {}     # <= 0.6 g along the path (the closed-loop acceptance figure)
 report:
   x: wind.speed
-  series: body.mass
+  series: wind.direction     # one line per direction: head-, cross- and tailwinds apart
   map: [wind.direction, wind.speed]
 wind_limit: {speed: wind.speed, direction: wind.direction}
