@@ -1,17 +1,12 @@
 """A campaign's plots: the envelope of its figures and the pass/fail maps.
 
-``envelope.png``: each plotted figure (``report.figures``, default the criteria's figures)
-against the x axis, one line per series value, the worst over the other axes, with the
-criteria's limits drawn.  ``pass_map.png``: the share of cases passing, one map per criterion
-and one for all of them, drawn in a forked child while this process draws the envelope.
+``envelope.png``: each plotted figure (``report.figures``, default the design figures and the
+criteria's) against the x axis, one line per series value, the worst over the other axes,
+with the criteria's limits drawn.  ``pass_map.png``: per failing criterion the margin to its
+limit, and the share of cases passing every criterion.
 """
 
 import math
-import multiprocessing
-import os
-import signal
-import sys
-import threading
 
 from slide_sim.campaign import spec_criteria as crit
 from slide_sim.campaign.labels import (
@@ -305,57 +300,3 @@ def _edges(values):
         return np.array([values[0] - 0.5, values[0] + 0.5])
     mid = (values[1:] + values[:-1]) / 2.0
     return np.concatenate([[2 * values[0] - mid[0]], mid, [2 * values[-1] - mid[-1]]])
-
-
-
-MAP_CHILD_TIMEOUT = 600.0  # s; a map child that takes longer is stopped, the map drawn here
-
-
-def _can_fork() -> bool:
-    """Whether a child can be forked safely: fork exists and no other thread runs.
-
-    A thread that held a lock at the fork (an import, logging, a Dask client's) would leave
-    the child waiting on it for ever.
-    """
-    return ('fork' in multiprocessing.get_all_start_methods()
-            and threading.active_count() == 1)
-
-
-def _map_child(spec, df, path) -> None:
-    """Draw the map in a forked child; its exit code says how (0 drawn, 3 nothing to draw)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what a Ctrl-C stops
-    try:
-        code = 0 if plot_pass_map(spec, df, path) else 3
-    except BaseException:  # the parent draws it again and reports the error its own way
-        code = 1
-    os._exit(code)
-
-
-def draw_plots(spec, df, out: str) -> list[str]:
-    """Draw the envelope and the pass/fail map into ``out``; return the paths drawn.
-
-    Each takes about a second here (matplotlib's layout and text), a fifth of the shipped
-    108-case campaign's command. Where :func:`_can_fork`, the map is drawn in a child process
-    while this one draws the envelope: the same bytes. A child that fails, dies or outlasts
-    ``MAP_CHILD_TIMEOUT`` leaves the map to this process, which draws it as it would have
-    (an error included).
-    """
-    envelope, pass_map = (os.path.join(out, n) for n in ('envelope.png', 'pass_map.png'))
-    child = None
-    if _can_fork():
-        sys.stdout.flush()  # the child must not write this process's buffered output again
-        sys.stderr.flush()
-        child = multiprocessing.get_context('fork').Process(
-            target=_map_child, args=(spec, df, pass_map), daemon=True)
-        child.start()
-    images = [envelope] if plot_envelope(spec, df, envelope) else []
-    mapped = None
-    if child is not None:
-        child.join(MAP_CHILD_TIMEOUT)
-        if child.is_alive():
-            child.kill()
-            child.join()
-        mapped = {0: True, 3: False}.get(child.exitcode)
-    if mapped is None:
-        mapped = plot_pass_map(spec, df, pass_map)
-    return images + ([pass_map] if mapped else [])

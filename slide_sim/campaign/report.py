@@ -5,26 +5,82 @@ maps (:mod:`slide_sim.campaign.plots`), with a ``wind_limit:`` section ``wind_li
 and ``wind_limits.png`` (:mod:`slide_sim.campaign.wind_limit`): the largest mean wind per
 direction that every rider passes; ``summary.json``; and ``report.html``
 (:mod:`slide_sim.campaign.page`), all of it in one page.  Each file is written to a
-temporary name and renamed when complete.
+temporary name and renamed when complete; the pass/fail map is drawn in a forked child while
+this process draws the envelope.
 """
 
 import datetime
 import json
+import multiprocessing
 import os
 import shutil
+import signal
+import sys
+import threading
 
 from slide_sim.campaign import wind_limit
 from slide_sim.campaign.labels import figure_label, param_label  # noqa: F401 (re-exported)
 from slide_sim.campaign.page import write_html
 from slide_sim.campaign.plots import (  # noqa: F401 (re-exported)
     _figures,
-    draw_plots,
     plot_envelope,
     plot_pass_map,
     plotted_figures,
 )
 from slide_sim.campaign.store import replace_atomically
 from slide_sim.campaign.table import FAILURES, failures, summarise, table, write_failures  # noqa: F401 (re-exported)
+
+MAP_CHILD_TIMEOUT = 600.0  # s; a map child that takes longer is stopped, the map drawn here
+
+
+def _can_fork() -> bool:
+    """Whether a child can be forked safely: fork exists and no other thread runs.
+
+    A thread that held a lock at the fork (an import, logging, a Dask client's) would leave
+    the child waiting on it for ever.
+    """
+    return ('fork' in multiprocessing.get_all_start_methods()
+            and threading.active_count() == 1)
+
+
+def _map_child(spec, df, path) -> None:
+    """Draw the map in a forked child; its exit code says how (0 drawn, 3 nothing to draw)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what a Ctrl-C stops
+    try:
+        code = 0 if plot_pass_map(spec, df, path) else 3
+    except BaseException:  # the parent draws it again and reports the error its own way
+        code = 1
+    os._exit(code)
+
+
+def draw_plots(spec, df, out: str) -> list[str]:
+    """Draw the envelope and the pass/fail map into ``out``; return the paths drawn.
+
+    Each takes about a second here (matplotlib's layout and text), a fifth of the shipped
+    108-case campaign's command. Where :func:`_can_fork`, the map is drawn in a child process
+    while this one draws the envelope: the same bytes. A child that fails, dies or outlasts
+    ``MAP_CHILD_TIMEOUT`` leaves the map to this process, which draws it as it would have
+    (an error included).
+    """
+    envelope, pass_map = (os.path.join(out, n) for n in ('envelope.png', 'pass_map.png'))
+    child = None
+    if _can_fork():
+        sys.stdout.flush()  # the child must not write this process's buffered output again
+        sys.stderr.flush()
+        child = multiprocessing.get_context('fork').Process(
+            target=_map_child, args=(spec, df, pass_map), daemon=True)
+        child.start()
+    images = [envelope] if plot_envelope(spec, df, envelope) else []
+    mapped = None
+    if child is not None:
+        child.join(MAP_CHILD_TIMEOUT)
+        if child.is_alive():
+            child.kill()
+            child.join()
+        mapped = {0: True, 3: False}.get(child.exitcode)
+    if mapped is None:
+        mapped = plot_pass_map(spec, df, pass_map)
+    return images + ([pass_map] if mapped else [])
 
 
 def write_all(spec, df, summary: dict, out: str) -> None:
