@@ -1,5 +1,5 @@
 # A controller-braked line: the paper's 600 m line with an active trolley brake (3 kN, 0.1 s lag)
-# that a brake controller commands over the braking zone 300-530 m (the example controller,
+# that a brake controller commands over the braking zone 300-515 m (the example controller,
 # slide_sim/control/braking_curve.py, declared below as control.controller), an EAD behind
 # the zone that catches a rider whose brake failed, the end stop 5 m before the lower support,
 # and the landing zone where the rider must come to rest. No passive arrest device: without a
@@ -45,7 +45,7 @@
     resistance.wind_speed: 0.0
     integrator.rtol: 1.0e-8
     # End of the line (docs/model.md, "Braking devices and the end of the line"): the braking
-    # zone ends at 530 m (the controller's zone.stop), the EAD waits at 565 m, the end stop 5 m
+    # zone ends at 515 m (the controller's zone.stop), the EAD waits at 565 m, the end stop 5 m
     # before the lower support; the rider must be at rest between 505 and 560 m.
     devices.engagement_distance: 0.8
     ead.enabled: true
@@ -67,10 +67,11 @@
     # run in-process by slide_sim simulate, campaign and calibrate; --controller none rides it
     # uncontrolled (the EAD and the end stop are all there is). On the heavy rope the loaded
     # low point lies at 520-555 m (150-40 kg): past it the rope climbs, and a rider braked to
-    # 2 m/s at 555 m (the defaults) stops uphill of it and rolls back 39 m, so the curve ends
-    # at 530 m instead (2 m/s at 525 m), where the brake holds every rider of 40-150 kg.
-    control.controller: example
-    control.settings: zone.stop=530
+    # 2 m/s at 555 m (the defaults) stops uphill of it and rolls back 39 m. So the curve ends
+    # at 515 m (2 m/s at 510 m), before every rider's low point, and the held brake keeps
+    # 2 m/s^2 at rest (the default 0.8 lets a 90-150 kg rider held at 530 m creep back out
+    # of the landing zone within 90 s; 2.0 keeps the stop's onset under 15 g/s).
+    control.settings: zone.stop=515 hold.deceleration=2.0
     # Run control
     sim.rate: 100.0
     sim.time_mode: accelerated

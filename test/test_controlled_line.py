@@ -35,19 +35,19 @@ def test_the_controller_zone_defaults_match_the_controlled_line():
 
 def test_the_readme_harness_example_reaches_its_position():
     # README, "Testing a brake controller": a 150 kg rider, the example controller with the
-    # line's declared settings (control.settings: its braking curve ends at 530 m, before the
-    # rope's loaded low point), until the trolley passes 529 m.
+    # line's declared settings (control.settings: its braking curve ends at 515 m, before the
+    # rope's loaded low point), until the trolley passes 514 m.
     from slide_sim.control.declared import settings_of
     from slide_sim.core.params_file import load_params_file
-    zone_stop = settings_of(load_params_file(CONTROLLED))['zone.stop']
-    assert zone_stop == 530
+    settings = settings_of(load_params_file(CONTROLLED))
+    assert settings['zone.stop'] == 515
     with closed_loop({'body.mass': 150.0, 'brake.max_force': 3000.0},
                      params_file=CONTROLLED) as loop:
         ctl = BrakeController(context=loop.context, parameter_overrides=[
             Parameter('use_sim_time', value=True), Parameter('rider.mass', value=155.0),
-            Parameter('zone.stop', value=float(zone_stop))])
-        result = loop.run(ctl, until='position', position=529.0, time_limit=120.0)
+            *(Parameter(k, value=float(v)) for k, v in settings.items())])
+        result = loop.run(ctl, until='position', position=514.0, time_limit=120.0)
         ctl.destroy_node()
-    assert result.x[-1] >= 529.0
+    assert result.x[-1] >= 514.0
     assert result.summary['rider_max_decel_before_arrival_g'] <= 0.6
     assert result.speed[-1] * 3.6 <= 10.0

@@ -4,11 +4,11 @@
 name: controller_envelope
 description: >
   The controller-braked line (config/zipline_controlled.yaml: a 3 kN trolley brake with 0.1 s
-  lag over the braking zone 300-530 m, an EAD at 565 m, the end stop, the landing zone
-  505-560 m, a 12 mm steel rope) under the example brake controller the line declares (the
-  braking curve to 2 m/s at 525 m, then braking to a stop and holding), riders of 40 to 150 kg with 0.5 m^2
-  of drag area in winds from -8 to +8 m/s. The controller weighs the rider in (rider.mass =
-  body.mass + trolley.mass) and knows g.
+  lag over the braking zone 300-515 m, an EAD at 565 m, the end stop, the landing zone 505-560
+  m, a 12 mm steel rope) under the example brake controller the line declares (the braking
+  curve to 2 m/s at 510 m, then braking to a stop and holding), riders of 40 to 150 kg with
+  0.5 m^2 of drag area in winds from -8 to +8 m/s. The controller weighs the rider in
+  (rider.mass = body.mass + trolley.mass) and knows g.
 base: zipline_controlled
 duration: 90.0
 stop_on_arrival: false
