@@ -47,7 +47,7 @@ ALLOWED = {
             'summary_text'},
     # Calibration drives the core, reads files through recording.bag and may use the
     # campaign's process pool; never a node (FORBIDDEN keeps it off the recorder).
-    'calibrate': {'package', 'core', 'recording', 'campaign', 'topic_names'},
+    'calibrate': {'package', 'core', 'control', 'recording', 'campaign', 'topic_names'},
     'cli': {'package', 'core', 'control', 'recording', 'analysis', 'campaign', 'calibrate',
             'summary_text', 'topic_names'},
     'testing': {'package', 'core', 'analysis', 'recording', 'messages', 'ros', 'topic_names'},

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from slide_sim.control import declared
 from slide_sim.core.initial_conditions import InitialConditionError
 from slide_sim.core.params import ParameterError, Params
 from slide_sim.core.run import Run
@@ -87,7 +88,10 @@ def simulate(q: Query) -> Trace:
         if stop < span:
             values['sim.stop_at_position'] = stop
     try:
-        run = Run(Params(values))
+        params = Params(values)
+        # A line that declares its brake controller is ridden with it, as slide_sim simulate
+        # rides it (control.controller: 'none' by default).
+        run = Run(params, controller=declared.brake_for(params)[0])
     except (ParameterError, InitialConditionError) as exc:
         raise PredictionError(f'ride {q.name!r}: {exc}') from None
     rider = q.body == 'rider'
