@@ -71,6 +71,7 @@
     # at 515 m (2 m/s at 510 m), before every rider's low point, and the held brake keeps
     # 2 m/s^2 at rest (the default 0.8 lets a 90-150 kg rider held at 530 m creep back out
     # of the landing zone within 90 s; 2.0 keeps the stop's onset under 15 g/s).
+    control.controller: example
     control.settings: zone.stop=515 hold.deceleration=2.0
     # Run control
     sim.rate: 100.0
