@@ -69,10 +69,11 @@
     # low point lies at 520-555 m (150-40 kg): past it the rope climbs, and a rider braked to
     # 2 m/s at 555 m (the defaults) stops uphill of it and rolls back 39 m. So the curve ends
     # at 515 m (2 m/s at 510 m), before every rider's low point, and the held brake keeps
-    # 2 m/s^2 at rest (the default 0.8 lets a 90-150 kg rider held at 530 m creep back out
-    # of the landing zone within 90 s; 2.0 keeps the stop's onset under 15 g/s).
+    # 1.5 m/s^2 at rest (the default 0.8 lets a 90-150 kg rider held at 530 m creep back out
+    # of the landing zone within 90 s; at 2.0 a 40 kg rider in a tailwind gust stops at
+    # 15.6 g/s, over the 15 g/s onset limit; 1.5 gives 13 g/s).
     control.controller: example
-    control.settings: zone.stop=515 hold.deceleration=2.0
+    control.settings: zone.stop=515 hold.deceleration=1.5
     # Run control
     sim.rate: 100.0
     sim.time_mode: accelerated

@@ -90,6 +90,6 @@ def test_a_campaign_on_the_line_runs_its_declared_controller(tmp_path):
            'criteria': {'line_criteria': {}}}
     spec = campaign_spec.parse(doc, str(tmp_path / 'spec.yaml'))
     assert spec.controller == declared.NAMED['example']
-    assert spec.controller_settings == {'zone.stop': 515, 'hold.deceleration': 2.0}
+    assert spec.controller_settings == {'zone.stop': 515, 'hold.deceleration': 1.5}
     plain = campaign_spec.parse({**doc, 'base': 'zipline'}, str(tmp_path / 'spec.yaml'))
     assert plain.controller is None
