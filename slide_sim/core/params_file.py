@@ -62,8 +62,12 @@ def flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
 # without overflow (so 0x1F is hex and 010 octal); else a double if strtod takes all of it
 # without a range error (8.0e1, 1e308, 1e-10, .inf, nan; 1e999 and subnormals like 1e-310 are
 # range errors and stay strings); else a string.  Quoted scalars are strings.  An empty value
-# is an error ("No value").  PyYAML's own typing (YAML 1.1: 1e-10 is a string) is not used,
-# so the CLI, the campaigns and the node read one file the same way.
+# is an error ("No value").  PyYAML's own typing (YAML 1.1: 1e-10 is a string, 1:20 is 80,
+# 1_0 is 10, 070 is 56) is not used, so the CLI, the campaigns and the node read one file the
+# same way, with YAML 1.2's numbers where they and rcl agree.  Where they disagree, the value
+# is refused: an integer with a leading zero (070 is 70 in YAML 1.2, octal 56 to rcl's strtol;
+# 080 is a double 80.0 to rcl).  Keys are names, never typed (``y:`` is the key 'y', as rcl
+# reads it, not YAML 1.1's True).
 
 TRUE_WORDS = frozenset('Y y yes Yes YES true True TRUE on On ON'.split())
 FALSE_WORDS = frozenset('N n no No NO false False FALSE off Off OFF'.split())
@@ -79,10 +83,31 @@ _STRTOD = re.compile(r'[+-]?((\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|inf(inity)?|nan(\(
 MAX_DEPTH = 32  # nesting of a params file (a namespace per level); rcl's own stack is 64
 
 
+_LEADING_ZERO = re.compile(r'[+-]?0[0-9]+', re.ASCII)
+
+
+class LeadingZero(ValueError):
+    """An integer written with a leading zero: YAML 1.2 and rcl read it differently."""
+
+    def __init__(self, text: str):
+        digits = text.lstrip('+-').lstrip('0') or '0'
+        sign = '-' if text.startswith('-') else ''
+        rcl = ('octal ' + str(int(sign + text.lstrip('+-'), 8))
+               if re.fullmatch(r'[+-]?0[0-7]+', text) else f'the double {float(text)!r}')
+        super().__init__(f'{text} has a leading zero, which ROS 2 reads as {rcl} and YAML 1.2 '
+                         f'as {sign}{digits}: write {sign}{digits} (or {sign}{digits}.0 for a '
+                         'double)')
+
+
 def rcl_scalar(text: str, quoted: bool = False) -> Any:
-    """Type a YAML scalar as rcl does (see above): bool, int, float or str."""
+    """Type a YAML scalar as rcl does (see above): bool, int, float or str.
+
+    Raises :class:`LeadingZero` for an integer written with a leading zero (``070``).
+    """
     if quoted:
         return text
+    if _LEADING_ZERO.fullmatch(text):
+        raise LeadingZero(text)
     if text in TRUE_WORDS:
         return True
     if text in FALSE_WORDS:
@@ -179,7 +204,14 @@ def parse_params_text(text: str, where: str, empty: bool = False) -> Any:
                     raise ParamsFileError(where, line, f'{key!r} has no value (ROS 2 '
                                          "refuses an empty value; write '' for an empty "
                                          'string)')
-            _put(stack, root, rcl_scalar(event.value, quoted), line, where)
+            if stack and isinstance(stack[-1][0], dict) and stack[-1][1] is _NO_KEY:
+                _put(stack, root, event.value, line, where)  # a key: a name, as rcl reads it
+                continue
+            try:
+                value = rcl_scalar(event.value, quoted)
+            except LeadingZero as exc:
+                raise ParamsFileError(where, line, str(exc)) from None
+            _put(stack, root, value, line, where)
     except yaml.YAMLError as exc:
         raise ParamsFileError(where, None, 'not valid YAML (' + ' '.join(str(exc).split())
                               + ')') from None
@@ -217,6 +249,52 @@ def _short(text: str) -> str:
     return text if len(text) <= 60 else text[:57] + '...'
 
 
+def read_yaml_file(path: str, what: str = 'YAML file', empty: bool = True,
+                   max_bytes: int | None = None) -> Any:
+    """Read any slide_sim YAML input by the params reader's rules; raise ParameterError.
+
+    The one loader of YAML inputs that are not ROS params files (campaign specs, RIDES.yaml):
+    the same numbers as the params files and the node (YAML 1.2 where it and rcl agree: no
+    octal, no sexagesimal ``1:20``, ``1_0.0`` a string, ``8.0e1`` and ``1.0e6`` numbers, a
+    leading zero refused), keys as names, no anchors or aliases (no alias bomb), no tags, a
+    nesting of at most MAX_DEPTH, one document, at most ``max_bytes`` (default
+    MAX_FILE_BYTES), UTF-8 text, a regular file (a FIFO does not block).  ``empty``: an empty
+    value is None (else refused, as ROS does).  The ParameterError names ``what`` and
+    ``path``, and the line for a fault in the text.
+    """
+    return _read_yaml(path, what, empty, MAX_FILE_BYTES if max_bytes is None else max_bytes)
+
+
+def _read_yaml(path: str, what: str, empty: bool, max_bytes: int) -> Any:
+    if not os.path.exists(path):
+        raise ParameterError(what, path, 'an existing file (there is no such file or folder; '
+                             f'relative paths are read from {os.getcwd()})')
+    if os.path.isdir(path):
+        raise ParameterError(what, path, 'a YAML file (this is a folder)')
+    try:
+        with open_regular(path) as stream:
+            raw = stream.read(max_bytes + 1)
+    except NotRegularFile as exc:
+        raise ParameterError(what, path, f'a regular YAML file (this is {exc.kind})') from None
+    except OSError as exc:
+        raise ParameterError(what, path, f'a readable file ({exc.strerror})') from None
+    if len(raw) > max_bytes:
+        raise ParameterError(what, path, f'a {what} of at most {max_bytes} bytes')
+    try:
+        text = raw.decode('utf-8')
+    except UnicodeDecodeError as exc:
+        raise ParameterError(what, path, 'a UTF-8 YAML text file (byte '
+                             f'{exc.start} is not UTF-8: a binary file?)') from None
+    if '\0' in text:
+        raise ParameterError(what, path, 'a UTF-8 YAML text file (it holds NUL bytes: a binary '
+                             'file?)')
+    try:
+        return parse_params_text(text, f'{what} {path}', empty=empty)
+    except ParamsFileError as exc:
+        exc.value = path  # the file is what was given; the line is in the message
+        raise
+
+
 def read_params_yaml(path: str) -> Any:
     """Read a params file as rcl reads it; raise ParameterError naming the path and the fault.
 
@@ -227,34 +305,7 @@ def read_params_yaml(path: str) -> Any:
     ``ros_params.check_params_files`` (rcl would otherwise raise an RCLError traceback from
     ``rclpy.init``, or take the last of two values given for one name).
     """
-    what = 'params file'
-    if not os.path.exists(path):
-        raise ParameterError(what, path, 'an existing file (there is no such file or folder; '
-                             f'relative paths are read from {os.getcwd()})')
-    if os.path.isdir(path):
-        raise ParameterError(what, path, 'a YAML file (this is a folder)')
-    try:
-        with open_regular(path) as stream:
-            raw = stream.read(MAX_FILE_BYTES + 1)
-    except NotRegularFile as exc:
-        raise ParameterError(what, path, f'a regular YAML file (this is {exc.kind})') from None
-    except OSError as exc:
-        raise ParameterError(what, path, f'a readable file ({exc.strerror})') from None
-    if len(raw) > MAX_FILE_BYTES:
-        raise ParameterError(what, path, f'a params file of at most {MAX_FILE_BYTES} bytes')
-    try:
-        text = raw.decode('utf-8')
-    except UnicodeDecodeError as exc:
-        raise ParameterError(what, path, 'a UTF-8 YAML text file (byte '
-                             f'{exc.start} is not UTF-8: a binary file?)') from None
-    if '\0' in text:
-        raise ParameterError(what, path, 'a UTF-8 YAML text file (it holds NUL bytes: a binary '
-                             'file?)')
-    try:
-        return parse_params_text(text, f'params file {path}')
-    except ParamsFileError as exc:
-        exc.value = path  # the file is what was given; the line is in the message
-        raise
+    return _read_yaml(path, 'params file', False, MAX_FILE_BYTES)
 
 
 MAX_FILE_BYTES = 1 << 20  # a params file is a few kB; a larger one is a mistake

@@ -31,10 +31,11 @@ from typing import Callable
 
 import yaml
 
+from slide_sim.core.params import RECORD_COMPRESSION
 from slide_sim.recording.mcap_writer import StepWriter
 from slide_sim.recording.message_definitions import full_definition, type_hash, type_name
 
-COMPRESSION = {'zstd': 'zstd', 'lz4': 'lz4', 'none': ''}  # record.compression -> the chunks'
+COMPRESSION = RECORD_COMPRESSION  # record.compression -> the chunks' compression
 ROSBAG2_METADATA = 'rosbag2'  # the metadata record rosbag2_storage_mcap reads
 # What Fast DDS reports for "unspecified" durations and liveliness in Jazzy, as rosbag2 records.
 _INFINITE = (9223372036, 854775807)
@@ -177,20 +178,26 @@ class RecordingError(RuntimeError):
 class Recorder:
     """An MCAP file being written; see the module docstring for the layout and guarantees."""
 
-    def __init__(self, path: str, compression: str = 'zstd', overwrite: bool = False,
+    def __init__(self, path: str | None, compression: str = 'zstd', overwrite: bool = False,
                  flush_interval: float = 1.0, flush_wall: float = 1.0,
                  library: str = 'slide_sim',
                  on_error: Callable[[str], None] | None = None):
         if compression not in COMPRESSION:
             raise RecordingError(f'record.compression = {compression!r} is not allowed: one of '
                                  + ', '.join(repr(c) for c in COMPRESSION))
-        self.path = os.path.abspath(os.path.expanduser(path))
+        self.path = os.path.abspath(os.path.expanduser(path or default_path()))
         self.error: str | None = None
         self._on_error = on_error
         self._flush_interval = flush_interval
         self._flush_wall = flush_wall
+        folder = os.path.dirname(self.path)
         try:
-            os.makedirs(os.path.dirname(self.path), exist_ok=True)
+            if not path:
+                os.makedirs(folder, exist_ok=True)  # the default runs folder, made on first use
+            elif not os.path.isdir(folder):
+                # A path given with a typo in its folder would create that folder tree.
+                raise RecordingError(f'record.path {self.path}: {folder} is not an existing '
+                                     'folder (create it first, or choose another path)')
             self._file = _UnbufferedFile(self.path, overwrite)
         except FileExistsError:
             raise RecordingError(f'record.path {self.path} exists; refusing to overwrite it '
