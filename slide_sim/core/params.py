@@ -400,7 +400,7 @@ SPECS: tuple[Spec, ...] = (
          group='control'),
     Spec('control.settings', '', '',
          "the declared controller's own settings, 'name=value' separated by spaces (for "
-         "'example': zone.stop=530 target.arrival_speed=2.0, the names of its table)",
+         "'example': zone.stop=515 hold.deceleration=1.5, the names of its table)",
          group='control'),
     Spec('sim.executor', 'events', '',
          "the executor the node spins: rclpy's EventsExecutor (dispatch in C++; the fast "
