@@ -4,25 +4,17 @@ Shared by the report (:mod:`slide_sim.campaign.report`) and the wind limit's cha
 (:mod:`slide_sim.campaign.wind_limit`), which the report writes: so they live below both.
 """
 
+from slide_sim.core import figures
 from slide_sim.core.devices import DEVICE_NAMES
 from slide_sim.core.params import SPEC_BY_NAME
 
-# The figures a designer asks a campaign's envelope for, in the order the report draws them:
-# the entry speed of each device, the rider's accelerations, the stroke used, the anchor and
-# support loads, the swing and the clearance, the time to come to rest. A figure that a run's
-# summary does not have (yet), or that is the same in every case, is left out with a note.
-# The ONE list: the summary-figure table can take it over as a "shown in the envelope" flag.
-DESIGN_FIGURES = (
-    *(f'devices.{d}.entry_speed_kmh' for d in DEVICE_NAMES),
-    'rider_peak_acceleration_g', 'rider_max_decel_g', 'rider_max_onset_rate_gps',
-    *(f'rider_accel_{axis}_{end}_g' for axis in 'xyz' for end in ('min', 'max')),
-    *(f'devices.{d}.max_stroke_m' for d in DEVICE_NAMES),
-    'anchor_peak_force_n', 'structure_a_peak_load_n', 'structure_b_peak_load_n',
-    'swing_angle_max_rad', 'lateral_swing_max_rad', 'rider_lateral_offset_max_m',
-    'clearance_min_m', 'landing_rest_time_s')
-# Figures that answer no design question: never an envelope of their own.
-NOT_IN_ENVELOPE = frozenset({'energy_drift_rel', 'energy_scale_j', 'integrator_steps',
-                             'rejected_steps', 'wall_time_s', 'sim_time_s'})
+# The figures a designer asks a campaign's envelope for, in the figure table's order: those
+# it shows in the ``envelope`` (core/figures.py; per device for each device). A figure a run's
+# summary does not have, or that is the same in every case, is left out with a note.
+DESIGN_FIGURES = tuple(key for f in figures.shown('envelope') for key in (
+    [f.key.format(item=d) for d in DEVICE_NAMES] if f.per == 'device' else [f.key]))
+# Figures that answer no design question (the run's own bookkeeping): never an envelope.
+NOT_IN_ENVELOPE = frozenset(f.key for f in figures.FIGURES if f.body == 'run')
 # Series colours readable on white: no pale grey, no pale yellow.  An ordered series (a mass,
 # a wind speed) takes SEQUENTIAL's dark part; a choice or a direction the distinct ones.
 SEQUENTIAL = 'viridis'
@@ -30,7 +22,7 @@ SEQUENTIAL_RANGE = (0.0, 0.85)
 DISTINCT = ('#1f77b4', '#d62728', '#2ca02c', '#9467bd', '#ff7f0e', '#8c564b', '#e377c2',
             '#17becf', '#000000', '#7f3b08', '#1b7837', '#542788')
 
-# Units by the suffix of a summary figure's name (the summary's naming convention).
+# Units by the suffix of a name, for a column the figure table does not hold.
 UNITS = (('_kmh', 'km/h'), ('_gps', 'g/s'), ('_g', 'g'), ('_s', 's'), ('_m', 'm'),
          ('_n', 'N'), ('_j', 'J'), ('_kg', 'kg'), ('_rad', 'rad'), ('_rel', 'relative'),
          ('safety_factor', '1'))
@@ -39,7 +31,10 @@ CONVENTIONS = {'resistance.wind_speed': '+ tailwind toward the lower support, - 
 
 
 def unit_of(figure: str) -> str:
-    """Return the unit of a summary figure, from its name's suffix ('' if it has none)."""
+    """Return the unit of a summary figure: the figure table's, else by its name's suffix."""
+    row = figures.figure_of(figure)
+    if row is not None:
+        return row.unit
     for suffix, unit in UNITS:
         if figure.endswith(suffix):
             return unit

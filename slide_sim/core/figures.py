@@ -31,7 +31,8 @@ forces change it: the unprefixed speeds), ``cable``, ``anchors`` (the cable's fo
 support), ``structure`` (with the devices' reactions), ``devices``, ``line``, ``run``.
 
 Where a figure is shown (``shown``): ``table`` (``slide_sim simulate``), ``line`` (the node's
-one-line summary and its final /diagnostics status), ``report`` (``slide_sim report``).
+one-line summary and its final /diagnostics status), ``report`` (``slide_sim report``),
+``envelope`` (a design figure a campaign report draws over its cases).
 ``when`` limits a row to runs that have it: ``lateral`` (the 3D model), ``obstacles``.
 """
 
@@ -186,7 +187,7 @@ def _stroked(d):
 
 
 TRAVEL = 'combined'
-T, L, R = 'table', 'line', 'report'
+T, L, R, E = 'table', 'line', 'report', 'envelope'
 TL, TLR, TR = (T, L), (T, L, R), (T, R)
 
 FIGURES: tuple[Figure, ...] = (
@@ -222,7 +223,8 @@ FIGURES: tuple[Figure, ...] = (
            slot='rider_speed_max', fold='max', start=-INF),
     Figure('trolley_max_speed_kmh', 'trolley max speed', 'km/h', '.2f', 'trolley', TR,
            slot='trolley_speed_max', fold='max', start=-INF),
-    Figure('rider_max_decel_g', 'rider max deceleration', 'g', '.3f', 'rider', TLR,
+    Figure('rider_max_decel_g', 'rider max deceleration', 'g', '.3f', 'rider',
+           (T, L, R, E),
            slot='rider_decel_max', fold='max', start=0.0),
     Figure('rider_max_decel_before_arrival_g', 'rider max deceleration before arrival', 'g',
            '.3f', 'rider', (R,), source='recording'),
@@ -266,7 +268,8 @@ FIGURES: tuple[Figure, ...] = (
     Figure('devices.{item}.entry_time_s', unit='s', body='devices', per='device',
            slot='entry_time', fold='first', start=NAN,
            value=_device_slot('entry_time', finite=True)),
-    Figure('devices.{item}.entry_speed_kmh', unit='km/h', body=TRAVEL, per='device',
+    Figure('devices.{item}.entry_speed_kmh', unit='km/h', body=TRAVEL, shown=(E,),
+           per='device',
            slot='entry_speed', fold='first', start=NAN,
            value=_device_slot('entry_speed', kmh=True)),
     Figure('devices.{item}.rider_entry_speed_kmh', unit='km/h', body='rider', per='device',
@@ -275,7 +278,8 @@ FIGURES: tuple[Figure, ...] = (
     Figure('devices.{item}.trolley_entry_speed_kmh', unit='km/h', body='trolley',
            per='device', slot='entry_speed_trolley', fold='first', start=NAN,
            value=_device_slot('entry_speed_trolley', kmh=True)),
-    Figure('devices.{item}.max_stroke_m', unit='m', body='devices', per='device',
+    Figure('devices.{item}.max_stroke_m', unit='m', body='devices', shown=(E,),
+           per='device',
            slot='stroke_max', fold='max', start=0.0, value=_device_slot('stroke_max')),
     # A device that is off has no stroke (its start and end may be anything).
     Figure('devices.{item}.stroke_available_m', unit='m', body='devices', per='device',
@@ -331,7 +335,7 @@ FIGURES: tuple[Figure, ...] = (
     Figure('creep_speed_kmh', 'creep speed since at rest', 'km/h', '.3f', 'trolley', TL,
            value=_creep_speed),
     Figure('landing_rest_time_s', 'at rest in the landing zone from', 's', '.2f', 'trolley',
-           (T,), slot='landing_rest_time', fold='first', start=NAN, missing='never'),
+           (T, E), slot='landing_rest_time', fold='first', start=NAN, missing='never'),
     Figure('landing_rest_position_m', unit='m', body='trolley', slot='landing_rest_position',
            fold='first', start=NAN),
     # Where the run ended against the landing zone (None: the line has none).
@@ -352,7 +356,7 @@ FIGURES: tuple[Figure, ...] = (
     Figure('stranded.distance_to_lower_support_m', unit='m', body='trolley',
            value=_stranded(lambda r: r.params['cable.span'] - r.s['stranded.position_m'])),
     # --- the rider's loads (the body's centre of mass, kinematic, gravity not included) ---
-    Figure('rider_peak_acceleration_g', 'rider peak acceleration', 'g', '.3f', 'rider', TL,
+    Figure('rider_peak_acceleration_g', 'rider peak acceleration', 'g', '.3f', 'rider', (T, L, E),
            slot='accel_max', fold='max', start=0.0),
     Figure('rider_peak_acceleration_x_g', unit='g', body='rider', slot='accel_x_at_peak',
            fold='at_peak', start=0.0),
@@ -362,25 +366,27 @@ FIGURES: tuple[Figure, ...] = (
            value=lambda r: r.params['criteria.acceleration_level_g']),
     Figure('rider_time_above_level_s', 'rider time above the level', 's', '.3f', 'rider',
            (T,), slot='time_above_level', fold='sum', start=0.0),
-    Figure('rider_max_onset_rate_gps', 'rider peak onset rate', 'g/s', '.2f', 'rider', (T,),
+    Figure('rider_max_onset_rate_gps', 'rider peak onset rate', 'g/s', '.2f', 'rider',
+           (T, E),
            slot='onset_rate_max', fold='max', start=0.0),
     # --- the rider's accelerometer: the specific force (gravity included) at the body's
     # centre of mass, in the rider's axes (extremes.accelerometer): +1 g in z at rest -------
-    Figure('rider_accel_x_min_g', 'rider accelerometer x min', 'g', '.3f', 'rider', (T,),
+    Figure('rider_accel_x_min_g', 'rider accelerometer x min', 'g', '.3f', 'rider', (T, E),
            slot='accel_x_min', fold='min', start=INF),
-    Figure('rider_accel_x_max_g', 'rider accelerometer x max', 'g', '.3f', 'rider', (T,),
+    Figure('rider_accel_x_max_g', 'rider accelerometer x max', 'g', '.3f', 'rider', (T, E),
            slot='accel_x_max', fold='max', start=-INF),
-    Figure('rider_accel_y_min_g', 'rider accelerometer y min', 'g', '.3f', 'rider', (T,),
+    Figure('rider_accel_y_min_g', 'rider accelerometer y min', 'g', '.3f', 'rider', (T, E),
            slot='accel_y_min', fold='min', start=INF),
-    Figure('rider_accel_y_max_g', 'rider accelerometer y max', 'g', '.3f', 'rider', (T,),
+    Figure('rider_accel_y_max_g', 'rider accelerometer y max', 'g', '.3f', 'rider', (T, E),
            slot='accel_y_max', fold='max', start=-INF),
-    Figure('rider_accel_z_min_g', 'rider accelerometer z min', 'g', '.3f', 'rider', TL,
+    Figure('rider_accel_z_min_g', 'rider accelerometer z min', 'g', '.3f', 'rider', (T, L, E),
            slot='accel_z_min', fold='min', start=INF),
-    Figure('rider_accel_z_max_g', 'rider accelerometer z max', 'g', '.3f', 'rider', TL,
+    Figure('rider_accel_z_max_g', 'rider accelerometer z max', 'g', '.3f', 'rider', (T, L, E),
            slot='accel_z_max', fold='max', start=-INF),
     # --- the pendulum's swing along the line -------------------------------------------------
     Figure('swing_angle_max_rad', 'rider max swing along the line', 'rad', '.4f', 'rider',
-           TLR, value=lambda r: max(abs(r.s['theta_min_rad']), abs(r.s['theta_max_rad']))),
+           (T, L, R, E),
+           value=lambda r: max(abs(r.s['theta_min_rad']), abs(r.s['theta_max_rad']))),
     # --- loads on the structures: the cable's force on each anchor, and with the reactions
     # of the devices mounted on that support (extremes._fold_interval) ---------------------
     Figure('anchor_a_peak_x_n', unit='N', body='anchors', slot='anchor_a_x_max', fold='max',
@@ -395,19 +401,19 @@ FIGURES: tuple[Figure, ...] = (
            (T,), slot='anchor_a_max', fold='max', start=0.0),
     Figure('anchor_b_peak_force_n', 'lower anchor peak force (cable)', 'N', '.1f', 'anchors',
            (T,), slot='anchor_b_max', fold='max', start=0.0),
-    Figure('anchor_peak_force_n', 'peak anchor force', 'N', '.1f', 'anchors', (L,),
+    Figure('anchor_peak_force_n', 'peak anchor force', 'N', '.1f', 'anchors', (L, E),
            value=lambda r: max(r.s['anchor_a_peak_force_n'], r.s['anchor_b_peak_force_n'])),
     Figure('structure_a_peak_load_n', 'upper support peak load', 'N', '.1f', 'structure',
-           (T,), slot='structure_a_max', fold='max', start=0.0),
+           (T, E), slot='structure_a_max', fold='max', start=0.0),
     Figure('structure_b_peak_load_n', 'lower support peak load', 'N', '.1f', 'structure',
-           (T,), slot='structure_b_max', fold='max', start=0.0),
+           (T, E), slot='structure_b_max', fold='max', start=0.0),
     # --- across the line (0 in the planar model): the rider's swing, the trolley's and the
     # rider's lateral offsets, the rider's lateral acceleration, the rider's lowest point --
     Figure('lateral_model', body='line', value=lambda r: r.lateral),
     Figure('lateral_swing_max_rad', 'rider max swing across the line', 'rad', '.4f', 'rider',
-           TLR, slot='swing_across_max', fold='max', start=0.0, when='lateral'),
+           (T, L, R, E), slot='swing_across_max', fold='max', start=0.0, when='lateral'),
     Figure('rider_lateral_offset_max_m', 'rider max offset across the line', 'm', '.3f',
-           'rider', TLR, slot='rider_offset_max', fold='max', start=0.0, when='lateral'),
+           'rider', (T, L, R, E), slot='rider_offset_max', fold='max', start=0.0, when='lateral'),
     Figure('trolley_lateral_offset_max_m', 'trolley max offset across the line', 'm', '.3f',
            'trolley', TR, slot='trolley_offset_max', fold='max', start=0.0, when='lateral'),
     Figure('rider_lateral_peak_acceleration_g', 'rider peak lateral acceleration', 'g',
@@ -427,7 +433,7 @@ FIGURES: tuple[Figure, ...] = (
            slot='clearance_x', fold='at_peak', start=INF,
            value=lambda r, i: (r.finite(r.obstacle_base(i) + r.XO.clearance_x)
                                if r.params[f'obstacle{i}.enabled'] else None)),
-    Figure('clearance_min_m', 'least clearance to an obstacle', 'm', '.3f', 'rider', TL,
+    Figure('clearance_min_m', 'least clearance to an obstacle', 'm', '.3f', 'rider', (T, L, E),
            value=_least_clearance, when='obstacles'),
     Figure('anchor_a_peak_y_n', 'upper anchor peak force across', 'N', '.1f', 'anchors',
            (T,), slot='anchor_a_y_max', fold='max', start=0.0, when='lateral'),
