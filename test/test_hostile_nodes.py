@@ -13,6 +13,7 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from rosutil import call_answered, executor_for, ros_context
 
+from slide_sim.core.params import ParameterError
 from slide_sim.ros.brake_controller import BrakeController
 
 
@@ -96,7 +97,6 @@ def test_a_first_start_says_it_compiles_before_it_does(tmp_path):
 
 def test_the_harness_takes_a_shipped_scenario_by_name_and_names_a_missing_file(
         tmp_path, monkeypatch):
-    from slide_sim.core.params import ParameterError
     from slide_sim.testing import closed_loop
     monkeypatch.chdir(tmp_path)  # outside the repository, as a user's project is
     with pytest.raises(ParameterError, match='neither a file nor a shipped scenario'):
@@ -108,3 +108,19 @@ def test_the_harness_takes_a_shipped_scenario_by_name_and_names_a_missing_file(
             pass
     with closed_loop({}, params_file='zipline_controlled') as loop:
         assert loop.context.ok()
+
+
+def test_brake_controller_takes_a_shared_file_with_the_simulators_names(tmp_path):
+    """A ``/**:`` file for both nodes (the harness's, a launch's) is no typo to either."""
+    path = tmp_path / 'shared.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    body.mass: 90.0\n    rider.mass: 95.0\n')
+    with ros_context('--params-file', str(path)) as ctx:
+        node = BrakeController(context=ctx)
+        try:
+            assert node.get_parameter('rider.mass').value == 95.0
+        finally:
+            node.destroy_node()
+    path.write_text('/**:\n  ros__parameters:\n    body.mass: 90.0\n    rider.mas: 95.0\n')
+    with ros_context('--params-file', str(path)) as ctx:
+        with pytest.raises(ParameterError, match="'rider.mas' \\(did you mean 'rider.mass'"):
+            BrakeController(context=ctx)

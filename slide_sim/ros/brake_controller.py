@@ -40,7 +40,7 @@ from std_msgs.msg import Float64
 
 from slide_sim.control import braking_curve
 from slide_sim.control.braking_curve import BrakingCurve
-from slide_sim.core.params import ParameterError
+from slide_sim.core.params import SPEC_BY_NAME, ParameterError
 from slide_sim.core.units import EXIT_BAD_INPUT, EXIT_OK
 from slide_sim.messages import qos
 from slide_sim.messages.stamped import stamped_floats
@@ -59,7 +59,9 @@ class BrakeController(Node):
     def __init__(self, **kwargs):
         super().__init__('brake_controller', **kwargs)
         values = ros_params.declare_all(self, braking_curve.SPECS)
-        ros_params.refuse_unknown(self, braking_curve.SPECS)  # a typo is not a default
+        # A typo is not a default; the simulator's names come in shared /** files (the
+        # harness, a launch with one params file for both nodes).
+        ros_params.refuse_unknown(self, braking_curve.SPECS, SPEC_BY_NAME)
         self.law = BrakingCurve(values)   # raises ParameterError with the reason
         self._accepted = None             # the set the on-set callback just validated
         self._pub = self.create_publisher(Float64, BRAKE_COMMAND, qos.command_qos())

@@ -91,13 +91,16 @@ def declare_all(node: Node, specs: Iterable[Spec]) -> dict[str, Any]:
 _RCLPY_PREFIXES = ('qos_overrides.',)
 
 
-def unknown_overrides(node: Node, specs: Iterable[Spec]) -> list[str]:
+def unknown_overrides(node: Node, specs: Iterable[Spec], others: Iterable[str] = ()
+                      ) -> list[str]:
     """Names the node was given at start-up (``-p``, params files) that it does not declare.
 
     Call after ``declare_all``.  A typo such as ``body.mas: 90`` would otherwise be ignored
-    by rclpy and the node would run on the default.  Sorted; empty when all are known.
+    by rclpy and the node would run on the default.  ``others``: names of another node's
+    parameters that a shared ``/**:`` file may give this node too (not typos).  Sorted;
+    empty when all are known.
     """
-    known = {spec.name for spec in specs}
+    known = {spec.name for spec in specs} | set(others)
     return sorted(name for name in node._parameter_overrides
                   if name not in known and not node.has_parameter(name)
                   and not name.startswith(_RCLPY_PREFIXES))
@@ -110,15 +113,15 @@ def _with_closest(name: str, known: Sequence[str], node: str) -> str:
             else f'{name!r} (no known name is close; {node} --help lists them)')
 
 
-def refuse_unknown(node: Node, specs: Iterable[Spec]) -> None:
+def refuse_unknown(node: Node, specs: Iterable[Spec], others: Iterable[str] = ()) -> None:
     """Raise ParameterError naming each unknown start-up name with the closest known names.
 
-    Also names an undeclared name set later (``ros2 param set``) the same way
-    (:func:`name_undeclared`).
+    ``others`` as in :func:`unknown_overrides`.  Also names an undeclared name set later
+    (``ros2 param set``) the same way (:func:`name_undeclared`).
     """
     specs = tuple(specs)
     name_undeclared(node)
-    unknown = unknown_overrides(node, specs)
+    unknown = unknown_overrides(node, specs, others)
     if not unknown:
         return
     known = sorted(spec.name for spec in specs)
