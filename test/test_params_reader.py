@@ -74,8 +74,9 @@ def _strtod(text: str):
     libc.strtod.restype = ctypes.c_double
     libc.strtod.argtypes = [ctypes.c_char_p, ctypes.POINTER(ctypes.c_char_p)]
     end = ctypes.c_char_p()
+    text_c = ctypes.c_char_p(text.encode())  # kept alive: ``end`` points into it
     ctypes.set_errno(0)
-    value = libc.strtod(text.encode(), ctypes.byref(end))
+    value = libc.strtod(text_c, ctypes.byref(end))
     return value, ctypes.get_errno(), end.value
 
 
@@ -85,8 +86,9 @@ def _strtol(text: str):
     libc.strtoll.restype = ctypes.c_longlong
     libc.strtoll.argtypes = [ctypes.c_char_p, ctypes.POINTER(ctypes.c_char_p), ctypes.c_int]
     end = ctypes.c_char_p()
+    text_c = ctypes.c_char_p(text.encode())  # kept alive: ``end`` points into it
     ctypes.set_errno(0)
-    value = libc.strtoll(text.encode(), ctypes.byref(end), 0)
+    value = libc.strtoll(text_c, ctypes.byref(end), 0)
     return value, ctypes.get_errno(), end.value
 
 
@@ -95,6 +97,7 @@ def _strtol(text: str):
 @example('010')   # octal 8 for rcl (strtol base 0): the case hypothesis once found
 @example('-0755')
 @example('080')
+@example('.0\u0660')  # an Arabic-Indic zero: strtod stops before it
 def test_decimal_numbers_follow_strtod_with_its_range_errors(text):
     value, errno, rest = _strtod(text)
     if re.fullmatch(r'[+-]?0[0-9]+', text):
