@@ -1,13 +1,13 @@
 """Coverage of the calibration's 95 % intervals on synthetic rides whose truth is known.
 
-Each data set: six sliding-mass riders (``body.pendulum_length 0``,
-``body.radius_of_gyration 0``) of 50-140 kg on ``config/zipline.yaml``, simulated with the
-true values rolling 0.003 and drag area 0.40 m^2 (the line says 0.005 and 0.5); the trolley's
-speed sampled at 5 Hz with 0.1 m/s Gaussian noise (seeded), from the release to 40 s (the
-heavy riders meet the end stop: ``--to 40``) or to 28 s (before any impact: ``--to 28``).
+Each data set: six sliding-mass riders (``body.pendulum_length 0``, ``body.radius_of_gyration
+0``) of 50-140 kg on the massless default line (``test/data/zipline_massless.yaml``), simulated
+with the true values rolling 0.003 and drag area 0.40 m^2 (the line says 0.005 and 0.5); the
+trolley's speed sampled at 5 Hz with 0.1 m/s Gaussian noise (seeded), from the release to 40 s
+(the heavy riders meet the end stop: ``--to 40``) or to 28 s (before any impact: ``--to 28``).
 Each is fitted by ``slide_sim.calibrate.calibrate`` (rolling and drag area, in this process)
-and the truth is checked against each reported 95 % interval.  A data set whose rides reach
-the end stop must be windowed by default (a note says what is left out) or flagged as a
+and the truth is checked against each reported 95 % interval. A data set whose rides reach the
+end stop must be windowed by default (a note says what is left out) or flagged as a
 misfit ("the model does not fit these rides").
 
 Run: ``.venv/bin/python bench/calibrate_coverage.py --sets 20 --to 40`` (and ``--to 28``).
@@ -23,7 +23,6 @@ import numpy as np
 from slide_sim.calibrate import calibrate
 from slide_sim.calibrate.trace import Query, simulate
 from slide_sim.core.params_file import load_params_file
-from slide_sim.core.scenarios import resolve
 
 TRUTH = {'resistance.rolling': 0.003, 'resistance.drag_area': 0.40}
 NAMES = 'resistance.rolling,resistance.drag_area'
@@ -73,7 +72,8 @@ def main() -> None:
     parser.add_argument('--seed', type=int, default=1000, help='first seed')
     parser.add_argument('--verbose', action='store_true')
     args = parser.parse_args()
-    line = resolve('zipline')
+    line = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), 'test',
+                        'data', 'zipline_massless.yaml')
     inside = {n: 0 for n in TRUTH}
     z = {n: [] for n in TRUTH}   # (fitted - true) / reported standard error
     with_impact = handled = 0

@@ -171,7 +171,7 @@ def connect(order: str, steps: int = 50, brake: float = 300.0, timeout: float = 
                 p.kill()
                 p.communicate()
     log = sim_out + sim_err
-    found = re.search(r'lockstep timeouts (\d+)', log)
+    found = re.search(r'lockstep timeouts: (\d+)', log)
     return {'order': order, 'sim_code': sim.returncode, 'controller_code': ctl.returncode,
             'timeouts': int(found.group(1)) if found else None,
             'rows': [tuple(float.fromhex(v) for v in line.split())

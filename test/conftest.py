@@ -154,7 +154,6 @@ COMPILE_TESTS = frozenset({
     'test_after_the_warm_up_a_new_process_compiles_nothing',
     'test_the_first_run_compiles_its_kernels_before_simulated_time_starts',
     'test_a_new_device_is_one_table_entry',
-    'test_one_row_and_its_fold_add_a_figure_everywhere',
 })
 
 

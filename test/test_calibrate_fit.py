@@ -21,7 +21,8 @@ from slide_sim.calibrate.trace import Query, predict
 from slide_sim.core.params import Params
 from slide_sim.core.params_file import load_params_file
 
-LINE = os.path.join(REPO, 'config', 'zipline.yaml')
+# The massless default line the intervals' coverage was measured on (see the file's head).
+LINE = os.path.join(REPO, 'test', 'data', 'zipline_massless.yaml')
 TRUTH = {'resistance.rolling': 0.004, 'resistance.drag_area': 0.62}
 NAMES = 'resistance.rolling,resistance.drag_area'
 

@@ -1,9 +1,9 @@
 """slide_sim calibrate says what its data can carry: correlated rows, a misfit, odd values.
 
-Synthetic speed tests of config/zipline.yaml with a known truth (rolling 0.003, drag area
-0.40 m^2): sliding-mass riders (no pendulum), the trolley's speed at 5 Hz with 0.1 m/s
-seeded noise.  The coverage of the intervals over 40 such data sets is a bench
-(bench/calibrate_coverage.py, figures in bench/RESULTS.md), not a test.
+Synthetic speed tests of the massless default line (test/data/zipline_massless.yaml) with a
+known truth (rolling 0.003, drag area 0.40 m^2): sliding-mass riders (no pendulum), the
+trolley's speed at 5 Hz with 0.1 m/s seeded noise. The coverage of the intervals over 40 such
+data sets is a bench (bench/calibrate_coverage.py, figures in bench/RESULTS.md), not a test.
 """
 
 import os
@@ -16,7 +16,8 @@ from slide_sim.calibrate import calibrate
 from slide_sim.calibrate.trace import Query, simulate
 from slide_sim.core.params_file import load_params_file
 
-LINE = os.path.join(REPO, 'config', 'zipline.yaml')
+# The massless default line the intervals' coverage was measured on (see the file's head).
+LINE = os.path.join(REPO, 'test', 'data', 'zipline_massless.yaml')
 TRUTH = {'resistance.rolling': 0.003, 'resistance.drag_area': 0.40}
 SLIDING = {'body.pendulum_length': 0.0, 'body.radius_of_gyration': 0.0}
 

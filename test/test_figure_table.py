@@ -115,10 +115,12 @@ def _copy_with_new_figure(tmp_path) -> str:
     return str(root)
 
 
-@pytest.mark.timeout(900)
+@pytest.mark.timeout(600)
 def test_one_row_and_its_fold_add_a_figure_everywhere(tmp_path):
     root = _copy_with_new_figure(tmp_path)
-    env = {**os.environ, 'PYTHONPATH': root}
+    # The copy's kernels run as plain Python: compiling a new set would take minutes, and
+    # the named slots the row adds are compiled by every other test.
+    env = {**os.environ, 'PYTHONPATH': root, 'SLIDE_SIM_DISABLE_JIT': '1'}
     cli = [sys.executable, '-m', 'slide_sim.cli']
 
     def run(*args):
@@ -127,13 +129,14 @@ def test_one_row_and_its_fold_add_a_figure_everywhere(tmp_path):
         assert out.returncode == 0, out.stderr
         return out.stdout
 
-    summary = json.loads(run('simulate', 'paper_short_mass', '--json').splitlines()[-1])
+    summary = json.loads(run('simulate', 'paper_short_mass', '--json', '--duration', '8'
+                             ).splitlines()[-1])
     assert summary['trolley_lowest_z_m'] == pytest.approx(-summary['max_sag_m'], abs=1e-12)
-    table = run('simulate', 'paper_short_mass')
+    table = run('simulate', 'paper_short_mass', '--duration', '8')
     row = next(t for t in table.splitlines() if 'trolley lowest point (z)' in t)
     assert float(row.split()[-2]) == pytest.approx(-summary['max_sag_m'], abs=1e-3)
     spec = tmp_path / 'spec.yaml'
-    spec.write_text('name: lowest\nbase: paper_short_mass\nduration: 20.0\n'
+    spec.write_text('name: lowest\nbase: paper_short_mass\nduration: 5.0\n'
                     'axes:\n  body.mass: {values: [40.0, 80.0]}\n'
                     'criteria:\n  low_enough: {figure: trolley_lowest_z_m, max: 0.0}\n')
     run('campaign', str(spec), '--out', str(tmp_path / 'out'), '--serial')
@@ -143,7 +146,7 @@ def test_one_row_and_its_fold_add_a_figure_everywhere(tmp_path):
     # And the node's summary line, from the same row (summary_text.line over a run's summary).
     code = ('from slide_sim import summary_text\nfrom slide_sim.core.params import Params\n'
             'from slide_sim.core.run import Run\n'
-            'r = Run(Params({"sim.duration": 2.0})).run_to_end()\n'
+            'r = Run(Params({"sim.duration": 1.0})).run_to_end()\n'
             'print(summary_text.line({**r.summary(), "wall_time_s": 0.1}))\n')
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, env=env,
                          cwd=str(tmp_path), timeout=600)

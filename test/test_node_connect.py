@@ -4,7 +4,7 @@ The simulator and a controller process that brakes from the very first state (so
 state 0 shows in the trajectory, not only in a count) are started in every order of
 ``bench/closed_loop.py``'s ``ORDERS``: the controller 0.5 s before the simulator, at the same
 instant, 0.5 s after, and only after the simulator gave up waiting for it and published
-state 0 to nobody. Every run must log ``lockstep timeouts 0`` and answer the same states to
+state 0 to nobody. Every run must log ``lockstep timeouts: 0`` and answer the same states to
 the bit. CI runs ``REPEAT`` of each; ``bench/closed_loop.py connect`` runs 20 of each.
 """
 

@@ -218,8 +218,11 @@ def test_the_node_publishes_anchor_forces_rider_acceleration_and_devices(tmp_pat
     from slide_sim.recording import bag
     path = tmp_path / 'ride.mcap'
     with ros_context('--params-file', CONFIG) as ctx:
+        # On a massless cable (the shipped line's rope taken off): see the anchors below.
         sim = ZiplineSim(context=ctx, parameter_overrides=overrides({
-            'sim.time_mode': 'max', 'sim.duration': 60.0, 'record.path': str(path)}))
+            'sim.time_mode': 'max', 'sim.duration': 60.0, 'record.path': str(path),
+            'cable.mass_per_length': 0.0, 'cable.install_sag_ratio': 0.0,
+            'cable.length': 603.2}))
         listener = client_node(ctx)
         live = collect(listener, WrenchStamped, '/anchors/upper/wrench')
         ex = executor_for(ctx, sim, listener)

@@ -26,17 +26,24 @@ def _ride(params, duration):
     return Run(params.replace({'sim.duration': duration})).run_to_end().summary()
 
 
-def test_a_rider_hanging_at_rest_reads_one_g_up_the_body():
-    # The default line without its devices (they act near its low point): the rider put at
-    # the loaded line's low point, hanging straight down, stays there.
+@pytest.mark.parametrize('rope', [True, False])
+def test_a_rider_hanging_at_rest_reads_one_g_up_the_body(rope):
+    # The default line without its devices (they act near its low point), on its rope or on
+    # a massless cable: the rider put at the loaded line's rest point, hanging straight down,
+    # stays there.
     params = scenario('zipline', initial__angle=0.0)
     params = params.replace({f'{d}.enabled': False for d in DEVICE_NAMES})
+    if not rope:
+        params = params.replace({'cable.mass_per_length': 0.0, 'cable.install_sag_ratio': 0.0,
+                                 'cable.length': 603.2})
     low = rest_point(params, tolerance=1e-7)
-    # The elastic string's rest point: its two segments make equal angles with the horizontal.
-    f0, _ = solve_initial(params.replace({'initial.position': low}))
-    l1, l2 = math.hypot(low, f0), math.hypot(params['cable.span'] - low,
-                                             f0 - params['cable.height_difference'])
-    assert low / l1 == pytest.approx((params['cable.span'] - low) / l2, abs=1e-8)
+    if not rope:
+        # The elastic string's rest point: its two segments make equal angles with the
+        # horizontal (the pulley's classic condition).
+        f0, _ = solve_initial(params.replace({'initial.position': low}))
+        l1, l2 = math.hypot(low, f0), math.hypot(params['cable.span'] - low,
+                                                 f0 - params['cable.height_difference'])
+        assert low / l1 == pytest.approx((params['cable.span'] - low) / l2, abs=1e-8)
     s = _ride(params.replace({'initial.position': low}), 10.0)
     one_g = params['gravity'] / STANDARD_GRAVITY
     for side in ('min', 'max'):
@@ -70,16 +77,18 @@ def test_the_swing_along_the_line_is_judged():
     ok = _ride(scenario('zipline'), 60.0)
     assert ok['swing_angle_max_rad'] == max(abs(ok['theta_min_rad']), abs(ok['theta_max_rad']))
     assert ok['criteria']['swing_angle']['pass']
-    caught = _ride(scenario('zipline_arrest_failed'), 60.0)
-    assert caught['swing_angle_max_rad'] > 1.4      # the EAD's catch swings the rider up
+    # The EAD's catch on the massless line (the shipped line before its rope: a faster entry)
+    # swings the rider up to 84 degrees.
+    caught = _ride(scenario('zipline_arrest_failed', cable__mass_per_length=0.0,
+                            cable__install_sag_ratio=0.0, cable__length=603.2), 60.0)
+    assert caught['swing_angle_max_rad'] > 1.4
     assert 'swing_angle' in caught['criteria_failed']
     assert 'rider max swing along the line' in summary_text.table(caught)
 
 
 def test_a_rider_who_stops_short_is_stranded():
-    # A light rider in a strong headwind on a slacker line stops short of the landing zone.
-    params = scenario('zipline', body__mass=40.0, resistance__wind_speed=-10.0,
-                      cable__length=605.0)
+    # A light rider in a strong headwind stops short of the landing zone.
+    params = scenario('zipline', body__mass=40.0, resistance__wind_speed=-10.0)
     s = _ride(params, 300.0)
     stranded = s['stranded']
     assert stranded['position_m'] is not None and stranded['time_s'] is not None
@@ -108,8 +117,8 @@ def test_an_arrival_speed_of_a_rider_who_never_arrives_fails():
 
 
 def test_a_massless_line_says_its_loads_leave_out_the_rope():
-    light = _ride(scenario('zipline'), 2.0)
+    light = _ride(scenario('paper_long_pendulum'), 2.0)
     assert light['cable_model'] == 'massless cable: rope weight not included'
     assert 'rope weight not included' in summary_text.table(light)
-    heavy = _ride(scenario('real_12mm_rope'), 2.0)
+    heavy = _ride(scenario('zipline'), 2.0)
     assert heavy['cable_model'] == 'heavy cable: rope weight included'

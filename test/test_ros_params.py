@@ -89,7 +89,9 @@ def test_unknown_start_up_names_are_listed_with_the_closest_known_ones(tmp_path)
             ros_params.refuse_unknown(node, SPECS)
         text = str(info.value)
         assert "'body.mas' (did you mean 'body.mass'" in text and "'no_such'" in text
-        assert 'unknown to renamed' in text and 'cable.span' in text
+        # At most the three closest names, not the ~180 known ones; --help lists them all.
+        assert 'unknown to renamed' in text and 'cable.span' not in text
+        assert 'renamed --help lists them' in text
         node.destroy_node()
     with ros_context('--params-file', CONFIG, '-p', 'body.mass:=70.0') as ctx:
         node = Node('zipline_sim', context=ctx)
