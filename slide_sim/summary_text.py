@@ -29,6 +29,8 @@ def shown_for(f: figures.Figure, summary: dict) -> bool:
         return bool(summary.get('lateral_model'))
     if f.when == 'obstacles':
         return any(o.get('enabled') for o in (summary.get('obstacles') or {}).values())
+    if f.when == 'ground':
+        return summary.get('ground_clearance_min_m') is not None
     return True
 
 

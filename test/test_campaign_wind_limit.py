@@ -257,10 +257,15 @@ def test_the_chart_draws_every_kind_of_limit(found, tmp_path):
 def test_the_shipped_wind_limit_campaign_parses_and_its_gust_follows_the_wind():
     spec = campaign.load('wind_limits')
     assert spec.wind_limit == {'speed': 'wind.speed', 'direction': 'wind.direction'}
-    assert spec.overrides['wind.gust'] == 'eog' and spec.controller
+    assert spec.overrides['wind.gust'] == 'eog'
     linked = {a.name: a.args for a in spec.axes if a.linked}
     assert linked == {'wind.gust_direction': ('wind.direction',)}
-    assert spec.n_cases == 12 * 13 * 3
+    assert spec.n_cases == 7 * 15 * 2
+    # A heavy rope (its wind load includes the gust), the ground, and the wind's criteria.
+    assert spec.base.endswith('real_12mm_rope.yaml') and spec.overrides['ground.profile']
+    for name in ('lateral_swing', 'rider_lateral_offset', 'ground_clearance',
+                 'reaches_landing_zone', 'comes_to_rest_in_landing_zone'):
+        assert name in spec.criteria
 
 
 def test_the_gust_and_its_class_are_axes_the_report_draws(tmp_path):

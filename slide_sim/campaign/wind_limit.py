@@ -8,8 +8,9 @@ For each direction, the limit is the largest speed of the grid such that every c
 direction with a speed up to it passes every criterion: all riders, all the other axes, all
 samples.  That is the operating limit an operator posts.  Read off the grid, so the true limit
 lies between it and the next speed (``first_failure_mps``); the criteria that fail there are
-named.  Nothing is assumed about the speeds above the first failure: if one of them passes
-again, the limit stays below the first failure and the direction is flagged non-monotone.
+named: they set the limit (``set_by`` in summary.json and the printed line).  Nothing is
+assumed about the speeds above the first failure: if one of them passes again, the limit
+stays below the first failure and the direction is flagged non-monotone.
 
 * ``none``: even the lowest speed of the grid fails;
 * ``beyond grid``: every speed passes, the limit is at least the grid's largest;
@@ -46,6 +47,7 @@ class Limit:
     cases: int = 0                   # the cases judged at this direction
     failing: tuple = ()              # at the first failure: (axis, its failing values) pairs
     failing_cases: int = 0           # ... and how many cases fail there
+    by_criterion: tuple = ()         # (criterion, its own limit in m/s or None) pairs
 
     @property
     def note(self) -> str:
@@ -70,6 +72,14 @@ class Limit:
             return 'none' if self.first_failure_mps is not None else 'unknown'
         return ('at least ' if self.beyond_grid else '') + f'{self.limit_mps:g} m/s'
 
+    def set_by(self) -> str:
+        """Return what sets the limit: the criteria failing at the next speed, or why none."""
+        if self.failed_criteria:
+            return ', '.join(self.failed_criteria)
+        if self.beyond_grid:
+            return 'the grid (every speed passes)'
+        return 'unfinished cases' if self.incomplete else ''
+
     def who(self) -> str:
         """Return which cases fail first: 'body.mass = 40, 90 (2 cases)' ('' if none)."""
         if not self.failing_cases:
@@ -84,7 +94,9 @@ class Limit:
         out['failed_criteria'] = list(self.failed_criteria)
         out['passes_above'] = list(self.passes_above)
         out['failing'] = {name: list(values) for name, values in self.failing}
+        out['by_criterion'] = dict(self.by_criterion)
         out['who_fails'] = self.who()
+        out['set_by'] = self.set_by()
         out['limit'] = self.text()
         out['note'] = self.note
         return out
@@ -133,8 +145,32 @@ def limits(df, speed: str, direction: str, criteria: list[str],
         out.append(Limit(float(d), limit, first, failed, beyond_grid=beyond,
                          non_monotone=bool(passing_after), incomplete=incomplete,
                          passes_above=tuple(passing_after), cases=int(len(at)),
-                         failing=failing, failing_cases=n_failing))
+                         failing=failing, failing_cases=n_failing,
+                         by_criterion=_by_criterion(at, speed, speeds, criteria, full)))
     return out
+
+
+def _by_criterion(at, speed: str, speeds, criteria: list[str], full: int) -> tuple:
+    """Return each criterion's own limit at one direction: ``(name, m/s or None)`` pairs.
+
+    The largest speed up to which every case passes that criterion alone (a case that did not
+    run fails it; an unfinished speed stops the search): which criterion would set the limit
+    if the others were met, and how far the others are from it.
+    """
+    import numpy as np
+    out = []
+    for c in criteria:
+        limit = None
+        for v in speeds:
+            cell = at[at[speed] == v]
+            if len(cell) < full:
+                break
+            ok = (cell['error'] == '').to_numpy() & cell[c].to_numpy(dtype=bool)
+            if not np.all(ok):
+                break
+            limit = float(v)
+        out.append((c, limit))
+    return tuple(out)
 
 
 def _failed(cell, criteria: list[str]) -> tuple[str, ...]:
@@ -164,21 +200,23 @@ def summary(spec, found: list[Limit]) -> dict:
     return {'speed': spec.wind_limit['speed'], 'direction': spec.wind_limit['direction'],
             'meaning': TITLE, 'any_none': any(x.text() == 'none' for x in found),
             'lowest': None if lowest is None else {'direction_deg': lowest.direction_deg,
-                                                   'limit_mps': lowest.limit_mps},
+                                                   'limit_mps': lowest.limit_mps,
+                                                   'set_by': lowest.set_by()},
             'limits': [x.as_dict() for x in found]}
 
 
 def line(found: list[Limit]) -> str:
     """One line for the command's output: each direction's limit, and the lowest."""
     parts = [f'{x.direction_deg:g} deg {x.text()}' + ('*' if x.non_monotone else '')
-             for x in found]
+             + (f' ({x.set_by()})' if x.set_by() else '') for x in found]
     nones = [x for x in found if x.limit_mps is None and x.first_failure_mps is not None]
     known = [x for x in found if x.limit_mps is not None]
     if nones:
         worst = 'none at ' + ', '.join(f'{x.direction_deg:g}' for x in nones) + ' deg'
     elif known:
         low = min(known, key=lambda x: x.limit_mps)
-        worst = f'lowest {low.text()} at {low.direction_deg:g} deg'
+        worst = f'lowest {low.text()} at {low.direction_deg:g} deg' + (
+            f', set by {low.set_by()}' if low.set_by() else '')
     else:
         worst = 'not known: the cases did not finish'
     flag = ('; * non-monotone: a higher speed passes again, the limit is below the first '

@@ -1,17 +1,17 @@
 """The cable with weight in three dimensions: each segment's catenary in its own tilted plane.
 
 A crosswind loads the cable across the line by ``q = 1/2 rho C_d d |V_y| V_y`` per metre
-(``cable.diameter``, ``cable.drag_coefficient``, the mean wind's component across the line,
-``dynamics.pack``), so the load per unstretched metre is the constant vector
-``w_vec = (0, q, w)`` in paper coordinates ``(a, y, f)`` (f down), of magnitude ``w_eff =
-sqrt(w^2 + q^2)`` along the unit vector ``g``.  A cable under a distributed load of one fixed
-direction hangs as a catenary in the plane through its chord and that direction (the
-"blowout" of an overhead line, Irvine 1981, ch. 2), so each segment, support to trolley, is
-the elastic catenary of ``core/catenary.py`` in its own plane: "down" is ``g``, "across" the
-part of its chord perpendicular to ``g``.  The two planes differ, but the equations of the
-planar solver couple the segments only through the shared unstretched length and the
-tension's continuity at the trolley, both scalars, so the planar solver solves the 3D cable
-on the segments unfolded into one virtual plane:
+(``cable.diameter``, ``cable.drag_coefficient``, the wind's component across the line: the mean
+wind's, or with an extreme operating gust the gust's peak on it, ``wind.cable_load``), so the
+load per unstretched metre is the constant vector ``w_vec = (0, q, w)`` in paper coordinates
+``(a, y, f)`` (f down), of magnitude ``w_eff = sqrt(w^2 + q^2)`` along the unit vector ``g``.
+A cable under a distributed load of one fixed direction hangs as a catenary in the plane
+through its chord and that direction (the "blowout" of an overhead line, Irvine 1981, ch. 2),
+so each segment, support to trolley, is the elastic catenary of ``core/catenary.py`` in its own
+plane: "down" is ``g``, "across" the part of its chord perpendicular to ``g``.  The two planes
+differ, but the equations of the planar solver couple the segments only through the shared
+unstretched length and the tension's continuity at the trolley, both scalars, so the planar
+solver solves the 3D cable on the segments unfolded into one virtual plane:
 
     z1 = (r - A).g,  x1 = |(r - A) - z1 g|,  x2 = |(r - B) - ((r - B).g) g|,
     a' = x1,  f' = z1,  span' = x1 + x2,  h' = B.g
@@ -21,8 +21,9 @@ potential of the constant load ``-w_vec . r`` per metre is the planar solver's g
 ``g``, so ``E + W`` stays an invariant (a live change of the wind or the air density changes
 the load, and is external work, as every live change is).  With ``q = 0`` and the trolley in
 the vertical plane ``g`` is down, ``u1 = u2 = x`` and the map is the identity (to a rounding
-of ``span' = a + (span - a)``).  Only the mean wind loads the cable: its gusts and turbulence
-act on the rider alone.  docs/model.md, "The line in three dimensions".
+of ``span' = a + (span - a)``).  The load is constant over a run (the gust's peak held
+quasi-statically); the turbulence acts on the rider alone.  docs/model.md, "The line in
+three dimensions".
 """
 
 import math

@@ -19,6 +19,8 @@ criterion                          figure and rule                     source of
 stays_on_line                      passed_support.speed_kmh absent     the line ends at its
                                                                        supports
 clearance                          clearance_min_m >= 0.5              obstacles near the line
+ground_clearance                   ground_clearance_min_m >= 1         the ground under the line
+                                                                       (ground.profile)
 energy_balance                     energy_drift_rel <= 1e-6            numerical validity
 rider_peak_acceleration            rider_peak_acceleration_g <= 2      criteria.max_acceleration_g
 rider_time_above_level             rider_time_above_level_s <= 1       criteria.* (comfort)
@@ -189,6 +191,10 @@ LIBRARY: dict[str, Callable[[Mapping[str, Any]], Criterion]] = {
         'clearance', 'clearance_min_m', min=p['criteria.min_clearance_m'],
         source='criteria.min_clearance_m: the rider (its centre of mass, less '
                'obstacles.rider_radius) to every obstacle (obstacle1..3)'),
+    'ground_clearance': lambda p: Criterion(
+        'ground_clearance', 'ground_clearance_min_m', min=p['criteria.min_ground_clearance_m'],
+        source="criteria.min_ground_clearance_m: the rider's feet (body.feet_distance below "
+               'the centre of mass) above the ground (ground.profile)'),
     'energy_balance': lambda p: Criterion(
         'energy_balance', 'energy_drift_rel', max=p['criteria.max_energy_drift'],
         source='numerical validity: at the shipped tolerances the drift is ~1e-9'),
@@ -287,6 +293,8 @@ def line_criteria(p: Mapping[str, Any]) -> list[Criterion]:
         names += ['lateral_swing', 'rider_lateral_offset']
     if any(p[f'obstacle{i}.enabled'] for i in (1, 2, 3)):
         names.append('clearance')
+    if p['ground.profile'].strip():
+        names.append('ground_clearance')
     if p['end_stop.enabled']:
         names.append('end_stop_impact')
     enabled = [d for d in table.NAMES if p[d + '.enabled']]

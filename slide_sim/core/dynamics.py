@@ -66,8 +66,9 @@ N_Y = 7
 # position y, the rider's lateral swing phi, and their rates.
 Y_Y, Y_PH, Y_UY, Y_OPH = range(7, 11)
 N_Y3 = 11
-# After the catenary's warm start: the mean crosswind's load on a cable with weight, N per
-# metre across the line (catenary3), then the wind's block (core/wind.py).
+# After the catenary's warm start: the crosswind's load on a cable with weight (the mean wind,
+# or with an EOG the gust's peak on it: wind.cable_load), N per metre across the line
+# (catenary3), then the wind's block (core/wind.py).
 P_CABLE_Q = P_WARM + cat.N_WARM
 P_WIND_BLOCK = P_CABLE_Q + 1
 P_SIDE = SLOT['resistance.side_drag_area']

@@ -32,7 +32,8 @@ support), ``structure`` (with the devices' reactions), ``devices``, ``line``, ``
 
 Where a figure is shown (``shown``): ``table`` (``slide_sim simulate``), ``line`` (the node's
 one-line summary and its final /diagnostics status), ``report`` (``slide_sim report``).
-``when`` limits a row to runs that have it: ``lateral`` (the 3D model), ``obstacles``.
+``when`` limits a row to runs that have it: ``lateral`` (the 3D model), ``obstacles``,
+``ground`` (a ``ground.profile``).
 """
 
 from dataclasses import dataclass
@@ -62,7 +63,7 @@ class Figure:
     start: float | None = None       # the slot's value before any state is folded
     value: Callable[..., Any] | None = None   # derived: value(reading) (or (reading, item))
     source: str = 'run'              # run | caller | recording
-    when: str | None = None          # lateral | obstacles: shown only for such runs
+    when: str | None = None          # lateral | obstacles | ground: shown only for such runs
     per: str | None = None           # device | obstacle: one figure per item ({item} in key)
     only: Callable[[str], bool] | None = None  # per-item rows: the items it applies to
     missing: str = 'not reached'     # what a value of None reads as in text
@@ -100,6 +101,29 @@ def _creep_speed(r):
 def _lowest_z(r):
     lowest = min(r.ext[r.X_ENV + 4 * i + r.ENV_Z_MIN] for i in range(r.N_BINS))
     return float(lowest) if math.isfinite(lowest) else None
+
+
+def _ground_clearance(r):
+    """Return the feet's least height above the ground over the envelope's bins, and the x.
+
+    Per bin of x the rider's lowest centre of mass less ``body.feet_distance`` against the
+    ground's highest point in the bin (conservative by up to a bin's slope of the ground).
+    """
+    from slide_sim.core.params import ground_highest, ground_points
+    points = ground_points(r.params['ground.profile'])
+    if not points:
+        return None
+    width = r.params['cable.span'] / r.N_BINS
+    best = None
+    for i in range(r.N_BINS):
+        z = r.ext[r.X_ENV + 4 * i + r.ENV_Z_MIN]
+        if not math.isfinite(z):
+            continue
+        clear = z - r.params['body.feet_distance'] - ground_highest(points, i * width,
+                                                                    (i + 1) * width)
+        if best is None or clear < best[0]:
+            best = (float(clear), (i + 0.5) * width)
+    return best
 
 
 def _least_clearance(r):
@@ -430,6 +454,12 @@ FIGURES: tuple[Figure, ...] = (
                                if r.params[f'obstacle{i}.enabled'] else None)),
     Figure('clearance_min_m', 'least clearance to an obstacle', 'm', '.3f', 'rider', TL,
            value=_least_clearance, when='obstacles'),
+    Figure('ground_clearance_min_m', "least height of the rider's feet above the ground",
+           'm', '.2f', 'rider', TL, when='ground',
+           value=lambda r: None if (g := _ground_clearance(r)) is None else g[0]),
+    Figure('ground_clearance_at_x_m', 'where (the bin centre)', 'm', '.1f', 'rider', (T,),
+           when='ground',
+           value=lambda r: None if (g := _ground_clearance(r)) is None else g[1]),
     Figure('anchor_a_peak_y_n', 'upper anchor peak force across', 'N', '.1f', 'anchors',
            (T,), slot='anchor_a_y_max', fold='max', start=0.0, when='lateral'),
     Figure('anchor_b_peak_y_n', 'lower anchor peak force across', 'N', '.1f', 'anchors',

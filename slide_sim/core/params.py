@@ -208,8 +208,8 @@ SPECS: tuple[Spec, ...] = (
          'component (8.1 Lambda_1; across: x 1/3, vertical: x 0.08)', 1.0, 1e4),
     Spec('wind.turbulence_seed', 0, '', 'seed of the turbulence (runs repeat bit for bit)', 0,
          2**31 - 1),
-    Spec('cable.diameter', 0.0, 'm', "cable diameter, for the mean crosswind's load on a "
-         'cable with weight (0: none)', 0.0, 1.0),
+    Spec('cable.diameter', 0.0, 'm', "cable diameter, for the crosswind's load (mean and "
+         "the EOG's peak) on a cable with weight (0: none)", 0.0, 1.0),
     Spec('cable.drag_coefficient', 1.2, '1', 'drag coefficient of the cable across the wind '
          '(a stranded rope: about 1.2)', 0.0, 10.0),
     # Obstacles near the line (trees, towers, terrain), world frame (x along the line from the
@@ -230,6 +230,15 @@ SPECS: tuple[Spec, ...] = (
            (0.0, 1e5)))),
     Spec('obstacles.rider_radius', 0.5, 'm', "the rider's reach around the centre of mass, "
          'taken off the clearance to an obstacle', 0.0, 10.0),
+    # The ground under the line and the rider's feet, for the clearance to the ground (read
+    # off the clearance envelope by the summary; the equations of motion do not see them).
+    Spec('ground.profile', '', 'm', "the ground under the line: points 'x z; x z; ...' "
+         '(world frame: x along the line from the upper support, z up, 0 at the upper '
+         "support; x increasing), linear between them, level beyond the ends ('': none)",
+         group='criteria'),
+    Spec('body.feet_distance', 1.0, 'm', "height of the rider's centre of mass above the "
+         'feet, the lowest point of the body hanging (a rider seated in a harness: ~1 m)',
+         0.0, 10.0, group='criteria'),
     Spec('model.lateral', 'auto', '', 'the lateral degrees of freedom (the trolley across the '
          'line, the rider swinging across it): auto = when something pushes across (a '
          'crosswind, a gust across the line, turbulence, a lateral swing at the start), on = '
@@ -304,6 +313,9 @@ SPECS: tuple[Spec, ...] = (
     Spec('criteria.min_clearance_m', 0.5, 'm',
          'smallest clearance of the rider to any obstacle (after obstacles.rider_radius)',
          -1e3, 1e3, group='criteria'),
+    Spec('criteria.min_ground_clearance_m', 1.0, 'm',
+         "smallest height of the rider's feet (body.feet_distance below the centre of mass) "
+         'above the ground (ground.profile)', -1e3, 1e3, group='criteria'),
     Spec('criteria.max_energy_drift', 1e-6, '1',
          'largest relative energy drift |E + W - E0| / E_scale of a run that is trusted',
          0.0, 1.0, group='criteria'),
@@ -481,7 +493,53 @@ def _validated(merged: dict[str, Any], values: Mapping[str, Any]) -> dict[str, A
             raise ParameterError(name, value, 'unknown parameter' + closest(name))
         merged[name] = spec.coerce(value)
     check_joint(merged)
+    ground_points(merged['ground.profile'])
     return merged
+
+
+def ground_points(profile: str) -> list[tuple[float, float]]:
+    """Return the points ``(x, z)`` of a ``ground.profile``, or raise ParameterError.
+
+    ``'0 -20; 300 -70.5; 600 -80'``: pairs separated by ``;`` (or new lines), x and z by
+    blanks or a comma; at least two points, x strictly increasing, all finite.
+    """
+    allowed = ("'x z; x z; ...': at least two points of finite numbers (m), x strictly "
+               "increasing ('' for no ground)")
+    text = profile.replace('\n', ';').strip()
+    if not text:
+        return []
+    points = []
+    for part in text.split(';'):
+        if not part.strip():
+            continue
+        fields = part.replace(',', ' ').split()
+        try:
+            x, z = (float(f) for f in fields)
+        except ValueError:
+            raise ParameterError('ground.profile', profile, allowed) from None
+        if not (math.isfinite(x) and math.isfinite(z)) or (points and x <= points[-1][0]):
+            raise ParameterError('ground.profile', profile, allowed)
+        points.append((x, z))
+    if len(points) < 2:
+        raise ParameterError('ground.profile', profile, allowed)
+    return points
+
+
+def ground_highest(points, x0: float, x1: float) -> float:
+    """Return the ground's highest z over ``[x0, x1]`` (linear between points, level beyond)."""
+    xs = [x for x, _ in points]
+
+    def at(x):
+        if x <= xs[0]:
+            return points[0][1]
+        if x >= xs[-1]:
+            return points[-1][1]
+        i = next(k for k in range(1, len(xs)) if xs[k] >= x)
+        (xa, za), (xb, zb) = points[i - 1], points[i]
+        return za + (zb - za) * (x - xa) / (xb - xa)
+
+    inside = [z for x, z in points if x0 < x < x1]
+    return max([at(x0), at(x1), *inside])
 
 
 def closest(name: str, known: Iterable[str] | None = None) -> str:

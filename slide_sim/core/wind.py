@@ -18,9 +18,10 @@ read with :func:`wind_at`, in the paper's coordinates ``(a, y, f)`` (``f`` down)
   (seeded random phases, inverse FFT, 0.05 s apart, periodic over its length), in the mean
   wind's frame, read between the samples by the periodic cubic B-spline through them.
 
-The rider meets all of it; a cable with weight carries the mean crosswind's load
-(:func:`cable_load`, ``cable.diameter``), which tilts each segment's plane (``core/catenary3``);
-the gust and the turbulence act on the rider alone.
+The rider meets all of it.  A cable with weight carries the crosswind's load
+(:func:`cable_load`, ``cable.diameter``), which tilts each segment's plane (``core/catenary3``):
+the mean wind's, or with an extreme operating gust the strongest across-line wind of mean plus
+gust, held all ride long (quasi-static, the gust's peak); the turbulence acts on the rider alone.
 """
 
 import math
@@ -34,6 +35,19 @@ TURBULENCE_DT = 0.05  # s between turbulence samples
 # Layout of the block (offsets from its start).
 (B_MEAN_A, B_MEAN_Y, B_MEAN_F, B_GUST, B_T0, B_T, B_GA, B_GY, B_N, B_DT) = range(10)
 N_HEAD = 10
+
+
+def eog_shape(tau_over_t):
+    """Return the EOG's shape ``s = -0.37 sin(3 pi u) (1 - cos(2 pi u))`` at ``u = tau / T``."""
+    return -0.37 * np.sin(3.0 * np.pi * tau_over_t) * (1.0 - np.cos(2.0 * np.pi * tau_over_t))
+
+
+# The shape's extremes over the gust: the peak +0.74 at T/2 and the dips (about -0.27) either
+# side of it, read off a grid of 2e5 steps (the dip's value to ~1e-10).
+_U = np.linspace(0.0, 1.0, 200001)
+EOG_PEAK = float(eog_shape(0.5))
+EOG_DIP = float(eog_shape(_U).min())
+del _U
 
 
 def direction(degrees: float) -> tuple[float, float]:
@@ -58,16 +72,31 @@ def mean_wind(params) -> tuple[float, float, float]:
     return along, across, -params['wind.vertical']
 
 
-def cable_load(params) -> float:
-    """Return the mean crosswind's load on the cable, N/m toward +y (``core/catenary3``).
+def cable_wind_across(params) -> float:
+    """Return the across-line wind the cable is loaded by, m/s toward +y.
 
-    ``1/2 rho C_d d |V_y| V_y``: the wind's component across the line on the cable's
-    projected area (a crosswind meets the cable, which runs along the line, side-on); 0 on a
-    massless cable, whose load the model leaves out with its weight.
+    The mean wind's y component; with an extreme operating gust (``wind.gust = eog``) the
+    strongest of ``V_y + s V_gust sin(gamma)`` over the gust's shape ``s`` (its peak +0.74 or
+    its dip, whichever gives the larger ``|V_y|``): the gust's peak as a quasi-static load.
+    """
+    _, across, _ = mean_wind(params)
+    if params['wind.gust'] != 'eog':
+        return across
+    gy = gust_speed(params) * direction(params['wind.gust_direction'])[1]
+    return max((across + EOG_PEAK * gy, across + EOG_DIP * gy, across), key=abs)
+
+
+def cable_load(params) -> float:
+    """Return the crosswind's load on the cable, N/m toward +y (``core/catenary3``).
+
+    ``1/2 rho C_d d |V_y| V_y`` with ``V_y`` of :func:`cable_wind_across`: the wind's
+    component across the line on the cable's projected area (a crosswind meets the cable,
+    which runs along the line, side-on), held constant over the run; 0 on a massless cable,
+    whose load the model leaves out with its weight.
     """
     if params['cable.mass_per_length'] <= 0.0:
         return 0.0
-    _, across, _ = mean_wind(params)
+    across = cable_wind_across(params)
     return (0.5 * params['resistance.air_density'] * params['cable.drag_coefficient']
             * params['cable.diameter'] * abs(across) * across)
 
