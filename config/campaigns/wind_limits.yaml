@@ -34,7 +34,7 @@ overrides:
   wind.turbulence_class: B
   # The ground under the line (x z, m; z from the upper support, up): a 10 m tower at A, a
   # slope with a shoulder at 280 m, the landing deck at -69 m under the landing zone, a 12 m
-  # tower at B. In calm air the feet of the 80 kg rider clear it by 2.4 m (at the deck).
+  # tower at B. In calm air the feet of the 80 kg rider clear it by 2.1 m (at 497.5 m).
   ground.profile: '0 -10; 100 -40; 200 -52; 280 -59; 400 -70; 500 -69; 560 -69; 600 -72'
   body.feet_distance: 1.0            # a rider seated in a harness: centre of mass to soles
   # The limits (chosen here, illustrative: take the site's own):
