@@ -59,6 +59,6 @@ criteria:
   reaches_landing_zone: {}   # stranded.position_m absent: no rider turns back short
 report:
   x: wind.speed
-  series: body.mass
+  series: wind.direction     # one line per direction: head-, cross- and tailwinds apart
   map: [wind.direction, wind.speed]
 wind_limit: {speed: wind.speed, direction: wind.direction}
