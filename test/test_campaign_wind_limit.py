@@ -260,9 +260,9 @@ def test_the_shipped_wind_limit_campaign_parses_and_its_gust_follows_the_wind():
     assert spec.overrides['wind.gust'] == 'eog'
     linked = {a.name: a.args for a in spec.axes if a.linked}
     assert linked == {'wind.gust_direction': ('wind.direction',)}
-    assert spec.n_cases == 7 * 15 * 2
+    assert spec.n_cases == 7 * 15 * 3
     # A heavy rope (its wind load includes the gust), the ground, and the wind's criteria.
-    assert spec.base.endswith('real_12mm_rope.yaml') and spec.overrides['ground.profile']
+    assert spec.base.endswith('zipline_controlled.yaml') and spec.overrides['ground.profile']
     for name in ('lateral_swing', 'rider_lateral_offset', 'ground_clearance',
                  'reaches_landing_zone', 'comes_to_rest_in_landing_zone'):
         assert name in spec.criteria
