@@ -1,12 +1,13 @@
 """The stretch of each ride the model is compared on: up to its first stop or impact.
 
 Near an impact (a device's bottom-out, the end stop's face) or at the furthest point (where
-the rider stops and rolls back), the simulated speed changes by metres per second for a
-small change of the fitted values: a few points there would carry the whole fit, and
-whatever the model misses of a hard contact would set the answer.  By default each ride is
-compared up to ``MARGIN_S`` before the trolley first reaches one of them in the line's
-model at the current values; the ride's ``window:`` overrides it.  What is left out is
-said in the ride's notes.
+the rider stops and rolls back), the simulated speed changes by metres per second for a small
+change of the fitted values: a few points there would carry the whole fit, and whatever the
+model misses of a hard contact would set the answer.  At rest a measured speed is noise
+folded at 0 (speeds are >= 0), which no model of the ride fits.  By default each ride is
+compared up to ``MARGIN_S`` before the trolley first reaches one of them in the line's model
+at the current values; the ride's ``window:`` overrides it.  What is left out is said in the
+ride's notes.
 """
 
 import math
@@ -18,6 +19,7 @@ from slide_sim.core import device_table
 
 MARGIN_S = 0.5      # s before the impact (or the furthest point) the comparison ends
 MARGIN_M = 1.0      # m before an impact position the comparison ends (rides by position)
+REST_SPEED = 0.5    # m/s: slower, after moving, the trolley has come to rest
 TURN_M = 2.0        # m back from the furthest point: the trolley has turned (not the
                     # to and fro of a light trolley under the rider's swing)
 
@@ -49,13 +51,20 @@ def impacts(values: dict) -> list[tuple[float, str]]:
 
 
 def cut_time(values: dict, rate: float, last: float) -> tuple[float, str] | None:
-    """Return (time s, why) of the first impact or turning point up to ``last`` s, or None."""
+    """Return (time s, why) of the first impact, rest or turn up to ``last`` s, or None."""
     marks = impacts(values)
     tr = simulate(Query('window', values, 'trolley', 'speed', 'time', np.array([last]), rate))
     furthest = np.maximum.accumulate(tr.position)
     turned = np.flatnonzero(tr.position < furthest - TURN_M)
     t_turn = tr.t[turned[0]] if turned.size else math.inf
     best = (t_turn, f'the trolley stops and turns back ({furthest[-1]:.1f} m)')
+    # Come to rest (after it has moved): at rest a speed is noise folded at 0 (speeds >= 0).
+    moved = np.flatnonzero(tr.speed >= 2.0 * REST_SPEED)
+    if moved.size:
+        rest = np.flatnonzero((tr.speed < REST_SPEED) & (np.arange(len(tr.t)) > moved[0]))
+        if rest.size and tr.t[rest[0]] < best[0]:
+            best = (float(tr.t[rest[0]]), f'the trolley comes to rest '
+                    f'({tr.position[rest[0]]:.1f} m)')
     for pos, why in marks:
         hit = np.flatnonzero(tr.position >= pos - MARGIN_M)
         if hit.size and tr.t[hit[0]] < best[0]:
