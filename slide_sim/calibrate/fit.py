@@ -323,7 +323,10 @@ def fit(ev: Evaluator, bounds: dict[str, tuple[float, float]] | None = None,
     per_ride = []
     for ride, pred, tau in zip(ev.rides, preds[0], taus, strict=True):
         e = pred - ride.speed
-        noise = ride.sigma if ride.sigma_given else noise_of(ride.speed)
+        # The scatter of the residuals about a smooth curve: what is white in them (the
+        # speed's noise, and a position's noise times the speed's gradient for a ride by
+        # position); a misfit is what is smooth and above it.
+        noise = ride.sigma if ride.sigma_given else noise_of(e)
         noise = max(noise, NOISE_FLOOR) if math.isfinite(noise) else NOISE_FLOOR
         per_ride.append({'ride': ride.name, 'points': ride.n, 'rms_m_s': float(np.sqrt(
             np.mean(e ** 2))), 'bias_m_s': float(np.mean(e)), 'max_abs_m_s': float(
