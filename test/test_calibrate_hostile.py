@@ -190,13 +190,16 @@ def test_out_is_checked_before_any_work_and_never_replaces_an_input(tmp_path):
 
 
 @pytest.mark.parametrize('text, expected', [
-    ('8.0e1', 80.0), ('80.0', 80.0), ('1:20', None), ('1_0.0', None)])
+    ('8.0e1', 80.0), ('80.0', 80.0), ('1:20', None), ('1_0.0', None), ('070', 'leading zero')])
 def test_rides_numbers_follow_the_params_reader(tmp_path, text, expected):
     (tmp_path / 'r1.csv').write_text(GOOD_CSV)
     path = write_rides(tmp_path, None, 'rides:\n  - file: r1.csv\n    columns: {time: t, '
                        f'speed: v}}\n    set: {{body.mass: {text}}}\n')
     if expected is None:
         with pytest.raises(rides.CalibrationError, match=f"body.mass' = '{text}'"):
+            rides.load(path)
+    elif isinstance(expected, str):  # refused by the reader itself, naming the line
+        with pytest.raises(rides.CalibrationError, match=f'line 4: {text} has a {expected}'):
             rides.load(path)
     else:
         [r] = rides.load(path)
