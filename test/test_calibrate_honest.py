@@ -101,14 +101,17 @@ def test_speeds_in_another_unit_give_implausible_values_and_the_unit_is_named(tm
                    for s in result.statements)
 
 
-def test_a_ride_into_the_arrest_bottom_out_is_cut_there_and_says_so(tmp_path):
+def test_a_ride_into_the_arrest_device_is_cut_before_its_stop_and_says_so(tmp_path):
+    # The 140 kg rider enters the arrest device and stops in it (on a lighter rope it
+    # bottoms the device out) before 40 s: the ride is compared up to there.
     entries = [ride_file(tmp_path, 'heavy', 140.0, 5, to=40.0),
                ride_file(tmp_path, 'light', 60.0, 6, to=28.0)]
     cal = calibrate(LINE, rides_yaml(tmp_path, entries),
                     'resistance.rolling,resistance.drag_area', serial=True)
     heavy = [r for r in cal.rides if r.name == 'heavy'][0]
-    assert any('bottoms out' in n and 'left out' in n for n in heavy.notes), heavy.notes
-    assert heavy.x[-1] < 32.0
+    assert any(('bottoms out' in n or 'comes to rest' in n) and 'left out' in n
+               for n in heavy.notes), heavy.notes
+    assert heavy.x[-1] < 35.0
     for name, value in TRUTH.items():
         low, high = cal.result.intervals[name]
         assert low <= value <= high, (name, cal.result.intervals)
