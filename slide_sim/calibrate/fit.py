@@ -31,7 +31,8 @@ FORWARD_STEP = 1e-4      # of a parameter's scale, for the Jacobian during the i
 CENTRAL_STEP = 1e-3      # of its scale, for the intervals at the solution
 INSEPARABLE = 0.95       # |correlation| above which two parameters are not told apart
 LEVEL = 0.95
-MISFIT_RATIO = 1.5       # a ride's residual rms above this x its noise: the model misses it
+MISFIT_RATIO = 1.5       # a ride's residual rms, and its smooth part, above this x its noise:
+                         # the model misses it
 MISFIT_LOCAL = 3.0       # a stretch whose running rms is above this x the noise is named
 RUN_POINTS = 5           # points of the running rms
 PLAUSIBLE = {'resistance.drag_area': (0.2, 1.2, 'm^2', "a rider's drag area"),
@@ -332,7 +333,8 @@ def fit(ev: Evaluator, bounds: dict[str, tuple[float, float]] | None = None,
             np.mean(e ** 2))), 'bias_m_s': float(np.mean(e)), 'max_abs_m_s': float(
             np.max(np.abs(e))), 'noise_m_s': noise,
             'noise_from': 'sigma' if ride.sigma_given else 'scatter',
-            'correlation_time': tau, 'misfit_from': misfit_from(ride, e, noise)})
+            'correlation_time': tau, 'misfit_from': misfit_from(ride, e, noise),
+            'smooth_rms_m_s': smooth_rms(e)})
     statements = judge(names, x, lows, highs, scale, intervals, corr, rank, result)
     statements = said_out_loud(names, values, per_ride, ev.rides, statements)
     pl = len(line_names)
@@ -376,6 +378,18 @@ def offset_start(ev: Evaluator, x0: np.ndarray, ride) -> tuple[float, float, flo
     return float(shifts[int(np.argmin(cost))]), lo, hi
 
 
+def smooth_rms(e: np.ndarray) -> float:
+    """Return the rms of a ride's residuals averaged over RUN_POINTS: their smooth part.
+
+    White scatter (of any size, also a GPS position's noise where the speed changes fast)
+    averages down by sqrt(RUN_POINTS); what the model misses does not.
+    """
+    if len(e) < RUN_POINTS:
+        return float(np.sqrt(np.mean(e ** 2)))
+    run = np.convolve(e, np.ones(RUN_POINTS) / RUN_POINTS, mode='valid')
+    return float(np.sqrt(np.mean(run ** 2)))
+
+
 def misfit_from(ride, e: np.ndarray, noise: float) -> str | None:
     """Return where a ride's running rms first exceeds MISFIT_LOCAL x its noise, or None."""
     if not (noise > 0.0) or len(e) < RUN_POINTS:
@@ -392,7 +406,8 @@ def misfit_from(ride, e: np.ndarray, noise: float) -> str | None:
 def said_out_loud(names, values, per_ride, rides, statements) -> list[str]:
     """Add a misfit and implausible values to the statements; drop "determined" then."""
     bad = [r for r in per_ride if math.isfinite(r['noise_m_s']) and r['noise_m_s'] > 0.0
-           and r['rms_m_s'] > MISFIT_RATIO * r['noise_m_s']]
+           and r['rms_m_s'] > MISFIT_RATIO * r['noise_m_s']
+           and r['smooth_rms_m_s'] > MISFIT_RATIO * r['noise_m_s']]
     out = list(statements)
     flagged = False
     if bad:
