@@ -1,7 +1,8 @@
 """Coverage of the calibration's 95 % intervals on synthetic rides whose truth is known.
 
 Each data set: six sliding-mass riders (``body.pendulum_length 0``, ``body.radius_of_gyration
-0``) of 50-140 kg on the massless default line (``test/data/zipline_massless.yaml``), simulated
+0``) of 50-140 kg on ``--line`` (the shipped zipline on its rope, or the massless line it was
+before, ``test/data/zipline_massless.yaml``), simulated
 with the true values rolling 0.003 and drag area 0.40 m^2 (the line says 0.005 and 0.5); the
 trolley's speed sampled at 5 Hz with 0.1 m/s Gaussian noise (seeded), from the release to 40 s
 (the heavy riders meet the end stop: ``--to 40``) or to 28 s (before any impact: ``--to 28``).
@@ -23,6 +24,7 @@ import numpy as np
 from slide_sim.calibrate import calibrate
 from slide_sim.calibrate.trace import Query, simulate
 from slide_sim.core.params_file import load_params_file
+from slide_sim.core.scenarios import resolve
 
 TRUTH = {'resistance.rolling': 0.003, 'resistance.drag_area': 0.40}
 NAMES = 'resistance.rolling,resistance.drag_area'
@@ -71,9 +73,11 @@ def main() -> None:
     parser.add_argument('--to', type=float, default=40.0, help='s of data from the release')
     parser.add_argument('--seed', type=int, default=1000, help='first seed')
     parser.add_argument('--verbose', action='store_true')
+    parser.add_argument('--line', default='zipline',
+                        help='the line: a shipped scenario name (default zipline, on its rope) '
+                             'or a params file, e.g. test/data/zipline_massless.yaml')
     args = parser.parse_args()
-    line = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), 'test',
-                        'data', 'zipline_massless.yaml')
+    line = resolve(args.line)
     inside = {n: 0 for n in TRUTH}
     z = {n: [] for n in TRUTH}   # (fitted - true) / reported standard error
     with_impact = handled = 0
