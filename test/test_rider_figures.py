@@ -100,7 +100,7 @@ def test_a_rider_who_stops_short_is_stranded():
     assert stranded['low_point_m'] == pytest.approx(rest_point(params), abs=1e-2)
     assert 'reaches_landing_zone' in s['criteria_failed']
     assert s['criteria']['reaches_landing_zone']['value'] == stranded['position_m']
-    assert 'stranded: stopped at' in summary_text.table(s)
+    assert 'stranded at' in summary_text.table(s)
     # A rider who arrives is not stranded.
     assert _ride(scenario('zipline'), 60.0)['stranded']['position_m'] is None
 

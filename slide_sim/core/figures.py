@@ -368,14 +368,14 @@ FIGURES: tuple[Figure, ...] = (
     # lower support): where the trolley stopped (at rest, else where the run ended), when it
     # came to rest, the furthest point it reached, the loaded line's low point it settles
     # at, and how far that is from the lower support. None for a rider who is not stranded.
-    Figure('stranded.position_m', 'stranded: stopped at', 'm', '.2f', 'trolley', TLR,
+    Figure('stranded.position_m', 'stranded at', 'm', '.2f', 'trolley', TLR,
            value=_stranded(lambda r: r.s['rest_position_m'] if r.s['rest_time_s'] is not None
                            else r.position), missing='no'),
-    Figure('stranded.time_s', 'stranded: at rest from', 's', '.2f', 'trolley', (T,),
+    Figure('stranded.time_s', 'stranded, at rest from', 's', '.2f', 'trolley', (T,),
            value=_stranded(lambda r: r.s['rest_time_s']), missing='no'),
     Figure('stranded.furthest_m', unit='m', body='trolley',
            value=_stranded(lambda r: r.s['max_position_m'])),
-    Figure('stranded.low_point_m', "stranded: the loaded line's low point", 'm', '.2f',
+    Figure('stranded.low_point_m', "stranded rider's low point", 'm', '.2f',
            'trolley', (T,), value=_stranded(_low_point), missing='no'),
     Figure('stranded.distance_to_lower_support_m', unit='m', body='trolley',
            value=_stranded(lambda r: r.params['cable.span'] - r.s['stranded.position_m'])),
