@@ -86,6 +86,22 @@ def pytest_configure(config):
                                 'by the watchdog where pytest-timeout is not installed)')
 
 
+@pytest.hookimpl(tryfirst=True)  # before pytest-xdist's, which starts the workers
+def pytest_sessionstart(session):
+    """Compile the physics kernels once before any test, where the install has not.
+
+    The pip route's ``make setup`` compiles them; a colcon install compiles at the first use,
+    and without this every test's first node (in each worker at once) would spend its time
+    limit compiling.
+    """
+    if getattr(session.config, 'workerinput', None) is not None:
+        return  # a pytest-xdist worker: the controller compiled before it started them
+    from slide_sim.core import warmup
+    if not warmup.is_cached():
+        warmup.compile_kernels(say=lambda text: print(f'slide_sim tests: {text}',
+                                                      file=sys.stderr, flush=True))
+
+
 def killable_env() -> dict:
     """Environment for a node a test will SIGKILL: a DDS domain of its own.
 
