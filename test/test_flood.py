@@ -76,9 +76,10 @@ def test_serve_returns_under_an_inflow_that_never_ends(kind):
     assert proc.returncode == 0, proc.stderr[-2000:]
     ran = int(proc.stdout.split()[-1])
     if kind == 'events':
-        # What was queued before the call (one task) and what queued itself before the end
-        # of the call was seen (the done callback of serve's marker goes through the queue).
-        assert 1 <= ran <= 2, ran
+        # What was queued before the call (one task), what queued itself before the end of
+        # the call was seen (the done callback of serve's marker goes through the queue), and
+        # the one callback more that a late step's service waits for (serve.ANSWER_WAIT).
+        assert 1 <= ran <= 3, ran
     else:
         assert ran >= 1, ran
 

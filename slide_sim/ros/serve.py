@@ -76,6 +76,7 @@ def make_executor(context=None, kind: str = 'events'):
 
 
 SERVE_BUDGET = 0.002  # s of wall time one service may spend on callbacks that are ready
+ANSWER_WAIT = 0.0005  # s a late step's service waits for one more callback (events executor)
 
 
 def _noop() -> None:
@@ -103,8 +104,16 @@ def serve(executor, timeout: float, budget: float = SERVE_BUDGET) -> None:
         # until a no-op task queued now has run takes every callback queued before it, and
         # nothing that arrives after; the budget ends it early under a backlog (the marker
         # then runs, harmlessly, at a later service).
+        start = time.monotonic()
         marker = executor.create_task(_noop)
         executor.spin_until_future_complete(marker, timeout_sec=budget)
+        # Then wait a moment for one callback more: what those callbacks caused, such as a
+        # controller's answer to the state it was just given, which DDS delivers a little
+        # after (a loop that runs behind schedule would otherwise always be a step ahead of
+        # it). One callback, within the budget: a flood cannot hold the caller.
+        left = min(ANSWER_WAIT, start + budget - time.monotonic())
+        if marker.done() and left > 0.0:
+            executor.spin_once(timeout_sec=left)
         return
     end = None
     while True:
