@@ -1,8 +1,10 @@
 """Start-up parameters through real rclpy: params-file keying, ranges, typos, bad files."""
 
 import glob
+import json
 import os
 import subprocess
+import sys
 
 from conftest import REPO, executable
 import pytest
@@ -28,15 +30,51 @@ def _declared(*ros_args, name='zipline_sim', namespace=None):
             node.destroy_node()
 
 
+# _declared for several argument lists in a process of its own: Fast DDS's node teardown has
+# been seen to hang in this test's 36 contexts (docs/RELIABILITY.md), holding the GIL, where
+# neither pytest-timeout nor the watchdog can save the worker's other tests.
+DECLARE = """
+import json, sys
+sys.path.insert(0, sys.argv[2])
+from rclpy.node import Node
+from rosutil import ros_context
+from slide_sim.core.params import SPECS
+from slide_sim.ros import ros_params
+out = []
+for args in json.loads(sys.argv[1]):
+    with ros_context(*args) as ctx:
+        node = Node('zipline_sim', context=ctx)
+        try:
+            out.append([node.get_fully_qualified_name(), ros_params.declare_all(node, SPECS)])
+        finally:
+            node.destroy_node()
+print(json.dumps(out))
+"""
+
+
+def _declared_apart(arg_lists):
+    """Return ``_declared(*args)`` for each of ``arg_lists``, declared in a fresh process."""
+    for _ in range(2):
+        try:
+            out = subprocess.run([sys.executable, '-c', DECLARE, json.dumps(arg_lists),
+                                  os.path.dirname(os.path.abspath(__file__))],
+                                 capture_output=True, text=True, timeout=90)
+        except subprocess.TimeoutExpired:
+            continue  # the teardown hang above: the process is killed; once more
+        assert out.returncode == 0, out.stderr
+        return json.loads(out.stdout.strip().splitlines()[-1])
+    pytest.fail('the node teardown hung in two fresh processes (docs/RELIABILITY.md)')
+
+
 @pytest.mark.parametrize('path', SHIPPED, ids=os.path.basename)
 def test_shipped_configs_apply_under_any_namespace_and_node_name(path):
     expected = load_params_file(path)
     assert any(SPEC_BY_NAME[n].default != v for n, v in expected.items())  # not the defaults
     assert open(path, encoding='utf-8').read().count('\n/**:\n') == 1  # keyed for any node
-    for args, fqn in ((['-r', '__ns:=/line2'], '/line2/zipline_sim'),
-                      (['-r', '__node:=x'], '/x'),
-                      (['-r', '__ns:=/line2', '-r', '__node:=x'], '/line2/x')):
-        name, values = _declared('--params-file', path, *args)
+    remaps = ((['-r', '__ns:=/line2'], '/line2/zipline_sim'), (['-r', '__node:=x'], '/x'),
+              (['-r', '__ns:=/line2', '-r', '__node:=x'], '/line2/x'))
+    found = _declared_apart([['--params-file', path, *args] for args, _ in remaps])
+    for (args, fqn), (name, values) in zip(remaps, found, strict=True):
         assert name == fqn
         assert {n: values[n] for n in expected} == expected, (path, args)
 
