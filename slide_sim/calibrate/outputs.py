@@ -7,13 +7,11 @@ back before it is kept: every fitted value must come back to the bit.
 """
 
 import json
-import math
 import os
 import re
 
-import numpy as np
-
 from slide_sim.calibrate.errors import CalibrationError
+from slide_sim.core.figures import json_safe
 from slide_sim.core.params import ParameterError, Params
 from slide_sim.core.params_file import load_params_file
 
@@ -94,21 +92,6 @@ def write_calibrated(line: str, out_path: str, rides_files: list[str], rides, re
     return out_path
 
 
-def _clean(value):
-    """JSON has no NaN or infinity: say None."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _clean(value.tolist())
-    if isinstance(value, np.generic):
-        return _clean(value.item())
-    return value
-
-
 def write_fit_json(path: str, line: str, rides_files: list[str], rides, result,
                    settings: dict) -> str:
     """``fit.json``: values, intervals, correlation, residuals, settings and the data used."""
@@ -120,6 +103,6 @@ def write_fit_json(path: str, line: str, rides_files: list[str], rides, result,
                           'simulated_m_s': p, 'rows': r.rows}
                          for r, p in zip(rides, result.predictions, strict=True)]})
     with open(path + '.tmp', 'w', encoding='utf-8') as stream:
-        json.dump(_clean(doc), stream, indent=1, allow_nan=False)
+        json.dump(json_safe(doc), stream, indent=1, allow_nan=False)
     os.replace(path + '.tmp', path)
     return path

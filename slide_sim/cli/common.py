@@ -1,10 +1,10 @@
 """What every ``slide_sim`` command shares: output checks made before any work, JSON output."""
 
 import json
-import math
 import os
 import tempfile
 
+from slide_sim.core.figures import json_safe
 from slide_sim.core.params import ParameterError
 
 
@@ -24,15 +24,7 @@ def refuse_same_file(out: str | None, inputs) -> None:
 
 def json_line(summary: dict) -> str:
     """One JSON object; a non-finite number (no JSON token) is written as null."""
-    def clean(value):
-        if isinstance(value, float) and not math.isfinite(value):
-            return None
-        if isinstance(value, dict):
-            return {k: clean(v) for k, v in value.items()}
-        if isinstance(value, (list, tuple)):
-            return [clean(v) for v in value]
-        return value
-    return json.dumps(clean(summary), allow_nan=False)
+    return json.dumps(json_safe(summary), allow_nan=False)
 
 
 def writable_folder(flag: str, folder: str) -> None:

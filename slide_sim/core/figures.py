@@ -536,6 +536,22 @@ def figure_of(key: str) -> Figure | None:
     return None
 
 
+def json_safe(value):
+    """Return ``value`` with every non-finite number as None (JSON has no NaN or infinity).
+
+    Nested dicts, lists and tuples are walked; numpy arrays and scalars become plain Python.
+    """
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if hasattr(value, 'tolist'):  # a numpy array or scalar
+        return json_safe(value.tolist())
+    return value
+
+
 def shown(place: str) -> tuple[Figure, ...]:
     """Return the figures shown in ``place`` (table, line, report), in table order."""
     return tuple(f for f in FIGURES if place in f.shown)
