@@ -52,6 +52,10 @@
   <!-- Calibration (slide_sim calibrate) reads GPX tracks: rosdistro's rosdep/python.yaml key
        python3-gpxpy (debian, fedora, opensuse, ubuntu). -->
   <exec_depend>python3-gpxpy</exec_depend>
+  <!-- Design search (slide_sim design) runs pymoo's NSGA-II. No rosdep key: Debian ships no
+       python3-pymoo (apt-cache search pymoo: nothing) and no python3-pymoo(-pip) key turned up
+       in rosdistro's rosdep/python.yaml; requirements.txt installs it with pip until a
+       python3-pymoo-pip key exists (an unresolvable key would fail rosdep install). -->
 
   <test_depend>python3-pytest</test_depend>
   <!-- every test's time limit (setup.cfg's timeout); and the workers of `make test`

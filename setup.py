@@ -26,6 +26,7 @@ setup(
         ('share/' + PACKAGE + '/config', sorted(glob('config/*.yaml'))),
         ('share/' + PACKAGE + '/config/foxglove', sorted(glob('config/foxglove/*.json'))),
         ('share/' + PACKAGE + '/config/campaigns', sorted(glob('config/campaigns/*.yaml'))),
+        ('share/' + PACKAGE + '/config/designs', sorted(glob('config/designs/*.yaml'))),
         ('share/' + PACKAGE + '/launch', sorted(glob('launch/*.launch.py'))),
     ],
     # ROS (rclpy, message packages) comes from apt on a ROS install, or from the pinned wheels

@@ -1,6 +1,7 @@
 """The ``slide_sim`` command: one module per subcommand, each with its parser and its output.
 
-``simulate``, ``report``, ``recover``, ``scenarios``, ``campaign`` and ``calibrate``; this
+``simulate``, ``report``, ``recover``, ``scenarios``, ``campaign``, ``design`` and
+``calibrate``; this
 module builds the parser from theirs and turns the errors a user can act on into one line and
 exit status 2 (:data:`slide_sim.core.units.EXIT_BAD_INPUT`).
 """
@@ -10,20 +11,20 @@ import gc
 import os
 import sys
 
-from slide_sim.cli import calibrate, campaign, recover, report, scenarios, simulate
+from slide_sim.cli import calibrate, campaign, design, recover, report, scenarios, simulate
 from slide_sim.core.initial_conditions import InitialConditionError
 from slide_sim.core.params import ParameterError
 from slide_sim.core.units import EXIT_BAD_INPUT, EXIT_FAILED
 from slide_sim.recording.bag import BagError
 from slide_sim.recording.recorder import RecordingError
 
-COMMANDS = (simulate, report, recover, scenarios, campaign, calibrate)
+COMMANDS = (simulate, report, recover, scenarios, campaign, design, calibrate)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='slide_sim', description='The slide_sim command: simulate, report, recover, '
-        'scenarios, campaign, calibrate.')
+        'scenarios, campaign, design, calibrate.')
     sub = parser.add_subparsers(dest='command', required=True)
     for command in COMMANDS:
         command.add_parser(sub)
