@@ -232,6 +232,7 @@ def test_shipped_design_spec_reads():
     assert [v.name for v in spec.variables] == ['arrest.engage_position', 'arrest.stroke',
                                                 'arrest.peak_force', 'arrest.critical_speed',
                                                 'ead.position']
-    assert [o.name for o in spec.objectives] == ['peak_anchor_load', 'stroke_used']
+    assert [o.name for o in spec.objectives] == ['stroke_used', 'arrest_anchor_load',
+                                                 'peak_anchor_load']
     assert set(spec.constraints) >= {'rider_deceleration', 'comes_to_rest_in_landing_zone',
                                      'end_stop_impact', 'arrest_entry_speed'}

@@ -120,7 +120,7 @@ _PYTHON_KEYS = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'pyt
                 'tqdm': 'python3-tqdm', 'gpxpy': 'python3-gpxpy', 'sympy': 'python3-sympy'}
 # Imported, but with no rosdep key in rosdistro's python.yaml (package.xml says why): on the
 # colcon route they come from requirements.txt (pip) until keys exist.
-_NO_ROSDEP_KEY = {'dask', 'distributed', 'pyarrow'}
+_NO_ROSDEP_KEY = {'dask', 'distributed', 'pyarrow', 'pymoo'}
 
 
 def _imported(paths):

@@ -1,7 +1,7 @@
 # Where to put the default line's arrest device, how long a stroke, how strong and how soft a
 # brake, and where the EAD waits, so that every rider of 40-150 kg comes to rest in the landing
-# zone (505-560 m) within the rider's and the device's limits, at the least load on the lower
-# support and the least stroke used. slide_sim design arrest --out DIR; docs/design.md.
+# zone (505-560 m) within the rider's and the device's limits, at the least stroke used and the
+# least load on the device's anchorage and on the lower support. slide_sim design arrest --out DIR; docs/design.md.
 name: arrest
 description: >
   The default line (config/zipline.yaml) with its arrest device and EAD: riders of 40 to 150 kg
@@ -35,10 +35,14 @@ constraints:
   end_stop_impact: {}
   arrest_entry_speed: {}
 objectives:
-  # The load on the lower support (the cable's pull with the devices' reaction, which it
-  # carries): the cable's own anchor force peaks mid-line under the heaviest rider, 19.1 kN
-  # whatever the devices.
-  peak_anchor_load: {figure: structure_b_peak_load_n, fold: max}
+  # The stroke the arrest uses, and the peak force it puts on its anchorage: the trade-off of
+  # the device (a stronger brake stops in less stroke).
   stroke_used: {figure: devices.arrest.max_stroke_m, fold: max}
-search: {population: 20, generations: 25, seed: 1}
+  arrest_anchor_load: {figure: devices.arrest.peak_force_n, fold: max}
+  # The peak load on the lower support, which carries the cable's pull and the devices'
+  # reaction (mount lower_support). It comes from the cable under the heaviest rider, the same
+  # for every design that catches the riders (docs/design.md); kept to show it.
+  peak_anchor_load: {figure: structure_b_peak_load_n, fold: max}
+# 16 designs x 16 generations x 24 cases = 6 144 rides of 120 s (docs/design.md: the time).
+search: {population: 16, generations: 16, seed: 1}
 choose: balanced

@@ -91,7 +91,7 @@ def margins(spec, table) -> dict:
 
     The margin is the limit less the worst case's figure (a max rule; the figure less the
     limit for a min rule), in the figure's unit, and relative to the limit; the constraint with
-    the least relative margin binds.
+    the least relative margin binds (among those with a limit other than 0).
     """
     rules = crit.from_payload(spec.constraints)
     records = table.to_dict('records')
@@ -99,13 +99,15 @@ def margins(spec, table) -> dict:
     for rule in rules:
         excess = [(math.inf if r['error'] else rule.excess(r), r) for r in records]
         worst, row = max(excess, key=lambda e: e[0])
-        scale = max([abs(x) for x in (rule.max, rule.min) if x], default=1.0)
+        # A rule without a limit other than 0 (a figure that must exist, or be absent) passes
+        # or fails: it has no margin to speak of.
+        scale = max([abs(x) for x in (rule.max, rule.min) if x], default=None)
+        margin = -worst if scale is not None and math.isfinite(worst) else None
         out[rule.name] = {
             'rule': rule.rule(), 'failed': sum(1 for r in records if not r[rule.name]),
             'worst_value': rule.value(row), 'worst_case': row['case_id'],
             'worst_case_params': {a.name: row[a.name] for a in spec.envelope.axes},
-            'margin': search.finite(-worst), 'relative_margin':
-                search.finite(-worst / scale) if math.isfinite(worst) else None}
+            'margin': margin, 'relative_margin': None if margin is None else margin / scale}
     finite = {k: v['relative_margin'] for k, v in out.items()
               if v['relative_margin'] is not None}
     binding = min(finite, key=finite.get) if finite else None
@@ -125,33 +127,48 @@ def objectives_of(spec, table) -> dict:
 
 
 def plot_front(spec, result, pareto, chosen, baseline_obj, path: str) -> bool:
-    """Draw the designs in the first two objectives (one: by generation); return whether drawn."""
+    """Draw the designs in the first two objectives (one: by generation); return whether drawn.
+
+    The frame holds the designs that pass every case, the base line and the chosen design;
+    designs that fail a case far outside it (a device bottoming out) are left outside.
+    """
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     objs = spec.objectives
     fig, ax = plt.subplots(figsize=(7.5, 5.5), dpi=110)
     everything = [v for gen in result.generations for v in gen]
+    good = [v for v in everything if v.feasible]
     if len(objs) >= 2:
         def xy(vs):
             return ([v.objectives[0] for v in vs], [v.objectives[1] for v in vs])
         bad = [v for v in everything if not v.feasible and None not in v.objectives[:2]]
-        good = [v for v in everything if v.feasible]
         ax.scatter(*xy(bad), s=12, c='#d9a0a0', marker='x', label='fails a case')
         ax.scatter(*xy(good), s=14, c='#9aa7b8', label='passes every case')
         if pareto:
-            px, py = xy(pareto)
-            ax.plot(px, py, '-o', c='#1f5fa8', ms=5, lw=1.2, label='Pareto front')
-        if chosen is not None:
-            ax.scatter(*xy([chosen]), s=160, marker='*', c='#e08a00', zorder=5,
-                       label='chosen design')
+            front = sorted(pareto, key=lambda v: v.objectives[0])
+            ax.plot(*xy(front), '-o', c='#1f5fa8', ms=5, lw=1.2,
+                    label=f'Pareto front ({len(front)})', drawstyle='steps-post')
+        framed = good + ([chosen] if chosen is not None else [])
+        base = None
         if baseline_obj and None not in (baseline_obj.get(objs[0].name),
                                          baseline_obj.get(objs[1].name)):
-            ax.scatter([baseline_obj[objs[0].name]], [baseline_obj[objs[1].name]], s=90,
-                       marker='D', facecolors='none', edgecolors='k', zorder=5,
-                       label='base line')
-        ax.set_xlabel(f'{objs[0].name}: {objs[0].describe()}')
-        ax.set_ylabel(f'{objs[1].name}: {objs[1].describe()}')
+            base = (baseline_obj[objs[0].name], baseline_obj[objs[1].name])
+            ax.scatter([base[0]], [base[1]], s=90, marker='D', facecolors='none',
+                       edgecolors='k', zorder=5, label='base line')
+        if chosen is not None:
+            ax.scatter(*xy([chosen]), s=160, marker='*', c='#e08a00', zorder=6,
+                       label='chosen design')
+        if framed:
+            xs, ys = xy(framed)
+            if base is not None:
+                xs, ys = xs + [base[0]], ys + [base[1]]
+            for values, setter in ((xs, ax.set_xlim), (ys, ax.set_ylim)):
+                lo, hi = min(values), max(values)
+                pad = 0.08 * (hi - lo) if hi > lo else 0.05 * abs(hi) + 1e-9
+                setter(lo - pad, hi + pad)
+        ax.set_xlabel(objs[0].label())
+        ax.set_ylabel(objs[1].label())
     else:
         gens = [(i + 1, v.objectives[0]) for i, gen in enumerate(result.generations)
                 for v in gen if v.feasible]
@@ -160,9 +177,9 @@ def plot_front(spec, result, pareto, chosen, baseline_obj, path: str) -> bool:
         if chosen is not None:
             ax.axhline(chosen.objectives[0], c='#e08a00', lw=1.2, label='chosen design')
         ax.set_xlabel('generation')
-        ax.set_ylabel(f'{objs[0].name}: {objs[0].describe()}')
-    ax.set_title(f'design search {spec.name}: {sum(len(g) for g in result.generations)} '
-                 f'designs x {spec.n_cases} cases', fontsize=10)
+        ax.set_ylabel(objs[0].label())
+    ax.set_title(f'design search {spec.name}: {len(everything)} designs x {spec.n_cases} cases, '
+                 f'{len(good)} pass every case', fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()

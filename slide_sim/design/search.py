@@ -204,7 +204,7 @@ def run(spec, out: str, workers: int | None = None, dask: str | None = None,
 
 
 def front(result: SearchResult) -> list[Verdict]:
-    """Return the feasible designs no other feasible one dominates, once each, best first."""
+    """Return the feasible designs no other feasible one dominates, one per point, best first."""
     from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
     seen, feasible = set(), []
     for gen in result.generations:
@@ -217,8 +217,16 @@ def front(result: SearchResult) -> list[Verdict]:
         return []
     scores = np.array([v.scores(result.spec) for v in feasible], dtype=float)
     first = NonDominatedSorting().do(scores, only_non_dominated_front=True)
-    chosen = [feasible[i] for i in sorted(first)]
-    return sorted(chosen, key=lambda v: (v.scores(result.spec), tuple(v.values.values())))
+    ranked = sorted((feasible[i] for i in first),
+                    key=lambda v: (v.scores(result.spec), tuple(v.values.values())))
+    # Designs equal in every objective are one point of the front: the first by its values.
+    out, points = [], set()
+    for v in ranked:
+        point = tuple(v.scores(result.spec))
+        if point not in points:
+            points.add(point)
+            out.append(v)
+    return out
 
 
 def choose(spec, designs: list[Verdict]) -> Verdict | None:

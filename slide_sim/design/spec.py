@@ -72,7 +72,9 @@ class Variable:
         if self.step is None:
             return value
         k = round((value - self.low) / self.step)
-        return min(self.low + k * self.step, self.high)
+        # Rounded to 10 decimals: 1.0 + 7 * 0.1 is 1.7000000000000002, and the design's
+        # values are written into design.yaml as a designer would write them.
+        return min(round(self.low + k * self.step, 10), self.high)
 
 
 @dataclass(frozen=True)
@@ -86,10 +88,24 @@ class Objective:
     goal: str = 'min'
 
     def describe(self) -> str:
-        what = {'figure': f'the {self.fold} of {self.target} over the envelope',
-                'margin': f'the worst margin of {self.target} over the envelope',
-                'variable': self.target}[self.kind]
-        return f'{"least" if self.goal == "min" else "greatest"} {what}'
+        """Say in words what is optimised: ``the max over the envelope of X, minimised``."""
+        what = {'figure': f'the {self.fold} over the envelope of {self.target}',
+                'margin': f'the worst margin over the envelope of {self.target}',
+                'variable': f'the variable {self.target}'}[self.kind]
+        return f'{what}, {"minimised" if self.goal == "min" else "maximised"}'
+
+    def label(self) -> str:
+        """Return an axis label: the name, the unit, and what is folded over the envelope."""
+        from slide_sim.core.params import SPEC_BY_NAME
+        if self.kind == 'variable':
+            unit = SPEC_BY_NAME[self.target].unit
+        else:
+            figure_name = self.target if self.kind == 'figure' else None
+            row = figures.figure_of(figure_name) if figure_name else None
+            unit = row.unit if row is not None else ''
+        fold = {'figure': f'{self.fold} over the envelope', 'margin': 'worst margin',
+                'variable': 'the variable'}[self.kind]
+        return f'{self.name}' + (f' ({unit})' if unit and unit != '1' else '') + f': {fold}'
 
 
 @dataclass
