@@ -114,6 +114,13 @@ def test_search_finds_the_weakest_arrest_a_sweep_finds(tmp_path):
     assert sim.returncode == 0, sim.stderr
     ride = json.loads(sim.stdout.strip().splitlines()[-1])
     assert ride['devices']['arrest']['max_stroke_m'] <= 55.0
+    # And the node takes it as its params file.
+    node = subprocess.run([executable('zipline_sim'), '--ros-args', '--params-file',
+                           str(out / 'design.yaml'), '-p', 'sim.duration:=2.0', '-p',
+                           'sim.time_mode:=max', '-p', 'record.enabled:=false'],
+                          capture_output=True, text=True, timeout=120)
+    assert node.returncode == 0, node.stderr
+    assert 'summary: t = 2.000 s' in node.stderr + node.stdout
     front = read_csv(out / 'pareto.csv')
     assert len(front) == 1 and float(front[0]['arrest.peak_force']) == chosen
     assert (out / 'pareto.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
@@ -236,3 +243,14 @@ def test_shipped_design_spec_reads():
                                                  'peak_anchor_load']
     assert set(spec.constraints) >= {'rider_deceleration', 'comes_to_rest_in_landing_zone',
                                      'end_stop_impact', 'arrest_entry_speed'}
+
+
+@pytest.mark.timeout(600)
+def test_dask_and_serial_give_the_same_search(tmp_path):
+    small = {**FORCE, 'search': {'population': 4, 'generations': 2, 'seed': 2}}
+    spec = write_spec(tmp_path, small)
+    serial = cli(spec, '--out', tmp_path / 'serial', '--serial')
+    dask = cli(spec, '--out', tmp_path / 'dask', '--dask', 'local', '--workers', '2')
+    assert serial.returncode == 0 and dask.returncode == 0, (serial.stderr, dask.stderr)
+    for name in ('designs.csv', 'pareto.csv', 'design.yaml'):
+        assert (tmp_path / 'serial' / name).read_bytes() == (tmp_path / 'dask' / name).read_bytes()

@@ -126,7 +126,7 @@ def objectives_of(spec, table) -> dict:
     return {o.name: verdict.objectives[i] for i, o in enumerate(spec.objectives)}
 
 
-def plot_front(spec, result, pareto, chosen, baseline_obj, path: str) -> bool:
+def plot_front(spec, result, pareto, chosen, baseline: dict, path: str) -> bool:
     """Draw the designs in the first two objectives (one: by generation); return whether drawn.
 
     The frame holds the designs that pass every case, the base line and the chosen design;
@@ -151,11 +151,12 @@ def plot_front(spec, result, pareto, chosen, baseline_obj, path: str) -> bool:
                     label=f'Pareto front ({len(front)})', drawstyle='steps-post')
         framed = good + ([chosen] if chosen is not None else [])
         base = None
-        if baseline_obj and None not in (baseline_obj.get(objs[0].name),
-                                         baseline_obj.get(objs[1].name)):
-            base = (baseline_obj[objs[0].name], baseline_obj[objs[1].name])
+        at = baseline['objectives']
+        if None not in (at.get(objs[0].name), at.get(objs[1].name)):
+            base = (at[objs[0].name], at[objs[1].name])
             ax.scatter([base[0]], [base[1]], s=90, marker='D', facecolors='none',
-                       edgecolors='k', zorder=5, label='base line')
+                       edgecolors='k', zorder=5, label=f'base line (passes {baseline["passed"]}'
+                       f' of {baseline["cases"]} cases)')
         if chosen is not None:
             ax.scatter(*xy([chosen]), s=160, marker='*', c='#e08a00', zorder=6,
                        label='chosen design')
@@ -245,7 +246,7 @@ def write_all(result, workers=None, dask=None, serial=False) -> dict:
         summary['outputs'] += ['design.yaml', CAMPAIGN + '/']
     else:
         summary['chosen'] = None
-    plot_front(spec, result, pareto, chosen, baseline['objectives'],
+    plot_front(spec, result, pareto, chosen, baseline,
                os.path.join(out, 'pareto.png'))
     replace_atomically(os.path.join(out, 'summary.json'), lambda p: open(
         p, 'w', encoding='utf-8').write(json.dumps(json_safe(summary), indent=2) + '\n'))
