@@ -15,6 +15,7 @@ Layers, lowest first (a layer imports only those before it, and itself):
     analysis                    recorded runs as arrays and summaries
     campaign                    design campaigns
     calibrate                   calibration of a line from recorded rides
+    design                      design search over campaigns
     ros                         the nodes
     cli, testing, venv_setup    the tools on top
 """
@@ -48,8 +49,10 @@ ALLOWED = {
     # Calibration drives the core, reads files through recording.bag and may use the
     # campaign's process pool; never a node (FORBIDDEN keeps it off the recorder).
     'calibrate': {'package', 'core', 'control', 'recording', 'campaign', 'topic_names'},
+    # The design search runs its envelopes as campaigns; never a node.
+    'design': {'package', 'core', 'campaign'},
     'cli': {'package', 'core', 'control', 'recording', 'analysis', 'campaign', 'calibrate',
-            'summary_text', 'topic_names'},
+            'design', 'summary_text', 'topic_names'},
     'testing': {'package', 'core', 'analysis', 'recording', 'messages', 'ros', 'topic_names'},
     'venv_setup': {'package', 'core'},
 }
@@ -66,6 +69,7 @@ FORBIDDEN = {
     'analysis': ('rclpy',),
     'campaign': ('rclpy.node', 'rclpy.executors'),
     'calibrate': ('rclpy', 'slide_sim.recording.recorder'),
+    'design': ('rclpy',),
 }
 
 # Cycles still to break, listed only while they are there (test_known_cycles_are_still_there
