@@ -2,6 +2,7 @@
 
 import faulthandler
 import os
+import subprocess
 import sys
 import tempfile
 
@@ -49,6 +50,26 @@ def scenario(name: str, **overrides) -> Params:
 @pytest.fixture
 def repo() -> str:
     return REPO
+
+
+def slide_sim_cli(*args, timeout: float = 120, **kwargs) -> subprocess.CompletedProcess:
+    """Run the installed ``slide_sim`` with ``args`` (made strings); text output captured."""
+    return subprocess.run([executable('slide_sim'), *map(str, args)], capture_output=True,
+                          text=True, timeout=timeout, **kwargs)
+
+
+@pytest.fixture(scope='session')
+def short_recording(tmp_path_factory):
+    """Return a 5 s headless recording of the default ride, a chunk every 0.5 s simulated.
+
+    About ten chunks: enough for the file tests to damage one and read the others. Tests copy
+    it before they change anything.
+    """
+    path = tmp_path_factory.mktemp('rec') / 'run.mcap'
+    out = slide_sim_cli('simulate', os.path.join(REPO, 'config', 'zipline.yaml'),
+                        '--duration', '5', '--out', path, '--set', 'record.flush_interval=0.5')
+    assert out.returncode == 0, out.stderr
+    return path
 
 
 # Keep this test session's DDS traffic to itself: its own domain, discovery on loopback.

@@ -8,32 +8,23 @@ summary_crc; chunk index: chunk_start_offset, chunk_length).
 
 import os
 import struct
-import subprocess
 
-from conftest import REPO, bin_dir
+from conftest import REPO, slide_sim_cli
 from mcap.reader import make_reader
 import pytest
 
 from slide_sim.recording import bag
 
-BIN = bin_dir()
 CONFIG = os.path.join(REPO, 'config', 'zipline.yaml')
 FOOTER = 8 + 29  # the closing magic and the footer record
 
 
-def cli(*args, timeout=120):
-    return subprocess.run([os.path.join(BIN, 'slide_sim'), *map(str, args)],
-                          capture_output=True, text=True, timeout=timeout)
+cli = slide_sim_cli
 
 
-@pytest.fixture(scope='module')
-def recording(tmp_path_factory):
-    """Return a 5 s headless recording, a chunk every 0.5 s simulated (about 10 chunks)."""
-    path = tmp_path_factory.mktemp('rec') / 'run.mcap'
-    out = cli('simulate', CONFIG, '--duration', '5', '--out', path,
-              '--set', 'record.flush_interval=0.5')
-    assert out.returncode == 0, out.stderr
-    return path
+@pytest.fixture
+def recording(short_recording):
+    return short_recording  # conftest's: one recording per worker for both file tests
 
 
 def summary_records(blob: bytes) -> list[tuple[int, int, int]]:

@@ -12,7 +12,7 @@ import os
 import struct
 import subprocess
 
-from conftest import REPO, bin_dir
+from conftest import REPO, bin_dir, slide_sim_cli
 from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 import pytest
@@ -24,9 +24,7 @@ BIN = bin_dir()
 CONFIG = os.path.join(REPO, 'config', 'zipline.yaml')
 
 
-def cli(*args, timeout=120, **kwargs):
-    return subprocess.run([os.path.join(BIN, 'slide_sim'), *map(str, args)],
-                          capture_output=True, text=True, timeout=timeout, **kwargs)
+cli = slide_sim_cli
 
 
 def no_traceback(out):
@@ -37,14 +35,9 @@ def last_json(out):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-@pytest.fixture(scope='module')
-def recording(tmp_path_factory):
-    """Return a 5 s headless recording of the default ride, a chunk every 0.5 s simulated."""
-    path = tmp_path_factory.mktemp('rec') / 'run.mcap'
-    out = cli('simulate', CONFIG, '--duration', '5', '--out', path,
-              '--set', 'record.flush_interval=0.5')
-    assert out.returncode == 0, out.stderr
-    return path
+@pytest.fixture
+def recording(short_recording):
+    return short_recording  # conftest's: one recording per worker for both file tests
 
 
 def chunk_data_offsets(blob: bytes) -> list[tuple[int, int]]:
