@@ -33,7 +33,11 @@ $(STAMP): $(PY) $(SOURCES)
 	cd $(VENV) && $(abspath $(PY)) -m slide_sim.venv_setup --link-executables --warm-up
 	touch $@
 
+# The ROS simulation standard's interfaces (simulation_interfaces) are not on PyPI: built from
+# third_party/ into the venv, once per change of their sources or the pins (the script keeps a
+# hash in the venv and does nothing when it matches). docs/development.md says why this way.
 setup: $(STAMP)
+	$(PY) third_party/build_simulation_interfaces.py $(VENV)
 
 # The main job: the default ride, 60 s of simulated time at 20x real time, then a summary.
 run: setup

@@ -25,6 +25,10 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <!-- The ROS simulation standard (slide_sim/ros/sim_standard.py): apt's
+       ros-jazzy-simulation-interfaces on a ROS install; make setup builds the copy in
+       third_party/ into the venv on the pip route. -->
+  <exec_depend>simulation_interfaces</exec_depend>
   <!-- /tf is published live where tf2_msgs is installed (every ROS install); it is recorded
        without it. -->
   <exec_depend>tf2_msgs</exec_depend>

@@ -17,6 +17,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+from simulation_interfaces.msg import Result
 from std_srvs.srv import SetBool, Trigger
 
 from slide_sim import summary_text
@@ -37,6 +38,7 @@ from slide_sim.ros.outputs import Outputs
 from slide_sim.ros.recordings import NodeRecordings
 from slide_sim.ros.schedule import Schedule, describe
 from slide_sim.ros.serve import ContextWatch, StopSignals, make_executor, serve
+from slide_sim.ros.sim_standard import SimStandard
 from slide_sim.topic_names import BRAKE_COMMAND, DIAGNOSTICS
 
 
@@ -78,6 +80,7 @@ class ZiplineSim(Node):
         self.create_service(Trigger, '~/reset', self.reset_callback)
         self.create_service(SetBool, '~/pause', self.pause_callback)
         self.create_service(Trigger, '~/step', self.step_callback)
+        self.standard = SimStandard(self)  # the ROS simulation standard (simulation_interfaces)
         self.add_on_set_parameters_callback(self.validate_parameters_callback)
         self.add_post_set_parameters_callback(self.apply_parameters_callback)
         self._emitter = self._new_emitter(self._recordings.start(self.simulation.params))
@@ -112,22 +115,29 @@ class ZiplineSim(Node):
     # --- services -----------------------------------------------------------------------
     def reset_callback(self, request, response):
         """Re-solve the initial state with the current parameters and restart time."""
+        response.success, response.message = self.restart()
+        return response
+
+    def restart(self, start=None) -> tuple[bool, str]:
+        """Start the run again at t = 0 (``start()``, default :meth:`Run.reset`); say how.
+
+        ``~/reset`` and the standard's reset, stop and SetEntityState come here: a new
+        recording, the schedule, the diagnostics and lockstep restarted, state 0 published.
+        """
         try:
-            self.simulation.reset()
+            (start or self.simulation.reset)()
         except (InitialConditionError, ParameterError) as exc:
-            response.success, response.message = False, f'reset refused: {exc}'
-            return response
+            return False, f'reset refused: {exc}'
+        self.standard.requests.abort(Result.RESULT_OPERATION_FAILED, 'reset')
         self._recordings.close()
-        response.success = True
-        response.message = (f'reset: t = 0, initial tension '
-                            f'{self.simulation.sim.initial_tension:.1f} N')
+        ok = True
+        message = f'reset: t = 0, initial tension {self.simulation.sim.initial_tension:.1f} N'
         try:
             recording = self._recordings.start(self.simulation.params)
         except ParameterError as exc:
             # The run goes on unrecorded rather than the node dying in a service callback.
             self.get_logger().error(f'reset: recording not started: {exc}')
-            response.success = False
-            response.message = f'reset done, but the recording could not start: {exc}'
+            ok, message = False, f'reset done, but the recording could not start: {exc}'
             recording = None
         self._emitter = self._new_emitter(recording)
         self._pacer.restart()
@@ -135,19 +145,40 @@ class ZiplineSim(Node):
         self.diagnostics.restart()
         self.lockstep.restart()
         self._publish_state()
-        return response
+        return ok, message
 
     def pause_callback(self, request, response):
-        self._paused = bool(request.data)
-        self._schedule.reanchor()
+        self.set_paused(bool(request.data))
         response.success, response.message = True, 'paused' if self._paused else 'running'
         return response
+
+    @property
+    def paused(self) -> bool:
+        return self._paused
+
+    @property
+    def failed(self) -> bool:
+        """The run failed and is held until a reset (``sim.duration`` = 0)."""
+        return self.simulation.stop_reason == FAILED
+
+    def set_paused(self, paused: bool) -> None:
+        """Pause or play (``~/pause`` and the standard's SetSimulationState)."""
+        self._paused = paused
+        if not paused:
+            self.standard.stopped = False
+            self.standard.requests.abort(Result.RESULT_OPERATION_FAILED, 'played')
+        self._schedule.reanchor()
+
+    def published_values(self) -> dict:
+        """Return the numbers of the state last published (:attr:`StepEmitter.values`)."""
+        return self._emitter.values
 
     def step_callback(self, request, response):
         if not self._paused:
             response.success, response.message = False, 'not paused: call ~/pause first'
             return response
         self._advance()
+        self.standard.stepped()
         response.success = self.simulation.stop_reason != FAILED
         response.message = f't = {self.simulation.t:.6f} s'
         return response
@@ -163,7 +194,8 @@ class ZiplineSim(Node):
         self._stop_requested = True
 
     def _interrupted(self) -> bool:
-        return self._watch.check() or self._paused or self.done
+        paused = self._paused and not self.standard.requests.pending
+        return self._watch.check() or paused or self.done
 
     def _keep_waiting(self) -> bool:
         return not self._interrupted() and self.simulation.params['sim.time_mode'] == 'lockstep'
@@ -180,12 +212,40 @@ class ZiplineSim(Node):
         self._pacer.restart()  # after any wait for a controller
         self._publish_state()  # state 0: in lockstep, the first one the controller answers
         while not self.done and not self._watch.down:
-            if self._paused or sim.stop_reason == FAILED:
+            if self._paused and self.standard.requests.pending and sim.stop_reason != FAILED:
+                self._requested_step(executor)
+            elif self._paused or sim.stop_reason == FAILED:
                 serve(executor, 0.05)  # raises ExternalShutdownException once shut down
             elif self._schedule.ready(executor):
                 self._watch.step(self._advance)
+        self.standard.requests.abort(Result.RESULT_OPERATION_FAILED,
+                                     f'the run ended ({sim.stop_reason or "stopped"})')
+        serve(executor, 0.0)  # the answers to those
         self.diagnostics.publish_final(self.summary())
         return self.exit_code
+
+    def _requested_step(self, executor) -> None:
+        """One step of the standard's StepSimulation / SimulateSteps while paused.
+
+        In lockstep it waits for the controller's answer to the state first, as a playing
+        run does; in the other modes it is taken at once (no pacing while paused).
+        """
+        requests = self.standard.requests
+        if requests.current() is None:
+            return
+        if self.simulation.params['sim.time_mode'] == 'lockstep' \
+                and not self._schedule.ready(executor):
+            if self.failed:  # the controller that was answering left
+                requests.abort(Result.RESULT_OPERATION_FAILED, self.simulation.failure)
+            return  # cancelled, played, stopped
+        self._watch.step(self._advance)
+        if self.failed:
+            requests.abort(Result.RESULT_OPERATION_FAILED,
+                           f'the step failed ({self.simulation.failure})')
+            return
+        self.standard.stepped()
+        requests.stepped()
+        serve(executor, 0.0)  # the action's feedback and a cancel, between steps
 
     def _advance(self) -> None:
         """One step of 1/rate s under the current command, then publish."""
@@ -246,6 +306,7 @@ class ZiplineSim(Node):
     def close(self) -> None:
         """Finish the recording (summary, indexes); safe to call twice."""
         self._recordings.close()
+        self.standard.close()
 
 
 def main(args=None) -> int:

@@ -1,0 +1,533 @@
+"""The ROS simulation standard (``simulation_interfaces``) served by ``zipline_sim``.
+
+Thin wiring: every answer is made of what the node already does (pause, reset, one step, the
+state it published), so the standard and the node's own ``~/pause``, ``~/reset`` and
+``~/step`` share one definition of each behaviour. Under the node's name, as Gazebo serves
+them under its server's: ``~/get_simulator_features``, ``~/get_simulation_state``, ... (the
+table is in docs/ros.md, "The simulation standard").
+
+Stepping. ``~/step_simulation`` (a service) and ``~/simulate_steps`` (an action) take N steps
+while paused and answer when they are done. The steps are taken by the node's run loop, not
+in a callback: in lockstep each one waits for the controller's answer to the state before it,
+as when the run plays (docs/ros.md, "Lockstep protocol"), which a callback could not do (the
+executor cannot be spun from inside one of its callbacks). So the action's goal is a
+coroutine that awaits each step, and the service is served by a small node of its own in a
+thread of its own (rclpy's EventsExecutor cannot run a service whose callback awaits), whose
+callback hands the request to the run loop and waits for it. Both go through
+:class:`StepRequests`.
+
+Entities: ``trolley`` and ``rider``, their ground truth in the node's frame (``frame_id``):
+the state last published (the same numbers as the state topics) and, for acceleration, the
+model's rates at that state.
+"""
+
+import collections
+import math
+import re
+import threading
+
+import rclpy
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.task import Future
+from simulation_interfaces.action import SimulateSteps
+from simulation_interfaces.msg import EntityCategory, Result, SimulationState, SimulatorFeatures
+from simulation_interfaces.srv import (
+    DeleteEntity,
+    GetEntities,
+    GetEntitiesStates,
+    GetEntityBounds,
+    GetEntityInfo,
+    GetEntityState,
+    GetSimulationState,
+    GetSimulatorFeatures,
+    ResetSimulation,
+    SetEntityState,
+    SetSimulationState,
+    SpawnEntity,
+    StepSimulation,
+)
+
+from slide_sim import __version__
+from slide_sim.core.initial_conditions import InitialConditionError, solve_initial
+from slide_sim.core.params import ParameterError
+
+OK = Result.RESULT_OK
+UNSUPPORTED = Result.RESULT_FEATURE_UNSUPPORTED
+NOT_FOUND = Result.RESULT_NOT_FOUND
+FAILED = Result.RESULT_OPERATION_FAILED
+
+# What slide_sim supports, as GetSimulatorFeatures says it (SimulatorFeatures.msg): no
+# spawning, deleting, named poses, bounds, tags, spawnables or worlds. ResetSimulation resets
+# time and state together (SCOPE_DEFAULT, SCOPE_ALL, or TIME | STATE), so neither scope flag
+# alone is claimed.
+FEATURES = (
+    SimulatorFeatures.ENTITY_CATEGORIES,
+    SimulatorFeatures.ENTITY_STATE_GETTING,
+    SimulatorFeatures.ENTITY_STATE_SETTING,
+    SimulatorFeatures.ENTITY_INFO_GETTING,
+    SimulatorFeatures.SIMULATION_RESET,
+    SimulatorFeatures.SIMULATION_STATE_GETTING,
+    SimulatorFeatures.SIMULATION_STATE_SETTING,
+    SimulatorFeatures.SIMULATION_STATE_PAUSE,
+    SimulatorFeatures.STEP_SIMULATION_SINGLE,
+    SimulatorFeatures.STEP_SIMULATION_MULTIPLE,
+    SimulatorFeatures.STEP_SIMULATION_ACTION,
+)
+
+TROLLEY, RIDER = 'trolley', 'rider'
+# name -> (category, description)
+ENTITIES = {
+    TROLLEY: (EntityCategory.CATEGORY_DYNAMIC_OBJECT,
+              'the trolley: the point where the body hangs from the cable; SetEntityState '
+              'places it on the line (position and speed along the cable)'),
+    RIDER: (EntityCategory.CATEGORY_HUMAN,
+            'the rider (the hanging body): its centre of mass, hanging from the trolley'),
+}
+
+# SetEntityState: how far (m) a requested trolley position may lie from the loaded cable, and
+# how much of a requested velocity (m/s, plus this fraction of the speed) may point off it.
+ON_CABLE = 0.05
+ALONG_CABLE = 0.01
+ALONG_CABLE_RATIO = 0.01
+TANGENT_STEP = 1e-3  # m: the finite difference for the slope of the trolley's static path
+
+
+def _result(msg, code: int, text: str = ''):
+    msg.result, msg.error_message = code, text
+    return msg
+
+
+class StepRequest:
+    """N steps asked for while paused; the run loop takes them (:meth:`StepRequests.take`).
+
+    ``on_step(done)`` is called after each step (in the run loop's thread), ``finish(code,
+    text)`` once at the end; ``cancelled`` ends it before the next step.
+    """
+
+    def __init__(self, steps: int, on_step, finish):
+        self.steps = steps
+        self.done = 0
+        self.cancelled = False
+        self.on_step = on_step
+        self.finish = finish
+
+
+class StepRequests:
+    """The step requests waiting for the run loop, first come first served (thread safe)."""
+
+    def __init__(self):
+        self._queue = collections.deque()
+        self._lock = threading.Lock()
+
+    def add(self, request: StepRequest) -> None:
+        with self._lock:
+            self._queue.append(request)
+
+    @property
+    def pending(self) -> bool:
+        """A request waits that is not cancelled."""
+        return any(not request.cancelled for request in self._queue)
+
+    def current(self) -> StepRequest | None:
+        """Return the request to step now (cancelled ones are finished and dropped)."""
+        with self._lock:
+            while self._queue and self._queue[0].cancelled:
+                request = self._queue.popleft()
+                request.finish(OK, f'cancelled after {request.done} of {request.steps} steps')
+            return self._queue[0] if self._queue else None
+
+    def stepped(self) -> None:
+        """Count one step of the current request; finish it when all are done."""
+        request = self._queue[0]
+        request.done += 1
+        request.on_step(request.done)
+        if request.done >= request.steps:
+            with self._lock:
+                self._queue.popleft()
+            request.finish(OK, '')
+
+    def abort(self, code: int, text: str) -> None:
+        """Finish every waiting request with ``code`` (the run failed, ended or was reset)."""
+        with self._lock:
+            waiting, self._queue = list(self._queue), collections.deque()
+        for request in waiting:
+            request.finish(code, f'{text} after {request.done} of {request.steps} steps')
+
+
+class SimStandard:
+    """The standard's services and action on a :class:`ZiplineSim` node (module docstring)."""
+
+    def __init__(self, node):
+        self._node = node
+        self.requests = StepRequests()
+        self.stopped = False  # STATE_STOPPED: paused at the initial state since a stop
+        srv = node.create_service
+        srv(GetSimulatorFeatures, '~/get_simulator_features', self.features_callback)
+        srv(GetSimulationState, '~/get_simulation_state', self.get_state_callback)
+        srv(SetSimulationState, '~/set_simulation_state', self.set_state_callback)
+        srv(ResetSimulation, '~/reset_simulation', self.reset_callback)
+        srv(GetEntities, '~/get_entities', self.entities_callback)
+        srv(GetEntitiesStates, '~/get_entities_states', self.entities_states_callback)
+        srv(GetEntityState, '~/get_entity_state', self.entity_state_callback)
+        srv(SetEntityState, '~/set_entity_state', self.set_entity_state_callback)
+        srv(GetEntityInfo, '~/get_entity_info', self.entity_info_callback)
+        srv(GetEntityBounds, '~/get_entity_bounds', self.unsupported(
+            'entity bounds: the model gives the trolley and the rider no extent'))
+        srv(SpawnEntity, '~/spawn_entity', self.unsupported(
+            'spawning: the line carries one trolley and its rider'))
+        srv(DeleteEntity, '~/delete_entity', self.unsupported(
+            'deleting: the line carries one trolley and its rider'))
+        self._action = ActionServer(node, SimulateSteps, '~/simulate_steps', self._simulate,
+                                    goal_callback=lambda goal: GoalResponse.ACCEPT,
+                                    cancel_callback=lambda goal: CancelResponse.ACCEPT)
+        self._stepper = _StepService(node, self)
+
+    # --- the state ----------------------------------------------------------------------
+    @property
+    def state(self) -> int:
+        node = self._node
+        if not node.paused:
+            return SimulationState.STATE_PLAYING
+        return SimulationState.STATE_STOPPED if self.stopped else SimulationState.STATE_PAUSED
+
+    def features_callback(self, request, response):
+        response.features.features = list(FEATURES)
+        response.features.spawn_formats = []
+        response.features.custom_info = (
+            f'slide_sim {__version__}: one zipline; entities {TROLLEY!r} and {RIDER!r}; '
+            'ResetSimulation resets time and state together; docs/ros.md, "The simulation '
+            'standard"')
+        return response
+
+    def get_state_callback(self, request, response):
+        response.state.state = self.state
+        _result(response.result, OK)
+        return response
+
+    def set_state_callback(self, request, response):
+        node, target, now = self._node, request.state.state, self.state
+        S, r = SimulationState, response.result
+        if target == S.STATE_QUITTING:
+            self.requests.abort(FAILED, 'quitting')
+            node.request_stop()  # the loop ends after this service; the recording is finished
+            _result(r, OK)
+            return response
+        if target not in (S.STATE_STOPPED, S.STATE_PLAYING, S.STATE_PAUSED):
+            _result(r, UNSUPPORTED, f'state {target}: slide_sim has one world, always loaded')
+            return response
+        if target == now:
+            _result(r, SetSimulationState.Response.ALREADY_IN_TARGET_STATE)
+            return response
+        if target == S.STATE_STOPPED:
+            ok, text = node.restart()
+            if not ok:
+                _result(r, SetSimulationState.Response.STATE_TRANSITION_ERROR, text)
+                return response
+            node.set_paused(True)
+            self.stopped = True
+        elif target == S.STATE_PLAYING:
+            if node.failed:
+                _result(r, SetSimulationState.Response.STATE_TRANSITION_ERROR,
+                        f'the run failed ({node.simulation.failure}): reset it first')
+                return response
+            node.set_paused(False)
+            self.stopped = False
+        else:  # paused: from playing, or from stopped (paused at the start, no step taken)
+            node.set_paused(True)
+            self.stopped = False
+        _result(r, OK)
+        return response
+
+    def reset_callback(self, request, response):
+        scope = request.scope
+        both = ResetSimulation.Request.SCOPE_TIME | ResetSimulation.Request.SCOPE_STATE
+        if scope != ResetSimulation.Request.SCOPE_DEFAULT and scope & both != both:
+            _result(response.result, UNSUPPORTED, f'scope {scope}: slide_sim resets time and '
+                    'state together (SCOPE_DEFAULT, SCOPE_ALL or SCOPE_TIME | SCOPE_STATE)')
+            return response
+        ok, text = self._node.restart()
+        _result(response.result, OK if ok else FAILED, '' if ok else text)
+        return response
+
+    # --- stepping -----------------------------------------------------------------------
+    def can_step(self) -> str | None:
+        """Why N steps cannot be taken now (None when they can)."""
+        node = self._node
+        if not node.paused:
+            return 'the simulation is playing: pause it first (SetSimulationState)'
+        if node.failed:
+            return f'the run failed ({node.simulation.failure}): reset it first'
+        return None
+
+    def stepped(self) -> None:
+        """Note a step of a request (the run loop took it): a stopped run is now paused."""
+        self.stopped = False
+
+    async def _simulate(self, goal):
+        """SimulateSteps: the steps of the goal, taken by the run loop, with feedback."""
+        steps = goal.request.steps
+        result = SimulateSteps.Result()
+        why = self.can_step()
+        if why is not None:
+            goal.abort()
+            _result(result.result, FAILED, why)
+            return result
+        state = {'wake': Future(), 'done': 0, 'end': None}
+
+        def on_step(done):
+            state['done'] = done
+            wake(state)
+
+        def finish(code, text):
+            state['end'] = (code, text)
+            wake(state)
+
+        def wake(s):
+            if not s['wake'].done():
+                s['wake'].set_result(True)
+
+        request = StepRequest(steps, on_step, finish)
+        if steps == 0:
+            finish(OK, '')
+        else:
+            self.requests.add(request)
+        sent = 0
+        while state['end'] is None:
+            await state['wake']
+            state['wake'] = Future()
+            if state['done'] > sent:
+                sent = state['done']
+                feedback = SimulateSteps.Feedback()
+                feedback.completed_steps, feedback.remaining_steps = sent, steps - sent
+                goal.publish_feedback(feedback)
+            if goal.is_cancel_requested and not request.cancelled:
+                request.cancelled = True  # the run loop drops it before its next step
+        code, text = state['end']
+        _result(result.result, code, text)
+        if goal.is_cancel_requested:
+            goal.canceled()
+        elif code == OK:
+            goal.succeed()
+        else:
+            goal.abort()
+        return result
+
+    # --- entities -----------------------------------------------------------------------
+    def _names(self, filters) -> list[str] | str:
+        """Return the entities matching ``filters``, or why the filter cannot be applied."""
+        if filters.tags.tags:
+            return 'tag filters: slide_sim entities have no tags'
+        if filters.bounds.type != filters.bounds.TYPE_EMPTY:
+            return 'bounds filters: the model gives the trolley and the rider no extent'
+        try:
+            pattern = re.compile(filters.filter) if filters.filter else None
+        except re.error as exc:
+            return f'filter {filters.filter!r}: not a regular expression ({exc})'
+        categories = {c.category for c in filters.categories}
+        return [name for name, (category, _) in ENTITIES.items()
+                if (pattern is None or pattern.search(name))
+                and (not categories or category in categories)]
+
+    def entities_callback(self, request, response):
+        names = self._names(request.filters)
+        if isinstance(names, str):
+            _result(response.result, UNSUPPORTED, names)
+            return response
+        response.entities = names
+        _result(response.result, OK)
+        return response
+
+    def entities_states_callback(self, request, response):
+        names = self._names(request.filters)
+        if isinstance(names, str):
+            _result(response.result, UNSUPPORTED, names)
+            return response
+        response.entities = names
+        response.states = [self._fill_state(name, GetEntityState.Response().state)
+                           for name in names]
+        _result(response.result, OK)
+        return response
+
+    def entity_state_callback(self, request, response):
+        if request.entity not in ENTITIES:
+            _result(response.result, NOT_FOUND, self._unknown(request.entity))
+            return response
+        self._fill_state(request.entity, response.state)
+        _result(response.result, OK)
+        return response
+
+    def entity_info_callback(self, request, response):
+        if request.entity not in ENTITIES:
+            _result(response.result, NOT_FOUND, self._unknown(request.entity))
+            return response
+        response.info.category.category, response.info.description = ENTITIES[request.entity]
+        _result(response.result, OK)
+        return response
+
+    @staticmethod
+    def _unknown(name: str) -> str:
+        return f'no entity {name!r}: the entities are {", ".join(map(repr, ENTITIES))}'
+
+    def _fill_state(self, name: str, state):
+        """Fill an EntityState with the state last published (the node's frame)."""
+        node = self._node
+        values = node.published_values()
+        state.header.frame_id = node.simulation.params['frame_id']
+        state.header.stamp.sec, state.header.stamp.nanosec = values['clock']
+        pose, twist, accel = state.pose, state.twist, state.acceleration
+        key = 'trolley' if name == TROLLEY else 'payload'
+        p = values[key + '_pose']
+        v = values[key + '_twist']
+        pose.position.x, pose.position.y, pose.position.z = p[:3]
+        o = pose.orientation
+        o.x, o.y, o.z, o.w = p[3:]
+        twist.linear.x, twist.linear.y, twist.linear.z = v[:3]
+        twist.angular.x, twist.angular.y, twist.angular.z = v[3:]
+        rates = node.simulation.sim.rates()
+        if name == TROLLEY:  # world x = a, y lateral, z = -f (docs/ros.md, frame)
+            accel.linear.x = rates['du_dt']
+            accel.linear.y = rates.get('duy_dt', 0.0)
+            accel.linear.z = -rates['dv_dt']
+        else:
+            accel.linear.x, accel.linear.y, accel.linear.z = values['rider_acceleration'][:3]
+            # The swing along the line (about y, as payload/twist's angular.y = -dtheta/dt).
+            accel.angular.y = -rates['domega_dt']
+        return state
+
+    def set_entity_state_callback(self, request, response):
+        name, r = request.entity, response.result
+        if name not in ENTITIES:
+            _result(r, NOT_FOUND, self._unknown(name))
+            return response
+        if name == RIDER:
+            _result(r, UNSUPPORTED, "the rider hangs from the trolley: set the trolley's "
+                    'state (its position and speed on the line)')
+            return response
+        code, text, start = self._placement(request.state)
+        if start is None:
+            _result(r, code, text)
+            return response
+        ok, text = self._node.restart(start)
+        _result(r, OK if ok else FAILED, '' if ok else text)
+        return response
+
+    def _placement(self, state):
+        """Check a trolley state; return (code, why, None) or (OK, '', a start function)."""
+        node = self._node
+        run = node.simulation
+        invalid = SetEntityState.Response.INVALID_POSE
+        p, q = state.pose.position, state.pose.orientation
+        v, w = state.twist.linear, state.twist.angular
+        numbers = (p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z, w.x, w.y, w.z)
+        if not all(math.isfinite(x) for x in numbers):
+            return invalid, 'the state holds a number that is not finite', None
+        frame = run.params['frame_id']
+        if state.header.frame_id not in ('', frame):
+            return invalid, (f'frame {state.header.frame_id!r}: give the state in the '
+                             f"node's frame {frame!r}"), None
+        if abs(math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w) - 1.0) > 1e-3:
+            return invalid, 'the orientation is not a unit quaternion', None
+        try:
+            candidate = run.validate({'initial.position': float(p.x)})
+            f0, _ = solve_initial(candidate)
+            ahead = candidate.replace({'initial.position': float(p.x) + TANGENT_STEP})
+            behind = candidate.replace({'initial.position': float(p.x) - TANGENT_STEP})
+            slope = (solve_initial(ahead)[0] - solve_initial(behind)[0]) / (2 * TANGENT_STEP)
+        except (ParameterError, InitialConditionError) as exc:
+            return invalid, f'x = {p.x:g} m is not on the line: {exc}', None
+        if abs(p.y) > ON_CABLE or abs(p.z + f0) > ON_CABLE:
+            return invalid, (f'off the cable: at x = {p.x:g} m the loaded cable holds the '
+                             f'trolley at y = 0, z = {-f0:.3f} m (within {ON_CABLE:g} m)'), None
+        if w.x or w.y or w.z:
+            return FAILED, 'the trolley does not turn by itself: give no angular velocity', None
+        norm = math.hypot(1.0, slope)
+        tangent = (1.0 / norm, 0.0, -slope / norm)  # world (x, y, z) along the static path
+        speed = v.x * tangent[0] + v.z * tangent[2]
+        off = math.sqrt((v.x - speed * tangent[0]) ** 2 + v.y ** 2
+                        + (v.z - speed * tangent[2]) ** 2)
+        if off > ALONG_CABLE + ALONG_CABLE_RATIO * abs(speed):
+            return FAILED, (f'the velocity points {off:.3f} m/s off the cable: the trolley '
+                            'moves along it only'), None
+
+        def start():
+            # A start from the static state at x (the cable's shape under the trolley is
+            # known at rest only), then the speed along the path; the next ResetSimulation
+            # goes back to the node's initial.position.
+            pending = run.pending
+            run.accept(candidate)
+            try:
+                run.reset()
+            finally:
+                run.accept(pending)
+            run.sim.set_velocity(speed / norm, speed * slope / norm)
+        return OK, '', start
+
+    def unsupported(self, why: str):
+        """Return a callback that answers RESULT_FEATURE_UNSUPPORTED with ``why``."""
+        def callback(request, response):
+            _result(response.result, UNSUPPORTED, why)
+            return response
+        return callback
+
+    def close(self) -> None:
+        """Answer what waits, stop the step service's thread; safe to call twice."""
+        self.requests.abort(FAILED, 'the node stopped')
+        if self._stepper is not None:
+            self._stepper.close()
+            self._action.destroy()
+            self._stepper = None
+
+
+class _StepService:
+    """``~/step_simulation`` on a node and thread of its own (see the module docstring)."""
+
+    def __init__(self, node, standard: SimStandard):
+        self._standard = standard
+        self._sim = node
+        name = node.get_fully_qualified_name()
+        self._node = rclpy.create_node(f'{node.get_name()}_step_simulation',
+                                       namespace=node.get_namespace(), context=node.context,
+                                       start_parameter_services=False,
+                                       enable_rosout=False)
+        self._node.create_service(StepSimulation, f'{name}/step_simulation', self._callback)
+        self._executor = SingleThreadedExecutor(context=node.context)
+        self._executor.add_node(self._node)
+        self._thread = threading.Thread(target=self._spin, name='step_simulation',
+                                        daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        try:
+            self._executor.spin()
+        except (ExternalShutdownException, rclpy.executors.ShutdownException):
+            pass
+
+    def _callback(self, request, response):
+        standard = self._standard
+        why = standard.can_step()
+        if why is not None:
+            _result(response.result, FAILED, why)
+            return response
+        if request.steps == 0:
+            _result(response.result, OK)
+            return response
+        finished = threading.Event()
+        end = []
+
+        def finish(code, text):
+            end.append((code, text))
+            finished.set()
+        # The paused loop sees it at its next service of the executor (within 0.05 s).
+        standard.requests.add(StepRequest(request.steps, lambda done: None, finish))
+        while not finished.wait(0.1):
+            if not self._sim.context.ok():
+                _result(response.result, FAILED, 'the node stopped')
+                return response
+        _result(response.result, *end[0])
+        return response
+
+    def close(self) -> None:
+        self._executor.shutdown(timeout_sec=1.0)
+        self._thread.join(timeout=2.0)
+        self._node.destroy_node()
