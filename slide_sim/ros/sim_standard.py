@@ -17,8 +17,8 @@ callback hands the request to the run loop and waits for it. Both go through
 :class:`StepRequests`.
 
 Entities: ``trolley`` and ``rider``, their ground truth in the node's frame (``frame_id``):
-the state last published (the same numbers as the state topics) and, for acceleration, the
-model's rates at that state.
+the state last published (the same numbers as the state topics), the rider's acceleration as
+``rider/acceleration`` gives it; the accelerations it does not hold are NaN (``NOT_READ``).
 """
 
 import collections
@@ -91,6 +91,11 @@ ON_CABLE = 0.05
 ALONG_CABLE = 0.01
 ALONG_CABLE_RATIO = 0.01
 TANGENT_STEP = 1e-3  # m: the finite difference for the slope of the trolley's static path
+# The accelerations the published state does not hold (the trolley's, the rider's angular):
+# NaN, "not known". The model's rates at the state (Simulator.rates) would give them, but
+# evaluating them moves the heavy cable's warm start and so the next tick (by ~1e-15 m):
+# a query must not change the run.
+NOT_READ = math.nan
 
 
 def _result(msg, code: int, text: str = ''):
@@ -126,8 +131,8 @@ class StepRequests:
 
     @property
     def pending(self) -> bool:
-        """A request waits that is not cancelled."""
-        return any(not request.cancelled for request in self._queue)
+        """Tell whether a request waits that is not cancelled (cancelled ones are finished)."""
+        return bool(self._queue) and self.current() is not None
 
     def current(self) -> StepRequest | None:
         """Return the request to step now (cancelled ones are finished and dropped)."""
@@ -384,15 +389,12 @@ class SimStandard:
         o.x, o.y, o.z, o.w = p[3:]
         twist.linear.x, twist.linear.y, twist.linear.z = v[:3]
         twist.angular.x, twist.angular.y, twist.angular.z = v[3:]
-        rates = node.simulation.sim.rates()
-        if name == TROLLEY:  # world x = a, y lateral, z = -f (docs/ros.md, frame)
-            accel.linear.x = rates['du_dt']
-            accel.linear.y = rates.get('duy_dt', 0.0)
-            accel.linear.z = -rates['dv_dt']
-        else:
+        if name == RIDER:  # the model's, as rider/acceleration publishes it
             accel.linear.x, accel.linear.y, accel.linear.z = values['rider_acceleration'][:3]
-            # The swing along the line (about y, as payload/twist's angular.y = -dtheta/dt).
-            accel.angular.y = -rates['domega_dt']
+            accel.angular.x = accel.angular.y = accel.angular.z = NOT_READ
+        else:
+            accel.linear.x = accel.linear.y = accel.linear.z = NOT_READ
+            accel.angular.x = accel.angular.y = accel.angular.z = NOT_READ
         return state
 
     def set_entity_state_callback(self, request, response):
@@ -531,3 +533,89 @@ class _StepService:
         self._executor.shutdown(timeout_sec=1.0)
         self._thread.join(timeout=2.0)
         self._node.destroy_node()
+
+
+# What zipline_replay supports: the state of the playing file and stepping through it.
+REPLAY_FEATURES = (
+    SimulatorFeatures.SIMULATION_STATE_GETTING,
+    SimulatorFeatures.SIMULATION_STATE_SETTING,
+    SimulatorFeatures.SIMULATION_STATE_PAUSE,
+    SimulatorFeatures.STEP_SIMULATION_SINGLE,
+    SimulatorFeatures.STEP_SIMULATION_MULTIPLE,
+)
+
+
+class ReplayStandard:
+    """The standard's state services on ``zipline_replay``: playing, paused, stepping.
+
+    A step is what ``~/step`` plays: the next recorded message. A replay cannot be reset,
+    stopped (rewound) or changed, and has no entities: those answers say
+    RESULT_FEATURE_UNSUPPORTED. The node spins a SingleThreadedExecutor, so the step
+    service's callback awaits each message the playing loop publishes (:meth:`played`).
+    """
+
+    def __init__(self, node):
+        self._node = node
+        self._played = None  # the Future the step service awaits
+        srv = node.create_service
+        srv(GetSimulatorFeatures, '~/get_simulator_features', self.features_callback)
+        srv(GetSimulationState, '~/get_simulation_state', self.get_state_callback)
+        srv(SetSimulationState, '~/set_simulation_state', self.set_state_callback)
+        srv(StepSimulation, '~/step_simulation', self.step_callback)
+
+    def features_callback(self, request, response):
+        response.features.features = list(REPLAY_FEATURES)
+        response.features.custom_info = (
+            f'slide_sim {__version__} zipline_replay: a recording played back; a step is one '
+            'recorded message')
+        return response
+
+    def _state(self) -> int:
+        if self._node.playback.paused:
+            return SimulationState.STATE_PAUSED
+        return SimulationState.STATE_PLAYING
+
+    def get_state_callback(self, request, response):
+        response.state.state = self._state()
+        _result(response.result, OK)
+        return response
+
+    def set_state_callback(self, request, response):
+        target, S = request.state.state, SimulationState
+        if target == S.STATE_QUITTING:
+            self._node.stop_requested = True
+            _result(response.result, OK)
+        elif target not in (S.STATE_PLAYING, S.STATE_PAUSED):
+            _result(response.result, UNSUPPORTED,
+                    f'state {target}: a replay plays or pauses (it cannot be stopped, rewound '
+                    'or reloaded)')
+        elif target == self._state():
+            _result(response.result, SetSimulationState.Response.ALREADY_IN_TARGET_STATE)
+        else:
+            self._node.playback.pause(target == S.STATE_PAUSED)
+            _result(response.result, OK)
+        return response
+
+    def played(self) -> None:
+        """Note that a message was played (or skipped): wake a step waiting for it."""
+        if self._played is not None and not self._played.done():
+            self._played.set_result(True)
+
+    async def step_callback(self, request, response):
+        playback = self._node.playback
+        if not playback.paused:
+            _result(response.result, FAILED, 'the replay is playing: pause it first')
+            return response
+        for done in range(request.steps):
+            self._played = Future()
+            if not playback.request_step():  # played meanwhile
+                _result(response.result, FAILED,
+                        f'the replay was played after {done} of {request.steps} steps')
+                return response
+            await self._played
+            if self._node.finished:
+                _result(response.result, FAILED,
+                        f'the recording ended after {done + 1} of {request.steps} steps')
+                return response
+        _result(response.result, OK)
+        return response

@@ -41,6 +41,7 @@ from slide_sim.recording.playback import Playback
 from slide_sim.ros import ros_params, usage
 from slide_sim.ros.replay_specs import REPLAY_SPECS
 from slide_sim.ros.serve import StopSignals, serve
+from slide_sim.ros.sim_standard import ReplayStandard
 from slide_sim.topic_names import CLOCK
 
 RCLError = _rclpy.RCLError  # what rcl raises for a payload it cannot publish
@@ -108,6 +109,8 @@ class ZiplineReplay(Node):
         self.stop_requested = False  # SIGINT, SIGTERM: end after the message in progress
         self.create_service(SetBool, '~/pause', self.pause_callback)
         self.create_service(Trigger, '~/step', self.step_callback)
+        self.finished = False  # the last message was played (no loop)
+        self.standard = ReplayStandard(self)  # the simulation standard's state services
         # After the declarations: rclpy calls these for the declarations too.
         self.add_on_set_parameters_callback(self.parameters_callback)
         self.add_post_set_parameters_callback(self.parameters_applied_callback)
@@ -202,9 +205,13 @@ class ZiplineReplay(Node):
                     self.get_logger().warning(f'{topic} at t = {sim_time(ns):.3f} s not '
                                               f'published ({exc}); skipped',
                                               throttle_duration_sec=5.0)
+                    self.standard.played()
                     continue
                 self.published += 1
+                self.standard.played()
             if not self.playback.loop:
+                self.finished = True
+                self.standard.played()
                 return EXIT_OK
         return EXIT_OK
 
