@@ -56,22 +56,27 @@ class StandardClient:
                         for name, kind in SERVICES.items()}
         self.action = ActionClient(self.node, SimulateSteps, f'{prefix}/simulate_steps')
 
-    def wait(self, timeout: float = 60.0) -> None:
-        """Wait for every service and the action; then for their answers to reach us.
+    def wait(self, timeout: float = 60.0, services=None) -> None:
+        """Wait for the services (default: all, and the action); then for their answers.
 
         A server that sees our requests may not yet have matched our reply reader (DDS
         discovery), and a reply sent then is lost: so each service is called once with a
         request that changes nothing (StepSimulation with 0 steps) until it answers.
         """
         deadline = time.monotonic() + timeout
-        for client in self.clients.values():
+        names = list(self.clients) if services is None else list(services)
+        for name in names:
+            client = self.clients[name]
             if not client.wait_for_service(timeout_sec=max(0.0, deadline - time.monotonic())):
                 raise TimeoutError(f'{client.srv_name}: no server within {timeout:g} s')
-        if not self.action.wait_for_server(timeout_sec=max(0.0, deadline - time.monotonic())):
+        if services is None and not self.action.wait_for_server(
+                timeout_sec=max(0.0, deadline - time.monotonic())):
             raise TimeoutError('simulate_steps: no action server')
-        for name in ('get_simulator_features', 'get_simulation_state', 'get_entities',
-                     'step_simulation'):
-            self.call(name, retry=True)
+        for name in ('get_simulator_features', 'get_simulation_state', 'get_entities'):
+            if name in names:
+                self.call(name, retry=True)
+        if 'step_simulation' in names:  # its default is 1 step: 0 is the one that changes nothing
+            self.call('step_simulation', StepSimulation.Request(steps=0), retry=True)
 
     def call(self, name: str, request=None, timeout: float = 60.0, retry: bool = False):
         """Call service ``name``; ``retry`` sends the (idempotent) request again every 2 s."""

@@ -319,3 +319,47 @@ def test_the_client_imports_nothing_of_slide_sim():
     assert {m.split('.')[0] for m in imported} <= {
         'argparse', 'json', 'sys', 'time', 'rclpy', 'simulation_interfaces'}
     assert sys.modules.get('sim_standard_client') is None  # loaded by path, not installed
+
+
+def replay(recording, *calls):
+    """Run zipline_replay paused on ``recording``, ``calls(client)`` in turn; return its log."""
+    proc = start('zipline_replay', str(recording), '--start-paused')
+    try:
+        with ros_context() as ctx:
+            client = standard.StandardClient('/zipline_replay', context=ctx)
+            try:
+                client.wait(90.0, services=('get_simulator_features', 'get_simulation_state',
+                                            'set_simulation_state', 'step_simulation'))
+                for call in calls:
+                    call(client)
+            finally:
+                client.close()
+        log = finish(proc)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, log
+    assert 'Traceback' not in log
+    return log
+
+
+@pytest.mark.timeout(240)
+def test_the_replay_steps_through_the_file_and_quits_through_the_standard(short_recording):
+    def paused(client):
+        features = set(client.features())
+        assert {24, 25, 26, 31, 32} <= features and not {10, 11, 20, 33} & features
+        assert client.state() == SimulationState.STATE_PAUSED
+        assert client.set_state(SimulationState.STATE_STOPPED).result == \
+            Result.RESULT_FEATURE_UNSUPPORTED  # a replay is not rewound
+        assert client.step(5).result == Result.RESULT_OK
+        assert client.set_state(SimulationState.STATE_QUITTING).result == Result.RESULT_OK
+    assert 'played 5 messages' in replay(short_recording, paused)  # a step: one message
+
+    def playing(client):
+        assert client.set_state(SimulationState.STATE_PLAYING).result == Result.RESULT_OK
+        assert client.state() == SimulationState.STATE_PLAYING
+        assert client.step(1).result == Result.RESULT_OPERATION_FAILED
+        assert client.set_state(SimulationState.STATE_PAUSED).result == Result.RESULT_OK
+        assert client.state() == SimulationState.STATE_PAUSED
+        assert client.set_state(SimulationState.STATE_QUITTING).result == Result.RESULT_OK
+    replay(short_recording, playing)
