@@ -301,8 +301,8 @@ class SimStandard:
         while state['end'] is None:
             await state['wake']
             state['wake'] = Future()
-            if state['done'] > sent:
-                sent = state['done']
+            while sent < state['done']:  # one feedback per step, if several were taken
+                sent += 1
                 feedback = SimulateSteps.Feedback()
                 feedback.completed_steps, feedback.remaining_steps = sent, steps - sent
                 goal.publish_feedback(feedback)
