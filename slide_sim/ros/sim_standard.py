@@ -51,6 +51,8 @@ from simulation_interfaces.srv import (
 from slide_sim import __version__
 from slide_sim.core.initial_conditions import InitialConditionError, solve_initial
 from slide_sim.core.params import ParameterError
+from slide_sim.core.run import FAILED as RUN_FAILED
+from slide_sim.ros.serve import serve
 
 OK = Result.RESULT_OK
 UNSUPPORTED = Result.RESULT_FEATURE_UNSUPPORTED
@@ -161,12 +163,18 @@ class StepRequests:
 
 
 class SimStandard:
-    """The standard's services and action on a :class:`ZiplineSim` node (module docstring)."""
+    """The standard's services and action on a :class:`ZiplineSim` node (module docstring).
 
-    def __init__(self, node):
+    ``ready(executor)`` is the node's schedule (in lockstep: the wait for the controller's
+    answer; False when it must not step), ``step()`` the node's one step.
+    """
+
+    def __init__(self, node, ready, step):
         self._node = node
+        self._ready = ready
+        self._step = step
         self.requests = StepRequests()
-        self.stopped = False  # STATE_STOPPED: paused at the initial state since a stop
+        self.stopped = False  # a stop paused the run at its start (until played)
         srv = node.create_service
         srv(GetSimulatorFeatures, '~/get_simulator_features', self.features_callback)
         srv(GetSimulationState, '~/get_simulation_state', self.get_state_callback)
@@ -188,13 +196,62 @@ class SimStandard:
                                     cancel_callback=lambda goal: CancelResponse.ACCEPT)
         self._stepper = _StepService(node, self)
 
-    # --- the state ----------------------------------------------------------------------
+    # --- the node's loop and state ---------------------------------------------------------
+    @property
+    def pending(self) -> bool:
+        """Tell whether steps are asked for (the paused loop then takes them)."""
+        return self.requests.pending
+
+    def take_step(self, executor) -> None:
+        """Take one step of the first request (the node's loop calls this while paused).
+
+        In lockstep :attr:`_ready` first waits for the controller's answer to the state, as
+        for a playing run; in the other modes the step is taken at once (no pacing).
+        """
+        requests = self.requests
+        if requests.current() is None:
+            return
+        if self._node.simulation.params['sim.time_mode'] == 'lockstep' \
+                and not self._ready(executor):
+            if self.failed:  # the controller that was answering left
+                requests.abort(FAILED, self._node.simulation.failure)
+            return  # cancelled, played, stopped
+        self._step()
+        if self.failed:
+            requests.abort(FAILED, f'the step failed ({self._node.simulation.failure})')
+            return
+        requests.stepped()
+        serve(executor, 0.0)  # the action's feedback and a cancel, between steps
+
+    def restarted(self) -> None:
+        """End the steps asked for: the run restarted (a reset)."""
+        self.requests.abort(FAILED, 'reset')
+
+    def paused(self, paused: bool) -> None:
+        """Note a pause or a play: playing ends the stop and the steps asked for."""
+        if not paused:
+            self.stopped = False
+            self.requests.abort(FAILED, 'played')
+
+    def ended(self, executor, reason: str | None, down: bool) -> None:
+        """Answer the steps still asked for: the run loop ended."""
+        if self.requests.pending:
+            self.requests.abort(FAILED, f'the run ended ({reason or "stopped"})')
+            if not down:
+                serve(executor, 0.0)  # their answers
+
+    @property
+    def failed(self) -> bool:
+        return self._node.simulation.stop_reason == RUN_FAILED
+
     @property
     def state(self) -> int:
         node = self._node
         if not node.paused:
             return SimulationState.STATE_PLAYING
-        return SimulationState.STATE_STOPPED if self.stopped else SimulationState.STATE_PAUSED
+        if self.stopped and node.simulation.k == 0:  # a step leaves the start: paused
+            return SimulationState.STATE_STOPPED
+        return SimulationState.STATE_PAUSED
 
     def features_callback(self, request, response):
         response.features.features = list(FEATURES)
@@ -232,12 +289,11 @@ class SimStandard:
             node.set_paused(True)
             self.stopped = True
         elif target == S.STATE_PLAYING:
-            if node.failed:
+            if self.failed:
                 _result(r, SetSimulationState.Response.STATE_TRANSITION_ERROR,
                         f'the run failed ({node.simulation.failure}): reset it first')
                 return response
             node.set_paused(False)
-            self.stopped = False
         else:  # paused: from playing, or from stopped (paused at the start, no step taken)
             node.set_paused(True)
             self.stopped = False
@@ -261,13 +317,9 @@ class SimStandard:
         node = self._node
         if not node.paused:
             return 'the simulation is playing: pause it first (SetSimulationState)'
-        if node.failed:
+        if self.failed:
             return f'the run failed ({node.simulation.failure}): reset it first'
         return None
-
-    def stepped(self) -> None:
-        """Note a step of a request (the run loop took it): a stopped run is now paused."""
-        self.stopped = False
 
     async def _simulate(self, goal):
         """SimulateSteps: the steps of the goal, taken by the run loop, with feedback."""
@@ -377,7 +429,7 @@ class SimStandard:
     def _fill_state(self, name: str, state):
         """Fill an EntityState with the state last published (the node's frame)."""
         node = self._node
-        values = node.published_values()
+        values = node.emitter.values  # the state last published
         state.header.frame_id = node.simulation.params['frame_id']
         state.header.stamp.sec, state.header.stamp.nanosec = values['clock']
         pose, twist, accel = state.pose, state.twist, state.acceleration

@@ -1,11 +1,11 @@
 """The ``zipline_sim`` node: ROS wiring around the core's run loop (:class:`Run`).
 
 It declares the parameters, publishes each step's bytes, takes brake commands and serves
-``~/reset``, ``~/pause`` and ``~/step``. What a run means (stop rules, failure, parameters in
-force and pending, stale commands) is :class:`slide_sim.core.run.Run`, as for the headless
-tools. One module per concern: the bytes :mod:`slide_sim.recording.emitter`, the time modes
-:mod:`.schedule`, :mod:`.lockstep`, :mod:`.diagnostics`, the files :mod:`.recordings`, the
-publishers :mod:`.outputs`, signals and executors :mod:`.serve`, ``--help`` :mod:`.usage`.
+``~/reset``, ``~/pause``, ``~/step`` and the simulation standard (:mod:`.sim_standard`). A run
+(stop rules, failure, parameters in force and pending, stale commands) is the core's
+:class:`Run`, as for the headless tools. One module per concern: the bytes (emitter), the time
+modes :mod:`.schedule`, :mod:`.lockstep`, :mod:`.diagnostics`, the files :mod:`.recordings`,
+the publishers :mod:`.outputs`, signals and executors :mod:`.serve`, ``--help`` :mod:`.usage`.
 The loop runs in the thread that calls :meth:`ZiplineSim.run` and serves the executor
 between steps, so callbacks never race the integrator.
 """
@@ -17,7 +17,6 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
-from simulation_interfaces.msg import Result
 from std_srvs.srv import SetBool, Trigger
 
 from slide_sim import summary_text
@@ -58,7 +57,7 @@ class ZiplineSim(Node):
         self.simulation = Run(params)          # raises ParameterError, InitialConditionError
         self._accepted = None                  # the batch the on-set callback just validated
         self.exit_code = EXIT_OK
-        self._stop_requested = self._paused = False
+        self._stop_requested = self.paused = False
         self._watch = ContextWatch(self.context)  # a flag, not ok() at every step
         self._pacer = Pacer()
         self._step = None                      # the bytes of the state last published
@@ -80,10 +79,11 @@ class ZiplineSim(Node):
         self.create_service(Trigger, '~/reset', self.reset_callback)
         self.create_service(SetBool, '~/pause', self.pause_callback)
         self.create_service(Trigger, '~/step', self.step_callback)
-        self.standard = SimStandard(self)  # the ROS simulation standard (simulation_interfaces)
+        self.standard = SimStandard(self, self._schedule.ready,
+                                    lambda: self._watch.step(self._advance))
         self.add_on_set_parameters_callback(self.validate_parameters_callback)
         self.add_post_set_parameters_callback(self.apply_parameters_callback)
-        self._emitter = self._new_emitter(self._recordings.start(self.simulation.params))
+        self.emitter = self._new_emitter(self._recordings.start(self.simulation.params))
         self.get_logger().info(f'zipline_sim: {describe(self.simulation)}')
 
     def _topic_names(self) -> dict[str, str]:
@@ -119,19 +119,15 @@ class ZiplineSim(Node):
         return response
 
     def restart(self, start=None) -> tuple[bool, str]:
-        """Start the run again at t = 0 (``start()``, default :meth:`Run.reset`); say how.
-
-        ``~/reset`` and the standard's reset, stop and SetEntityState come here: a new
-        recording, the schedule, the diagnostics and lockstep restarted, state 0 published.
-        """
+        """Restart at t = 0 by ``start()`` (default: Run.reset); also the standard's reset."""
         try:
             (start or self.simulation.reset)()
         except (InitialConditionError, ParameterError) as exc:
             return False, f'reset refused: {exc}'
-        self.standard.requests.abort(Result.RESULT_OPERATION_FAILED, 'reset')
+        self.standard.restarted()
         self._recordings.close()
-        ok = True
-        message = f'reset: t = 0, initial tension {self.simulation.sim.initial_tension:.1f} N'
+        ok, message = True, (f'reset: t = 0, initial tension '
+                             f'{self.simulation.sim.initial_tension:.1f} N')
         try:
             recording = self._recordings.start(self.simulation.params)
         except ParameterError as exc:
@@ -139,7 +135,7 @@ class ZiplineSim(Node):
             self.get_logger().error(f'reset: recording not started: {exc}')
             ok, message = False, f'reset done, but the recording could not start: {exc}'
             recording = None
-        self._emitter = self._new_emitter(recording)
+        self.emitter = self._new_emitter(recording)
         self._pacer.restart()
         self._schedule.reanchor()
         self.diagnostics.restart()
@@ -149,36 +145,19 @@ class ZiplineSim(Node):
 
     def pause_callback(self, request, response):
         self.set_paused(bool(request.data))
-        response.success, response.message = True, 'paused' if self._paused else 'running'
+        response.success, response.message = True, 'paused' if self.paused else 'running'
         return response
 
-    @property
-    def paused(self) -> bool:
-        return self._paused
-
-    @property
-    def failed(self) -> bool:
-        """The run failed and is held until a reset (``sim.duration`` = 0)."""
-        return self.simulation.stop_reason == FAILED
-
-    def set_paused(self, paused: bool) -> None:
-        """Pause or play (``~/pause`` and the standard's SetSimulationState)."""
-        self._paused = paused
-        if not paused:
-            self.standard.stopped = False
-            self.standard.requests.abort(Result.RESULT_OPERATION_FAILED, 'played')
+    def set_paused(self, paused: bool) -> None:  # ~/pause, the standard's SetSimulationState
+        self.paused = paused
         self._schedule.reanchor()
-
-    def published_values(self) -> dict:
-        """Return the numbers of the state last published (:attr:`StepEmitter.values`)."""
-        return self._emitter.values
+        self.standard.paused(paused)
 
     def step_callback(self, request, response):
-        if not self._paused:
+        if not self.paused:
             response.success, response.message = False, 'not paused: call ~/pause first'
             return response
         self._advance()
-        self.standard.stepped()
         response.success = self.simulation.stop_reason != FAILED
         response.message = f't = {self.simulation.t:.6f} s'
         return response
@@ -193,9 +172,8 @@ class ZiplineSim(Node):
         """End the loop after the step in progress (signal handlers and tests call this)."""
         self._stop_requested = True
 
-    def _interrupted(self) -> bool:
-        paused = self._paused and not self.standard.requests.pending
-        return self._watch.check() or paused or self.done
+    def _interrupted(self) -> bool:  # paused, unless steps are asked for (the standard's)
+        return self._watch.check() or self.paused and not self.standard.pending or self.done
 
     def _keep_waiting(self) -> bool:
         return not self._interrupted() and self.simulation.params['sim.time_mode'] == 'lockstep'
@@ -212,40 +190,15 @@ class ZiplineSim(Node):
         self._pacer.restart()  # after any wait for a controller
         self._publish_state()  # state 0: in lockstep, the first one the controller answers
         while not self.done and not self._watch.down:
-            if self._paused and self.standard.requests.pending and sim.stop_reason != FAILED:
-                self._requested_step(executor)
-            elif self._paused or sim.stop_reason == FAILED:
+            if self.paused and sim.stop_reason != FAILED and self.standard.pending:
+                self.standard.take_step(executor)  # StepSimulation, SimulateSteps
+            elif self.paused or sim.stop_reason == FAILED:
                 serve(executor, 0.05)  # raises ExternalShutdownException once shut down
             elif self._schedule.ready(executor):
                 self._watch.step(self._advance)
-        self.standard.requests.abort(Result.RESULT_OPERATION_FAILED,
-                                     f'the run ended ({sim.stop_reason or "stopped"})')
-        serve(executor, 0.0)  # the answers to those
+        self.standard.ended(executor, sim.stop_reason, self._watch.down)
         self.diagnostics.publish_final(self.summary())
         return self.exit_code
-
-    def _requested_step(self, executor) -> None:
-        """One step of the standard's StepSimulation / SimulateSteps while paused.
-
-        In lockstep it waits for the controller's answer to the state first, as a playing
-        run does; in the other modes it is taken at once (no pacing while paused).
-        """
-        requests = self.standard.requests
-        if requests.current() is None:
-            return
-        if self.simulation.params['sim.time_mode'] == 'lockstep' \
-                and not self._schedule.ready(executor):
-            if self.failed:  # the controller that was answering left
-                requests.abort(Result.RESULT_OPERATION_FAILED, self.simulation.failure)
-            return  # cancelled, played, stopped
-        self._watch.step(self._advance)
-        if self.failed:
-            requests.abort(Result.RESULT_OPERATION_FAILED,
-                           f'the step failed ({self.simulation.failure})')
-            return
-        self.standard.stepped()
-        requests.stepped()
-        serve(executor, 0.0)  # the action's feedback and a cancel, between steps
 
     def _advance(self) -> None:
         """One step of 1/rate s under the current command, then publish."""
@@ -268,7 +221,7 @@ class ZiplineSim(Node):
     def _publish_state(self) -> None:
         """Encode (and record) the state and publish the same bytes, the motion first."""
         self.lockstep.before_publish()
-        self._step = self._emitter.emit(self.simulation, first=self._out.send_first)
+        self._step = self.emitter.emit(self.simulation, first=self._out.send_first)
         self._out.send(self._step, start=self._step.handed_on)
         self.diagnostics.stepped()
 
@@ -279,7 +232,7 @@ class ZiplineSim(Node):
     # --- reporting ----------------------------------------------------------------------
     def _idle(self) -> bool:
         """No simulated time passes (paused, failed): /diagnostics goes on by wall time."""
-        return self._paused or self.simulation.stop_reason == FAILED
+        return self.paused or self.simulation.stop_reason == FAILED
 
     @property
     def lateness(self) -> list[float]:
