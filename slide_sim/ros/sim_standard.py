@@ -166,13 +166,15 @@ class SimStandard:
     """The standard's services and action on a :class:`ZiplineSim` node (module docstring).
 
     ``ready(executor)`` is the node's schedule (in lockstep: the wait for the controller's
-    answer; False when it must not step), ``step()`` the node's one step.
+    answer; False when it must not step), ``guard(advance)`` takes the node's one step
+    ``advance()`` as its loop does (:meth:`ContextWatch.step`). Create it last in the node's
+    constructor: the step service starts a thread.
     """
 
-    def __init__(self, node, ready, step):
+    def __init__(self, node, ready, guard, advance):
         self._node = node
         self._ready = ready
-        self._step = step
+        self._step = lambda: guard(advance)
         self.requests = StepRequests()
         self.stopped = False  # a stop paused the run at its start (until played)
         srv = node.create_service

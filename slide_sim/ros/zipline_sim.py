@@ -79,11 +79,11 @@ class ZiplineSim(Node):
         self.create_service(Trigger, '~/reset', self.reset_callback)
         self.create_service(SetBool, '~/pause', self.pause_callback)
         self.create_service(Trigger, '~/step', self.step_callback)
-        self.standard = SimStandard(self, self._schedule.ready,
-                                    lambda: self._watch.step(self._advance))
         self.add_on_set_parameters_callback(self.validate_parameters_callback)
         self.add_post_set_parameters_callback(self.apply_parameters_callback)
         self.emitter = self._new_emitter(self._recordings.start(self.simulation.params))
+        # Last: its step service runs a thread, which a start refused above must not leave.
+        self.standard = SimStandard(self, self._schedule.ready, self._watch.step, self._advance)
         self.get_logger().info(f'zipline_sim: {describe(self.simulation)}')
 
     def _topic_names(self) -> dict[str, str]:
