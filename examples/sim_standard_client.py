@@ -149,7 +149,7 @@ class StandardClient:
                 handle.cancel_goal_async()
                 cancelled = True
         # Feedback and result travel apart: give the last feedbacks a moment to arrive.
-        settle = time.monotonic() + 1.0
+        settle = time.monotonic() + 5.0
         while time.monotonic() < settle and not (feedback and feedback[-1] == steps):
             self.executor.spin_once(timeout_sec=0.01)
         return result.result().status, result.result().result.result, feedback

@@ -21,6 +21,7 @@ the state last published (the same numbers as the state topics), the rider's acc
 ``rider/acceleration`` gives it; the accelerations it does not hold are NaN (``NOT_READ``).
 """
 
+import atexit
 import collections
 import math
 import re
@@ -28,7 +29,8 @@ import threading
 
 import rclpy
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, ShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.task import Future
 from simulation_interfaces.action import SimulateSteps
 from simulation_interfaces.msg import EntityCategory, Result, SimulationState, SimulatorFeatures
@@ -552,12 +554,15 @@ class _StepService:
         self._thread = threading.Thread(target=self._spin, name='step_simulation',
                                         daemon=True)
         self._thread.start()
+        # A process that ends without close() (a script, an exception) must not end with this
+        # thread inside rcl: the interpreter's finalisation would abort the process.
+        atexit.register(self.close)
 
     def _spin(self) -> None:
         try:
             self._executor.spin()
-        except (ExternalShutdownException, rclpy.executors.ShutdownException):
-            pass
+        except (ExternalShutdownException, ShutdownException, _rclpy.RCLError):
+            pass  # the context went down under the wait
 
     def _callback(self, request, response):
         standard = self._standard
@@ -584,9 +589,14 @@ class _StepService:
         return response
 
     def close(self) -> None:
+        """Stop the thread and the node; safe to call twice (and at exit)."""
+        if self._node is None:
+            return
+        atexit.unregister(self.close)
         self._executor.shutdown(timeout_sec=1.0)
         self._thread.join(timeout=2.0)
-        self._node.destroy_node()
+        node, self._node = self._node, None
+        node.destroy_node()
 
 
 # What zipline_replay supports: the state of the playing file and stepping through it.
