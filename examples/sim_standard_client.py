@@ -148,10 +148,8 @@ class StandardClient:
             if cancel_after is not None and not cancelled and len(feedback) >= cancel_after:
                 handle.cancel_goal_async()
                 cancelled = True
-        # Feedback and result travel apart: give the last feedbacks a moment to arrive.
-        settle = time.monotonic() + 5.0
-        while time.monotonic() < settle and not (feedback and feedback[-1] == steps):
-            self.executor.spin_once(timeout_sec=0.01)
+        # Feedback and result travel apart, and rclpy's ActionClient drops the feedback of a
+        # goal whose result it has: the last feedbacks may be missing from the list.
         return result.result().status, result.result().result.result, feedback
 
     def _spin_until(self, future, deadline: float) -> None:
