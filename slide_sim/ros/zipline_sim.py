@@ -1,11 +1,11 @@
 """The ``zipline_sim`` node: ROS wiring around the core's run loop (:class:`Run`).
 
 It declares the parameters, publishes each step's bytes, takes brake commands and serves
-``~/reset``, ``~/pause`` and ``~/step``. What a run means (stop rules, failure, parameters in
-force and pending, stale commands) is :class:`slide_sim.core.run.Run`, as for the headless
-tools. One module per concern: the bytes :mod:`slide_sim.recording.emitter`, the time modes
-:mod:`.schedule`, :mod:`.lockstep`, :mod:`.diagnostics`, the files :mod:`.recordings`, the
-publishers :mod:`.outputs`, signals and executors :mod:`.serve`, ``--help`` :mod:`.usage`.
+``~/reset``, ``~/pause``, ``~/step`` and the simulation standard (:mod:`.sim_standard`). A run
+(stop rules, failure, parameters in force and pending, stale commands) is the core's
+:class:`Run`, as for the headless tools. One module per concern: the bytes (emitter), the time
+modes :mod:`.schedule`, :mod:`.lockstep`, :mod:`.diagnostics`, the files :mod:`.recordings`,
+the publishers :mod:`.outputs`, signals and executors :mod:`.serve`, ``--help`` :mod:`.usage`.
 The loop runs in the thread that calls :meth:`ZiplineSim.run` and serves the executor
 between steps, so callbacks never race the integrator.
 """
@@ -37,6 +37,7 @@ from slide_sim.ros.outputs import Outputs
 from slide_sim.ros.recordings import NodeRecordings
 from slide_sim.ros.schedule import Schedule, describe
 from slide_sim.ros.serve import ContextWatch, StopSignals, make_executor, serve
+from slide_sim.ros.sim_standard import SimStandard
 from slide_sim.topic_names import BRAKE_COMMAND, DIAGNOSTICS
 
 
@@ -56,7 +57,7 @@ class ZiplineSim(Node):
         self.simulation = Run(params)          # raises ParameterError, InitialConditionError
         self._accepted = None                  # the batch the on-set callback just validated
         self.exit_code = EXIT_OK
-        self._stop_requested = self._paused = False
+        self._stop_requested = self.paused = False
         self._watch = ContextWatch(self.context)  # a flag, not ok() at every step
         self._pacer = Pacer()
         self._step = None                      # the bytes of the state last published
@@ -80,7 +81,9 @@ class ZiplineSim(Node):
         self.create_service(Trigger, '~/step', self.step_callback)
         self.add_on_set_parameters_callback(self.validate_parameters_callback)
         self.add_post_set_parameters_callback(self.apply_parameters_callback)
-        self._emitter = self._new_emitter(self._recordings.start(self.simulation.params))
+        self.emitter = self._new_emitter(self._recordings.start(self.simulation.params))
+        # Last: its step service runs a thread, which a start refused above must not leave.
+        self.standard = SimStandard(self, self._schedule.ready, self._watch.step, self._advance)
         self.get_logger().info(f'zipline_sim: {describe(self.simulation)}')
 
     def _topic_names(self) -> dict[str, str]:
@@ -112,39 +115,46 @@ class ZiplineSim(Node):
     # --- services -----------------------------------------------------------------------
     def reset_callback(self, request, response):
         """Re-solve the initial state with the current parameters and restart time."""
+        response.success, response.message = self.restart()
+        return response
+
+    def restart(self, start=None) -> tuple[bool, str]:
+        """Restart at t = 0 by ``start()`` (default: Run.reset); also the standard's reset."""
         try:
-            self.simulation.reset()
+            (start or self.simulation.reset)()
         except (InitialConditionError, ParameterError) as exc:
-            response.success, response.message = False, f'reset refused: {exc}'
-            return response
+            return False, f'reset refused: {exc}'
+        self.standard.restarted()
         self._recordings.close()
-        response.success = True
-        response.message = (f'reset: t = 0, initial tension '
-                            f'{self.simulation.sim.initial_tension:.1f} N')
+        ok, message = True, (f'reset: t = 0, initial tension '
+                             f'{self.simulation.sim.initial_tension:.1f} N')
         try:
             recording = self._recordings.start(self.simulation.params)
         except ParameterError as exc:
             # The run goes on unrecorded rather than the node dying in a service callback.
             self.get_logger().error(f'reset: recording not started: {exc}')
-            response.success = False
-            response.message = f'reset done, but the recording could not start: {exc}'
+            ok, message = False, f'reset done, but the recording could not start: {exc}'
             recording = None
-        self._emitter = self._new_emitter(recording)
+        self.emitter = self._new_emitter(recording)
         self._pacer.restart()
         self._schedule.reanchor()
         self.diagnostics.restart()
         self.lockstep.restart()
         self._publish_state()
-        return response
+        return ok, message
 
     def pause_callback(self, request, response):
-        self._paused = bool(request.data)
-        self._schedule.reanchor()
-        response.success, response.message = True, 'paused' if self._paused else 'running'
+        self.set_paused(bool(request.data))
+        response.success, response.message = True, 'paused' if self.paused else 'running'
         return response
 
+    def set_paused(self, paused: bool) -> None:  # ~/pause, the standard's SetSimulationState
+        self.paused = paused
+        self._schedule.reanchor()
+        self.standard.paused(paused)
+
     def step_callback(self, request, response):
-        if not self._paused:
+        if not self.paused:
             response.success, response.message = False, 'not paused: call ~/pause first'
             return response
         self._advance()
@@ -162,8 +172,8 @@ class ZiplineSim(Node):
         """End the loop after the step in progress (signal handlers and tests call this)."""
         self._stop_requested = True
 
-    def _interrupted(self) -> bool:
-        return self._watch.check() or self._paused or self.done
+    def _interrupted(self) -> bool:  # paused, unless steps are asked for (the standard's)
+        return self._watch.check() or self.paused and not self.standard.pending or self.done
 
     def _keep_waiting(self) -> bool:
         return not self._interrupted() and self.simulation.params['sim.time_mode'] == 'lockstep'
@@ -180,10 +190,13 @@ class ZiplineSim(Node):
         self._pacer.restart()  # after any wait for a controller
         self._publish_state()  # state 0: in lockstep, the first one the controller answers
         while not self.done and not self._watch.down:
-            if self._paused or sim.stop_reason == FAILED:
+            if self.paused and sim.stop_reason != FAILED and self.standard.pending:
+                self.standard.take_step(executor)  # StepSimulation, SimulateSteps
+            elif self.paused or sim.stop_reason == FAILED:
                 serve(executor, 0.05)  # raises ExternalShutdownException once shut down
             elif self._schedule.ready(executor):
                 self._watch.step(self._advance)
+        self.standard.ended(executor, sim.stop_reason, self._watch.down)
         self.diagnostics.publish_final(self.summary())
         return self.exit_code
 
@@ -208,7 +221,7 @@ class ZiplineSim(Node):
     def _publish_state(self) -> None:
         """Encode (and record) the state and publish the same bytes, the motion first."""
         self.lockstep.before_publish()
-        self._step = self._emitter.emit(self.simulation, first=self._out.send_first)
+        self._step = self.emitter.emit(self.simulation, first=self._out.send_first)
         self._out.send(self._step, start=self._step.handed_on)
         self.diagnostics.stepped()
 
@@ -219,7 +232,7 @@ class ZiplineSim(Node):
     # --- reporting ----------------------------------------------------------------------
     def _idle(self) -> bool:
         """No simulated time passes (paused, failed): /diagnostics goes on by wall time."""
-        return self._paused or self.simulation.stop_reason == FAILED
+        return self.paused or self.simulation.stop_reason == FAILED
 
     @property
     def lateness(self) -> list[float]:
@@ -246,6 +259,7 @@ class ZiplineSim(Node):
     def close(self) -> None:
         """Finish the recording (summary, indexes); safe to call twice."""
         self._recordings.close()
+        self.standard.close()
 
 
 def main(args=None) -> int:
