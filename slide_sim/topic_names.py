@@ -23,3 +23,27 @@ MARKERS = 'markers'
 DIAGNOSTICS = '/diagnostics'
 PARAMETER_EVENTS = '/parameter_events'
 TF = '/tf'
+
+# The topics of one rider: with several riders on the line each goes under ``rider_<i>/``
+# (``rider_1/trolley/pose``); the others (the clock, the cable's tension, the anchors, the
+# markers, /tf, diagnostics, parameter events) are the line's. One rider: every name as above.
+PER_RIDER = frozenset((TROLLEY_POSE, TROLLEY_TWIST, PAYLOAD_POSE, PAYLOAD_TWIST, PENDULUM_ANGLE,
+                       BRAKE_FORCE, RIDER_ACCELERATION, DEVICES, WIND, BRAKE_COMMAND))
+RIDER_PREFIX = 'rider_'
+
+
+def rider_name(name: str, rider: int, riders: int) -> str:
+    """Return the name of topic ``name`` for ``rider`` of ``riders`` (unchanged for one)."""
+    if riders == 1 or name not in PER_RIDER:
+        return name
+    return f'{RIDER_PREFIX}{rider}/{name}'
+
+
+def split_rider(name: str) -> tuple[int | None, str]:
+    """Return ``(rider, topic)`` of a name :func:`rider_name` made (rider None: no prefix)."""
+    if name.startswith(RIDER_PREFIX):
+        head, sep, rest = name.partition('/')
+        index = head[len(RIDER_PREFIX):]
+        if sep and index.isdigit() and rest in PER_RIDER:
+            return int(index), rest
+    return None, name

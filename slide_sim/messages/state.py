@@ -59,9 +59,12 @@ class StateMessages:
     * ``wind`` (geometry_msgs/Vector3Stamped): the wind the rider meets now, world frame, m/s.
 
     ``items`` pairs each topic of ``STATE_TOPICS`` with its message, in the table's order.
+    ``rider`` is whose state these messages carry on a line of several riders (0: the first,
+    or the only one): :meth:`read` and :meth:`slots` read that rider's read-out.
     """
 
-    def __init__(self, frame_id: str):
+    def __init__(self, frame_id: str, rider: int = 0):
+        self.rider = rider
         self.clock = Clock()
         self.trolley_pose = PoseStamped()
         self.trolley_twist = TwistStamped()
@@ -95,7 +98,8 @@ class StateMessages:
         (``cdr.Template.of_step``) is built from too, so both carry the same numbers; and
         :meth:`set_values` fills the message objects from these.
         """
-        return self.values_from(sim.readout(), stamp_ns(sim.t), self.slots(sim))
+        out = sim.readout(self.rider) if self.rider else sim.readout()
+        return self.values_from(out, stamp_ns(sim.t), self.slots(sim))
 
     def slots(self, sim) -> dict:
         """Where each value of :meth:`read` comes from: the read-out slots (``readout.O_*``).
@@ -107,7 +111,8 @@ class StateMessages:
         if self._slots is not None:
             return self._slots
         if self._device_names is None:
-            readings = sim.device_readings()
+            readings = (sim.device_readings(self.rider) if self.rider
+                        else sim.device_readings())
             self._device_names = tuple(n for n, r in readings.items() if r.enabled)
             self.devices.name = list(self._device_names)
         rows = [dev.DEVICE_NAMES.index(n) for n in self._device_names]

@@ -37,11 +37,13 @@ from slide_sim.topic_names import (
     PAYLOAD_POSE,
     PAYLOAD_TWIST,
     PENDULUM_ANGLE,
+    PER_RIDER,
     RIDER_ACCELERATION,
     TF,
     TROLLEY_POSE,
     TROLLEY_TWIST,
     WIND,
+    rider_name,
 )
 
 
@@ -88,3 +90,43 @@ def qos_of(name: str) -> QoSProfile:
     if name == TF:
         return qos.tf_qos()
     return TOPIC_BY_NAME[name].qos()
+
+
+@dataclass(frozen=True)
+class StepTopic:
+    """One state message of a step on a line of ``riders``: its name, its row, whose it is.
+
+    ``rider`` is the rider whose read-out fills it (0 for the line's topics, which every
+    rider's read-out carries alike).
+    """
+
+    name: str
+    topic: Topic
+    rider: int
+
+
+def step_topics(riders: int) -> tuple[StepTopic, ...]:
+    """Return the state messages of a step with ``riders`` riders, in publishing order.
+
+    One rider: :data:`STATE_TOPICS` as they are. Several: ``/clock`` and every rider's
+    motion (its trolley's and body's pose and twist, rider by rider) first, as
+    :data:`slide_sim.messages.state.MOTION` is for one, then the other rows of the table in
+    its order, a per-rider row once per rider (``rider_<i>/...``), a line's row once.
+    """
+    if riders == 1:
+        return tuple(StepTopic(t.name, t, 0) for t in STATE_TOPICS)
+    motion = (TROLLEY_POSE, TROLLEY_TWIST, PAYLOAD_POSE, PAYLOAD_TWIST)
+    rows = STATE_TOPICS
+
+    def of(t, i):
+        return StepTopic(rider_name(t.name, i, riders), t, i)
+    first = [of(rows[0], 0)] + [of(t, i) for i in range(riders) for t in rows
+                                if t.name in motion]
+    rest = [of(t, i) for t in rows[1:] if t.name not in motion
+            for i in (range(riders) if t.name in PER_RIDER else (0,))]
+    return tuple(first + rest)
+
+
+def motion_count(riders: int) -> int:
+    """Return how many of :func:`step_topics` carry the motion (/clock and the poses, twists)."""
+    return 1 + 4 * riders

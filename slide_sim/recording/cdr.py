@@ -402,9 +402,10 @@ class Template:
     (:meth:`slide_sim.messages.state.StateMessages.slots`) the read-out slot of each float
     field, per topic; each message starts 8-aligned in one buffer, so that every float64 of
     every message is one element of one array view.  ``tf``, if given, is ``(packer,
-    where)``: a :class:`TransformPacker` of two transforms and the read-out slots of their
-    14 floats; its /tf message comes last.  ``pack(out, sec, nanosec)`` takes the read-out
-    array and returns each message's bytes, in order.
+    where)``: a :class:`TransformPacker` and the read-out slots of its transforms' floats
+    (7 each: two per rider); its /tf message comes last.  A key of ``slots`` is a
+    ``Topic.state`` name, or with several riders ``(name, rider)``.  ``pack(out, sec,
+    nanosec)`` takes the read-out array and returns each message's bytes, in order.
     """
 
     def __init__(self, msg, fields, stamps=(), fill=None):
@@ -440,9 +441,10 @@ class Template:
             k += len(where)
             return out
         for key, where in slots.items():
-            if key == 'clock':
+            kind = key[0] if isinstance(key, tuple) else key  # (kind, rider): several riders
+            if kind == 'clock':
                 values[key] = (_SENTINEL_SEC, _SENTINEL_NANOSEC)
-            elif key == 'devices':
+            elif kind == 'devices':
                 names, *columns = where
                 values[key] = (names, *(sentinels(c) for c in columns))
             else:
@@ -451,7 +453,8 @@ class Template:
         if tf is not None:  # /tf after the state: (a TransformPacker, the slots of its floats)
             packer, where = tf
             floats = sentinels(where)
-            parts.append(packer.pack(_SENTINEL_SEC, _SENTINEL_NANOSEC, (floats[:7], floats[7:])))
+            parts.append(packer.pack(_SENTINEL_SEC, _SENTINEL_NANOSEC,
+                                     [floats[j:j + 7] for j in range(0, len(floats), 7)]))
         self = cls.__new__(cls)
         self._build(parts, source, whole=False, names=None)
         return self

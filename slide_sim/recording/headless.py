@@ -22,7 +22,7 @@ from slide_sim.core.units import sim_time
 from slide_sim.recording import bag
 from slide_sim.recording.emitter import StepEmitter
 from slide_sim.recording.run_recording import RunRecording, qualified_name
-from slide_sim.topic_names import BRAKE_COMMAND, PARAMETER_EVENTS, TROLLEY_POSE
+from slide_sim.topic_names import BRAKE_COMMAND, PARAMETER_EVENTS, TROLLEY_POSE, rider_name
 
 
 @dataclass
@@ -95,7 +95,8 @@ def record_run(params: Params, out: str | None, events=(), expected=None,
 
     ``events`` (:class:`slide_sim.core.run.Event`) are replayed before the steps that start
     at their stamps, and recorded as the node records them.  ``expected`` maps ns to
-    recorded ``trolley/pose`` values (:func:`pose_values`).
+    recorded ``trolley/pose`` values (:func:`pose_values`; several riders: a tuple of
+    every rider's).
     ``namespace`` names the topics as a node in that namespace would publish them;
     ``relative_names`` writes a file as slide_sim did before fully qualified names (tests).
     """
@@ -111,7 +112,8 @@ def record_run(params: Params, out: str | None, events=(), expected=None,
 
     def record_event(event):
         if event.kind == 'command':
-            recording.write(recording.command_channel, event.ns, Float64(data=event.payload))
+            recording.write(recording.command_channels[getattr(event, 'rider', 0)], event.ns,
+                            Float64(data=event.payload))
         else:
             recording.parameters(event.ns, qualified_name(NODE_NAME, namespace), [
                 Parameter(n, value=v) for n, v in event.payload.items()])
@@ -120,13 +122,14 @@ def record_run(params: Params, out: str | None, events=(), expected=None,
         result.states += 1
         if recording is not None:
             ns = emitter.emit(run).ns
-            pose = emitter.values['trolley_pose']
+            poses = [emitter.rider_values(i)['trolley_pose'] for i in range(emitter.riders)]
         else:
-            values = emitter.state.read(run.sim)
-            ns, pose = values['ns'], values['trolley_pose']
+            read = [s.read(run.sim) for s in emitter.states]
+            ns, poses = read[0]['ns'], [values['trolley_pose'] for values in read]
+        pose = tuple(poses[0]) if len(poses) == 1 else tuple(tuple(p) for p in poses)
         if expected is not None and ns in expected:
             result.compared += 1
-            same = expected[ns] == tuple(pose)
+            same = expected[ns] == pose
             result.identical += same
             if not same and result.first_difference is None:
                 result.first_difference = run.t
@@ -152,15 +155,28 @@ def reproduce(path: str, out: str | None = None) -> HeadlessResult:
     events = []
     expected = {}
     last_ns = None
-    wanted = {BRAKE_COMMAND, PARAMETER_EVENTS, TROLLEY_POSE}
+    riders = _recorded_riders(run)
+    poses = {rider_name(TROLLEY_POSE, i, riders): i for i in range(riders)}
+    commands = {rider_name(BRAKE_COMMAND, i, riders): i for i in range(riders)}
+    wanted = {PARAMETER_EVENTS, *poses, *commands}
+    several = {}  # ns -> every rider's pose so far (several riders)
     for topic, ns, _data, decode in bag.messages(run, wanted):
         try:
             msg = decode()
-            if topic == TROLLEY_POSE:
-                expected[ns] = pose_values(msg.pose)
+            if topic in poses:
+                if riders == 1:
+                    expected[ns] = pose_values(msg.pose)
+                else:
+                    several.setdefault(ns, [None] * riders)[poses[topic]] = pose_values(
+                        msg.pose)
+                    if poses[topic] == 0:
+                        expected[ns] = None  # counted by rider 0's pose, filled below
                 last_ns = ns if last_ns is None else max(last_ns, ns)
-            elif topic == BRAKE_COMMAND:
-                events.append(Event(ns, 'command', float(msg.data)))
+            elif topic in commands:
+                if riders == 1:
+                    events.append(Event(ns, 'command', float(msg.data)))
+                else:
+                    events.append(Event(ns, 'command', float(msg.data), rider=commands[topic]))
             else:
                 changes = {p.name: _parameter_value(p.value) for p in msg.changed_parameters}
                 events.append(Event(ns, 'parameters', changes))
@@ -168,6 +184,8 @@ def reproduce(path: str, out: str | None = None) -> HeadlessResult:
             raise bag.BagError(f'{path}: the {topic} message at t = {sim_time(ns):.3f} s is '
                                f'not of the type slide_sim records ({type(exc).__name__}: '
                                f'{exc}); the channel is {_channel_type(run, topic)}') from None
+    for ns in expected if riders > 1 else ():
+        expected[ns] = tuple(several[ns])
     try:
         params = Params(run.parameters())
     except ValueError as exc:  # ParameterError
@@ -175,7 +193,7 @@ def reproduce(path: str, out: str | None = None) -> HeadlessResult:
     if last_ns is None:
         raise bag.BagError(f'{path} has no trolley/pose messages to reproduce')
     rate = params['sim.rate']
-    lost = run.lost_messages(TROLLEY_POSE, late=True)
+    lost = run.lost_messages(rider_name(TROLLEY_POSE, 0, riders), late=True)
     # As many steps as the recorded run took: its sim.duration (a stop on arrival or at a
     # position ends it earlier by itself), or for a run stopped from outside (sim.duration
     # = 0) its last recorded state (rounded up: a stop on arrival ends inside a step); never
@@ -201,6 +219,14 @@ def reproduce(path: str, out: str | None = None) -> HeadlessResult:
     result.lost = lost
     result.notes = notes
     return result
+
+
+def _recorded_riders(run: bag.RunFile) -> int:
+    """Return the riders a recording carries (its ``dispatch.count``; 1 before riders)."""
+    try:
+        return max(1, int(run.parameters().get('dispatch.count', 1)))
+    except (bag.BagError, ValueError, TypeError, AttributeError):
+        return 1  # an unusable metadata record is refused where the parameters are read
 
 
 def _channel_type(run: bag.RunFile, topic: str) -> str:

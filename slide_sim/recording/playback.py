@@ -16,9 +16,10 @@ from typing import Callable, Iterator
 
 from slide_sim.core.params import ParameterError
 from slide_sim.recording import bag
-from slide_sim.topic_names import CLOCK, TROLLEY_POSE
+from slide_sim.topic_names import CLOCK, TROLLEY_POSE, rider_name
 
 SLIDE_SIM_TOPIC = TROLLEY_POSE  # a file without it is not a slide_sim recording
+RIDER_0_TOPIC = rider_name(TROLLEY_POSE, 0, 2)  # ... or without this one (several riders)
 
 
 def parse_topics(text: str) -> set[str] | None:
@@ -70,7 +71,7 @@ class Playback:
             first = ns if first is None else first
             last = ns if last is None else max(last, ns)
         local = {run.topic_of(c): c for c in run.channels.values()}
-        if SLIDE_SIM_TOPIC not in local:
+        if SLIDE_SIM_TOPIC not in local and RIDER_0_TOPIC not in local:
             raise bag.BagError(f'{path} has no slide_sim topics (no {SLIDE_SIM_TOPIC}); '
                                f'it has: {run.topic_list()}')
         if first is not None and options['start'] * 1e9 > last - first:

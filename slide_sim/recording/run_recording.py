@@ -34,7 +34,14 @@ from slide_sim.messages import topics
 from slide_sim.recording import cdr
 from slide_sim.recording.recorder import Recorder
 from slide_sim.recording.tf import TF_TOPIC
-from slide_sim.topic_names import BRAKE_COMMAND, CLOCK, DIAGNOSTICS, MARKERS, PARAMETER_EVENTS
+from slide_sim.topic_names import (
+    BRAKE_COMMAND,
+    CLOCK,
+    DIAGNOSTICS,
+    MARKERS,
+    PARAMETER_EVENTS,
+    rider_name,
+)
 
 
 def qualified_name(name: str, namespace: str = '/') -> str:
@@ -87,7 +94,7 @@ class RunRecording:
         self.namespace = namespace or _namespace_of(topic_names)
         self.topic_names: dict[str, str] = {}  # the recorded channels: code name -> recorded
 
-        def channel(topic, kind):
+        def channel(topic, kind, row=None):
             if topic == CLOCK and not params['record.clock']:
                 return None
             full = topic_names.get(topic) or qualified_name(topic, self.namespace)
@@ -95,13 +102,18 @@ class RunRecording:
                 return None
             recorded = topic if relative_names else full
             self.topic_names[topic] = recorded
-            return self.recorder.add_channel(recorded, kind, topics.qos_of(topic))
+            return self.recorder.add_channel(recorded, kind, topics.qos_of(row or topic))
 
-        self.state_channels = [channel(t.name, t.kind) for t in topics.STATE_TOPICS]
+        riders = params.get('dispatch.count', 1)
+        self.state_channels = [channel(e.name, e.topic.kind, e.topic.name)
+                               for e in topics.step_topics(riders)]
         self._state = [c for c in self.state_channels if c is not None]  # recorded ones
         self._all_state = len(self._state) == len(self.state_channels)
         self.markers_channel = channel(MARKERS, MarkerArray)
-        self.command_channel = channel(BRAKE_COMMAND, Float64)
+        # One brake/command channel per trolley (one rider: brake/command as ever).
+        self.command_channels = [channel(rider_name(BRAKE_COMMAND, i, riders), Float64,
+                                         BRAKE_COMMAND) for i in range(riders)]
+        self.command_channel = self.command_channels[0]
         self.parameters_channel = channel(PARAMETER_EVENTS, ParameterEvent)
         self.diagnostics_channel = (channel(DIAGNOSTICS, DiagnosticArray)
                                     if include_diagnostics else None)
@@ -132,8 +144,8 @@ class RunRecording:
              markers: bytes | None = None) -> None:
         """Record the encoded messages of one step: state topics, /tf, markers.
 
-        ``state`` is in ``STATE_TOPICS`` order; :class:`slide_sim.recording.emitter.
-        StepEmitter` makes them all.
+        ``state`` is in the order of :func:`slide_sim.messages.topics.step_topics`;
+        :class:`slide_sim.recording.emitter.StepEmitter` makes them all.
         """
         if self._all_state:
             channels, datas = self._state, list(state)

@@ -1,5 +1,7 @@
 """The transforms ``<frame_id> -> trolley -> rider`` of one state, for ``/tf``.
 
+With several riders on the line, each rider's pair: ``<frame_id> -> trolley_<i> -> rider_<i>``.
+
 Foxglove's 3D panel (and RViz) follow a frame, not a pose topic: with these transforms a
 viewer can follow the rider down a 600 m line.  ``trolley`` is the attachment point, with
 the orientation of ``trolley/pose`` (x along the path tangent); ``rider`` is the body's
@@ -53,11 +55,25 @@ def _transforms(pt, qt, pb, qb):
     return (pt + qt, readout.relative_pose(*pt, *qt, *pb, *qb))
 
 
-class TfState:
-    """The ``/tf`` message of a state, for a given parent frame."""
+def frame_pairs(frame_id: str, riders: int = 1) -> list[tuple[str, str]]:
+    """Return the (parent, child) pairs of /tf: per rider ``frame_id -> trolley -> rider``.
 
-    def __init__(self, frame_id: str):
-        self.frames = [(frame_id, TROLLEY_FRAME), (TROLLEY_FRAME, RIDER_FRAME)]
+    With several riders each has its own, ``trolley_<i>`` and ``rider_<i>``.
+    """
+    if riders == 1:
+        return [(frame_id, TROLLEY_FRAME), (TROLLEY_FRAME, RIDER_FRAME)]
+    pairs = []
+    for i in range(riders):
+        trolley, rider = f'{TROLLEY_FRAME}_{i}', f'{RIDER_FRAME}_{i}'
+        pairs += [(frame_id, trolley), (trolley, rider)]
+    return pairs
+
+
+class TfState:
+    """The ``/tf`` message of a state, for a given parent frame (two transforms a rider)."""
+
+    def __init__(self, frame_id: str, riders: int = 1):
+        self.frames = frame_pairs(frame_id, riders)
         from slide_sim.recording.cdr import TransformPacker
         self.packer = TransformPacker(self.frames)
 

@@ -23,11 +23,15 @@ class CommandIntake:
     """The brake callback of ``zipline_sim``: ``intake(msg)`` for each brake/command.
 
     ``run`` is the core's :class:`Run`, ``recording()`` the current recording (or None),
-    ``answered()`` tells the lockstep a valid command came, ``logger`` is the node's.
+    ``answered()`` tells the lockstep a valid command came, ``logger`` is the node's;
+    ``rider`` is the trolley whose brake it commands, on the topic named ``topic``.
     """
 
-    def __init__(self, run, recording: Callable, answered: Callable[[], None], logger):
+    def __init__(self, run, recording: Callable, answered: Callable[[], None], logger,
+                 rider: int = 0, topic: str = 'brake/command'):
         self._run = run
+        self._rider = rider   # whose trolley's brake (several riders: rider_<i>/brake/command)
+        self._topic = topic
         self._recording = recording
         self._answered = answered
         self._logger = logger
@@ -39,8 +43,9 @@ class CommandIntake:
         run = self._run
         rec = self._recording()
         if rec is not None:  # stamped with the start of the step it applies to
-            rec.write(rec.command_channel, stamp_ns(run.t), msg)
-        if run.offer_command(msg.data):
+            rec.write(rec.command_channels[self._rider], stamp_ns(run.t), msg)
+        if (run.offer_command(msg.data, rider=self._rider) if self._rider
+                else run.offer_command(msg.data)):
             self._answered()
             return
         self._unlogged += 1
@@ -50,6 +55,6 @@ class CommandIntake:
         self._logged_at = now
         count, self._unlogged = self._unlogged, 0
         self._logger.warning(
-            f'brake/command {msg.data!r} N refused'
+            f'{self._topic} {msg.data!r} N refused'
             + (f' (and {count - 1} more since the last such warning)' if count > 1 else '')
             + f': allowed is {ALLOWED} (brake.max_force = {run.params["brake.max_force"]:g} N)')

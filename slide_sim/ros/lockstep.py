@@ -2,7 +2,9 @@
 
 Protocol (README, "Lockstep protocol"): publish the state of step k, wait for one valid
 ``brake/command`` (or ``sim.lockstep_timeout`` wall seconds), apply it over
-[t_k, t_k + 1/rate], repeat.
+[t_k, t_k + 1/rate], repeat. With several riders, one valid command per trolley
+(``rider_<i>/brake/command``, from one controller for all or one controller per trolley)
+before the step; a trolley not answered in time holds its last command, as one does today.
 
 Discovery must not cost a step. DDS matches a controller's endpoints one by one, and a
 state published before a reader matched is lost to that reader (volatile). So while it waits
@@ -40,8 +42,10 @@ class Lockstep:
     """
 
     def __init__(self, node, state_publishers, resend: Callable[[], None],
-                 keep_going: Callable[[], bool]):
+                 keep_going: Callable[[], bool], commands: tuple[str, ...] = (BRAKE_COMMAND,)):
         self._node = node
+        self._commands = tuple(commands)  # each trolley's brake command topic
+        self._waiting: set[int] = set()   # several trolleys: those not answered yet
         self._pubs = list(state_publishers)
         self._resend = resend
         self._keep_going = keep_going
@@ -64,6 +68,8 @@ class Lockstep:
         """Note that a state goes out: no answer to it yet, no reader joined since."""
         self.fresh = False
         self._joined = False
+        if len(self._commands) > 1:
+            self._waiting = set(range(len(self._commands)))
 
     def reader_matched(self, info) -> None:
         """Note that a state topic matched or lost a reader (its publisher's matched event).
@@ -76,15 +82,28 @@ class Lockstep:
         if info.current_count_change > 0:
             self._joined = True
 
-    def answered(self) -> None:
-        """Note that a valid command arrived (the node's brake callback calls this)."""
-        self.fresh = True
+    def answered(self, rider: int = 0) -> None:
+        """Note that a valid command arrived for ``rider``'s trolley (the brake callback's).
+
+        With several trolleys the state is answered once every trolley's command came.
+        """
+        if len(self._commands) == 1:
+            self.fresh = True
+            return
+        self._waiting.discard(rider)
+        if not self._waiting:
+            self.fresh = True
 
     def _controller_present(self) -> bool:
-        return self._node.count_publishers(BRAKE_COMMAND) > 0
+        """Every trolley's brake command topic has a publisher (one controller or several)."""
+        return all(self._node.count_publishers(c) > 0 for c in self._commands)
 
     def connected(self) -> bool:
-        """Return whether brake/command has a publisher and a state topic (not /clock) a reader."""
+        """Return whether each brake command has a publisher and a state topic a reader.
+
+        A state topic other than /clock; every trolley's ``brake/command`` (several riders:
+        ``rider_<i>/brake/command``), by one controller for all or one per trolley.
+        """
         return (self._controller_present()
                 and any(p.get_subscription_count() > 0 for p in self._pubs[1:]))
 

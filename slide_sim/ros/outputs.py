@@ -30,12 +30,16 @@ def _unread(data) -> None:
 class Outputs:
     """The publishers of ``node``, created from :data:`slide_sim.messages.topics.TOPICS`.
 
+    ``riders``: the riders on the line; each has its own state topics
+    (:func:`slide_sim.messages.topics.step_topics`).
+
     ``on_state_matched(info)``, if given, is each state topic's matched-event callback (a
     reader matched or left; rclpy's ``QoSPublisherMatchedInfo``), run by the executor.
     """
 
-    def __init__(self, node, on_state_matched=None):
-        state = {t.name for t in topics.STATE_TOPICS}
+    def __init__(self, node, on_state_matched=None, riders: int = 1):
+        layout = topics.step_topics(riders)
+        state = {e.name for e in layout}
 
         def matched(info):
             self._next_refresh = 0.0  # the next send reads the reader counts again
@@ -44,11 +48,15 @@ class Outputs:
 
         def events(name):
             return PublisherEventCallbacks(matched=matched) if name in state else None
-        self.by_topic = {t.name: node.create_publisher(t.kind, t.name, t.qos(),
-                                                       event_callbacks=events(t.name))
-                         for t in topics.TOPICS
-                         if t.name not in (BRAKE_COMMAND, PARAMETER_EVENTS)}
-        self.state = [self.by_topic[t.name] for t in topics.STATE_TOPICS]
+        # The state topics in the step's order (several riders: each rider's under
+        # rider_<i>/), then the others of the table.
+        rows = [(e.name, e.topic) for e in layout] + [
+            (t.name, t) for t in topics.TOPICS
+            if t.state is None and t.name not in (BRAKE_COMMAND, PARAMETER_EVENTS)]
+        self.by_topic = {name: node.create_publisher(t.kind, name, t.qos(),
+                                                     event_callbacks=events(name))
+                         for name, t in rows}
+        self.state = [self.by_topic[e.name] for e in layout]
         # rclpy's Publisher.publish checks the type and takes the handle per call, about twice
         # the handle's publish_raw. The step's bytes are bytes, and the
         # publishers live as long as the node, whose loop is the only thread that publishes.

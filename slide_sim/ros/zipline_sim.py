@@ -29,7 +29,7 @@ from slide_sim.core.simulator import IntegrationError
 from slide_sim.core.units import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, stamp_ns
 from slide_sim.core.warmup import compile_kernels
 from slide_sim.messages import topics
-from slide_sim.recording.emitter import StepEmitter
+from slide_sim.recording.emitter import StepEmitter, rider_count
 from slide_sim.ros import lockstep, ros_params, usage
 from slide_sim.ros.commands import CommandIntake
 from slide_sim.ros.diagnostics import ERROR, Diagnostics
@@ -37,7 +37,7 @@ from slide_sim.ros.outputs import Outputs
 from slide_sim.ros.recordings import NodeRecordings
 from slide_sim.ros.schedule import Schedule, describe
 from slide_sim.ros.serve import ContextWatch, StopSignals, make_executor, serve
-from slide_sim.topic_names import BRAKE_COMMAND, DIAGNOSTICS
+from slide_sim.topic_names import BRAKE_COMMAND, DIAGNOSTICS, rider_name
 
 
 class ZiplineSim(Node):
@@ -60,14 +60,7 @@ class ZiplineSim(Node):
         self._watch = ContextWatch(self.context)  # a flag, not ok() at every step
         self._pacer = Pacer()
         self._step = None                      # the bytes of the state last published
-        self._out = Outputs(self, lambda info: self.lockstep.reader_matched(info))
-        self.lockstep = lockstep.Lockstep(self, self._out.state, self._resend_state,
-                                          self._keep_waiting)
-        command = topics.TOPIC_BY_NAME[BRAKE_COMMAND]
-        self.brake_callback = CommandIntake(self.simulation, lambda: self._recordings.current,
-                                            self.lockstep.answered, self.get_logger())
-        self._command_sub = self.create_subscription(command.kind, command.name,
-                                                     self.brake_callback, command.qos())
+        self._subscribe_riders()
         self._schedule = Schedule(self.simulation, self._pacer, self.lockstep,
                                   self.get_logger(), self._interrupted, self._fail)
         self._recordings = NodeRecordings(self.get_logger(), self._topic_names, lambda why: (
@@ -83,9 +76,34 @@ class ZiplineSim(Node):
         self._emitter = self._new_emitter(self._recordings.start(self.simulation.params))
         self.get_logger().info(f'zipline_sim: {describe(self.simulation)}')
 
+    def _subscribe_riders(self) -> None:
+        """Create the publishers and one brake command intake per trolley (several riders).
+
+        The riders on the line (``dispatch.count``) are fixed for the node's life: each has
+        its own topics.
+        """
+        self.riders = n = rider_count(self.simulation.sim)
+        self._out = Outputs(self, lambda info: self.lockstep.reader_matched(info), riders=n)
+        names = [rider_name(BRAKE_COMMAND, i, n) for i in range(n)]
+        self.lockstep = lockstep.Lockstep(self, self._out.state, self._resend_state,
+                                          self._keep_waiting, commands=tuple(names))
+        command = topics.TOPIC_BY_NAME[BRAKE_COMMAND]
+        self.brake_callbacks = [CommandIntake(
+            self.simulation, lambda: self._recordings.current,
+            (lambda i=i: self.lockstep.answered(i)) if n > 1 else self.lockstep.answered,
+            self.get_logger(), rider=i, topic=name) for i, name in enumerate(names)]
+        self.brake_callback = self.brake_callbacks[0]
+        self._command_subs = [self.create_subscription(command.kind, name, callback,
+                                                       command.qos())
+                              for name, callback in zip(names, self.brake_callbacks,
+                                                        strict=True)]
+        self._command_sub = self._command_subs[0]
+
     def _topic_names(self) -> dict[str, str]:
         """Each topic as the code names it -> the name it is published on (ns, remaps)."""
-        return {**self._out.topic_names(), BRAKE_COMMAND: self._command_sub.topic_name}
+        return {**self._out.topic_names(),
+                **{rider_name(BRAKE_COMMAND, i, self.riders): sub.topic_name
+                   for i, sub in enumerate(self._command_subs)}}
 
     def _new_emitter(self, recording) -> StepEmitter:
         return StepEmitter(self.simulation, recording, tf=self._out.tf is not None, faults=True)
@@ -112,6 +130,13 @@ class ZiplineSim(Node):
     # --- services -----------------------------------------------------------------------
     def reset_callback(self, request, response):
         """Re-solve the initial state with the current parameters and restart time."""
+        riders = self.simulation.pending.get('dispatch.count', 1)
+        if riders != self.riders:
+            response.success = False
+            response.message = (f'reset refused: dispatch.count = {riders}, but this node '
+                                f'publishes {self.riders} rider(s); restart the node to '
+                                'change the number of riders')
+            return response
         try:
             self.simulation.reset()
         except (InitialConditionError, ParameterError) as exc:
