@@ -9,6 +9,11 @@
 
     result.summary['arrival_speed_kmh'], result.t, result.x, result.speed, result.brake_force
 
+Several riders (``{'dispatch.count': 2, ...}``): the simulator waits each step for one command
+per trolley (``rider_<i>/brake/command``), from one controller node for all or one node per
+trolley (``loop.run([node_0, node_1])``); ``result.rider(i)`` is rider i's trajectory and
+summary, ``result.summary`` the line's (``riders``: every rider's).
+
 The simulator runs in this process in ``lockstep`` mode, with its own rclpy Context; a node
 controller shares its executor, a command controller is started as a process (any language)
 with ``use_sim_time:=true`` appended when it is a ROS executable.  The run is recorded to
@@ -27,6 +32,7 @@ import tempfile
 import numpy as np
 import rclpy
 from rclpy.context import Context
+from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from slide_sim import analysis
@@ -49,6 +55,19 @@ class ClosedLoopResult:
     @property
     def summary(self) -> dict:
         return self.run.summary
+
+    @property
+    def riders(self) -> int:
+        """How many riders the line carried."""
+        return max(1, len(self.run.riders))
+
+    def rider(self, i: int) -> 'ClosedLoopResult':
+        """Return rider ``i``'s trajectory and summary (several riders; 0 of one is all)."""
+        if not self.run.riders:
+            if i != 0:
+                raise IndexError(f'rider {i}: this run carried one rider (rider 0)')
+            return self
+        return ClosedLoopResult(self.run.riders[i], self.mcap)
 
     def __getattr__(self, name: str) -> np.ndarray:
         derived = self.__dict__['run'].derived
@@ -87,7 +106,8 @@ class ClosedLoop:
         """Run until ``until`` holds, or for ``time_limit`` simulated seconds at most.
 
         ``until``: 'arrival' (the lower support), 'position' (the trolley passes
-        ``position`` m, e.g. the end of a braking zone) or 'time'.
+        ``position`` m, e.g. the end of a braking zone) or 'time'. ``controller``: an rclpy
+        Node, a list of Nodes (one per trolley, say), or a command (a list of strings).
         """
         if until not in UNTIL:
             raise ValueError(f'until = {until!r}: one of {UNTIL}')
@@ -109,14 +129,16 @@ class ClosedLoop:
         executor = make_executor(self.context, sim.simulation.params['sim.executor'])
         executor.add_node(sim)
         process = None
+        nodes = _nodes(controller)
         try:
-            if isinstance(controller, (list, tuple)):
+            if not nodes:
                 command = list(controller)
                 if '--ros-args' in command:
                     command += ['-p', 'use_sim_time:=true']
                 process = subprocess.Popen(command, env={**os.environ, **(env or {})})
             else:
-                executor.add_node(controller)
+                for node in nodes:
+                    executor.add_node(node)
             code = sim.run(executor)
             if code != 0:
                 raise RuntimeError(f'zipline_sim ended with status {code}')
@@ -128,8 +150,8 @@ class ClosedLoop:
                     process.wait(timeout=10)
                 except subprocess.TimeoutExpired:
                     process.kill()
-            if not isinstance(controller, (list, tuple)):
-                executor.remove_node(controller)
+            for node in nodes:
+                executor.remove_node(node)
             executor.shutdown()
             sim.destroy_node()
         return ClosedLoopResult(analysis.load(path), path if self._keep else None)
@@ -137,6 +159,16 @@ class ClosedLoop:
     def close(self) -> None:
         rclpy.try_shutdown(context=self.context)
         shutil.rmtree(self._tmp, ignore_errors=True)
+
+
+def _nodes(controller) -> list:
+    """Return the controller node(s) to spin with the simulator; [] for a command to start."""
+    if isinstance(controller, Node):
+        return [controller]
+    if (isinstance(controller, (list, tuple)) and controller
+            and all(isinstance(c, Node) for c in controller)):
+        return list(controller)
+    return []
 
 
 @contextmanager

@@ -22,6 +22,11 @@ poses and twists: the lateral figures (``lateral_swing_max_rad``, ``rider_latera
 ``trolley_lateral_offset_max_m``, ``wind_max_mps`` from the ``wind`` topic) join the summary and
 the energy balance includes the lateral terms and the wind's work.  Files recorded before the
 3D model read as planar runs.
+
+A recording of several riders (``dispatch.count`` > 1) has each rider's topics under
+``rider_<i>/``: ``run.riders[i]`` is rider i's run as one rider's would be (its topics by the
+one-rider names, with the line's), and ``run.summary`` holds ``riders`` (their summaries) and
+the line's figures (:func:`_derive_riders`).
 """
 
 from dataclasses import dataclass, field
@@ -73,6 +78,8 @@ class RecordedRun:
     topics: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
     derived: dict[str, np.ndarray] = field(default_factory=dict)
     summary: dict[str, Any] = field(default_factory=dict)
+    riders: list = field(default_factory=list)  # several riders: one RecordedRun each
+    rider: int | None = None                    # which rider of several this run is
 
     def __getitem__(self, topic: str) -> dict[str, np.ndarray]:
         try:
@@ -85,8 +92,14 @@ class RecordedRun:
     def label(self) -> str:
         p = self.params
         import os
-        return (f'{os.path.splitext(os.path.basename(self.path))[0]} (L = '
-                f'{p["cable.length"]:g} m, m = {p["body.mass"]:g} kg, Lp = '
+        mass = p['body.mass']
+        who = ''
+        if self.rider is not None:
+            masses = list(p.get('dispatch.masses') or ())
+            mass = masses[self.rider] if self.rider < len(masses) else mass
+            who = f' rider {self.rider}'
+        return (f'{os.path.splitext(os.path.basename(self.path))[0]}{who} (L = '
+                f'{p["cable.length"]:g} m, m = {mass:g} kg, Lp = '
                 f'{p["body.pendulum_length"]:g} m)')
 
 
@@ -108,7 +121,9 @@ def load(path: str, breaking_load: float | None = None) -> RecordedRun:
     """
     source = bag.RunFile(path)
     rows: dict[str, dict[str, list]] = {}
-    for topic, ns, _, decode in bag.messages(source, set(STATE_TOPICS)):
+    riders = recorded_riders(source)
+    wanted = {names.rider_name(t, i, riders) for t in STATE_TOPICS for i in range(riders)}
+    for topic, ns, _, decode in bag.messages(source, wanted):
         try:
             values = _fields(topic, decode())
         except Exception as exc:  # corrupt bytes surface as many error types in the decoder
@@ -116,18 +131,19 @@ def load(path: str, breaking_load: float | None = None) -> RecordedRun:
                               f'be decoded ({type(exc).__name__}: {exc}); read up to there')
             source.complete = False
             break
-        if topic not in NEEDED:
+        if names.split_rider(topic)[1] not in NEEDED:
             if not values:  # the wind topic of a foreign type: read without it
                 continue
-        elif NEEDED[topic] not in values:
+        elif NEEDED[names.split_rider(topic)[1]] not in values:
             raise bag.BagError(f'{path}: {topic} carries {_type_of(source, topic)}, not the '
                                'message type slide_sim records there')
         series = rows.setdefault(topic, {'t': []})
         series['t'].append(sim_time(ns))
         for key, value in values.items():
             series.setdefault(key, []).append(value)
-    if len(rows.get('trolley/pose', {}).get('t', [])) < 2:
-        raise bag.BagError(f'{path} holds no slide_sim state (fewer than two trolley/pose '
+    first_pose = names.rider_name(names.TROLLEY_POSE, 0, riders)
+    if len(rows.get(first_pose, {}).get('t', [])) < 2:
+        raise bag.BagError(f'{path} holds no slide_sim state (fewer than two {first_pose} '
                            'messages); '
                            'topics: ' + ', '.join(sorted(c.topic for c in
                                                          source.channels.values())))
@@ -143,8 +159,91 @@ def load(path: str, breaking_load: float | None = None) -> RecordedRun:
     for t, series in rows.items():
         n = min(len(v) for v in series.values())
         run.topics[t] = {k: np.asarray(v[:n], float) for k, v in series.items()}
-    _derive(run, p, breaking_load)
+    if riders == 1:
+        _derive(run, p, breaking_load)
+    else:
+        _derive_riders(run, p, riders, breaking_load)
     return run
+
+
+def recorded_riders(source: bag.RunFile) -> int:
+    """Return the riders a recording carries (its ``dispatch.count``; 1 before riders)."""
+    try:
+        return max(1, int(source.parameters().get('dispatch.count', 1)))
+    except (ValueError, TypeError, AttributeError):  # BagError too: refused further on
+        return 1
+
+
+def rider_params(p: Params, rider: int) -> Params:
+    """Return the parameters of one rider of several: its own mass where they differ."""
+    masses = list(p.get('dispatch.masses') or ())
+    if rider < len(masses):
+        return p.replace({'body.mass': float(masses[rider])})
+    return p
+
+
+def release_times(p: Params, riders: int) -> list[float]:
+    """Return each rider's release time (s): ``dispatch.release_times``, else the interval."""
+    given = list(p.get('dispatch.release_times') or ())
+    if len(given) == riders:
+        return [float(t) for t in given]
+    return [i * float(p.get('dispatch.interval_s', 0.0)) for i in range(riders)]
+
+
+# A rider's energy is not closed on a cable it shares (the cable's elastic energy is the
+# line's): these figures are the line's to give, not a rider's.
+SHARED_ENERGY = ('energy_start_j', 'energy_end_j', 'dissipated_work_j', 'energy_balance_rel')
+
+
+def _derive_riders(run: RecordedRun, p: Params, riders: int,
+                   breaking_load: float | None) -> None:
+    """Derive each rider's figures as for one (``run.riders``) and the line's.
+
+    ``run.summary``: ``riders`` (one summary a rider, the keys of a one-rider summary; the
+    energy terms None, see ``SHARED_ENERGY``), and for the line the peak tension, the safety
+    factor, and ``min_gap_m``: the least distance along the line between neighbouring
+    trolleys while both are released (the recorded states; the simulator's own figure is
+    in its summary). ``run.derived`` is rider 0's (each rider's in ``run.riders[i]``).
+    """
+    line = {t: series for t, series in run.topics.items()
+            if names.split_rider(t)[0] is None}
+    run.riders = []
+    for i in range(riders):
+        own = {names.split_rider(t)[1]: series for t, series in run.topics.items()
+               if names.split_rider(t)[0] == i}
+        one = RecordedRun(run.path, run.params, run.meta, run.complete, run.problem,
+                          run.lost_messages, {**line, **own}, rider=i)
+        _derive(one, rider_params(p, i), breaking_load)
+        one.summary.update(dict.fromkeys(SHARED_ENERGY))
+        run.riders.append(one)
+    first = run.riders[0]
+    run.derived = first.derived
+    released = release_times(p, riders)
+    t = first.derived['t']
+    gaps = []
+    for i in range(riders - 1):
+        ahead, behind = run.riders[i].derived['a'], run.riders[i + 1].derived['a']
+        n = min(len(ahead), len(behind), len(t))
+        both = t[:n] >= max(released[i], released[i + 1])
+        if both.any():
+            gaps.append(float(np.nanmin(ahead[:n][both] - behind[:n][both])))
+    tension = max(r.summary['max_tension_n'] for r in run.riders)
+    load = first.summary['cable_breaking_load_n']
+    run.summary = {
+        'file': run.path,
+        'complete': run.complete,
+        'lost_messages': run.lost_messages,
+        'sim_time_s': first.summary['sim_time_s'],
+        'samples': first.summary['samples'],
+        'rider_count': riders,
+        'riders': [r.summary for r in run.riders],
+        'release_times_s': released,
+        'min_gap_m': min(gaps) if gaps else None,
+        'max_tension_n': tension,
+        'cable_breaking_load_n': load,
+        'cable_safety_factor': load / tension if tension > 0 else None,
+        'cable_model': first.summary['cable_model'],
+    }
 
 
 def _type_of(source: bag.RunFile, topic: str) -> str:

@@ -89,10 +89,13 @@ def _print_table(runs) -> None:
     ``planar`` for a run without it.
     """
     from slide_sim.core.criteria import flatten
-    names = [os.path.basename(r.path) for r in runs]
+    # A run of several riders: a column per rider, and the line's rows after the table.
+    columns = [(r, f'{os.path.basename(r.path)}' + (f' #{i}' if r.riders else ''), one)
+               for r in runs for i, one in enumerate(r.riders or [r])]
+    names = [name for _, name, _ in columns]
     width = max(16, *(len(n) for n in names))
     print(f'{"":<36}' + ''.join(f'{n:>{width + 2}}' for n in names))
-    flats = [flatten(r.summary) for r in runs]
+    flats = [flatten(one.summary) for _, _, one in columns]
     for f in figures.shown('report'):
         if f.when and not any(f.key in flat for flat in flats):
             continue
@@ -100,6 +103,26 @@ def _print_table(runs) -> None:
                         if f.when else f'{_cell(flat.get(f.key), f):>{width + 2}}'
                         for flat in flats)
         print(f'{f.label + (f" [{f.unit}]" if f.unit else ""):<36}{cells}')
+    if any(r.riders for r in runs):
+        for label, key, fmt in LINE_ROWS:
+            cells = ''.join(f'{_line_cell(r, key, fmt):>{width + 2}}' for r, _, _ in columns)
+            print(f'{label:<36}{cells}')
+
+
+# The line's rows of a run of several riders: (label, summary key, format).
+LINE_ROWS = (('line: riders', 'rider_count', 'd'),
+             ('line: min gap between riders [m]', 'min_gap_m', '.2f'),
+             ('line: max tension [kN]', 'max_tension_n', '.2f'),
+             ('line: cable safety factor', 'cable_safety_factor', '.2f'))
+
+
+def _line_cell(run, key: str, fmt: str) -> str:
+    if not run.riders:
+        return '-'
+    value = run.summary.get(key)
+    if value is None:
+        return 'n/a'
+    return format(value / 1e3 if key == 'max_tension_n' else value, fmt)
 
 
 def run(args) -> int:
@@ -120,16 +143,18 @@ def run(args) -> int:
         if recorded.problem:
             print(f'slide_sim: warning: {path}: {recorded.problem}; using what it holds',
                   file=sys.stderr)
-        warning = passed_support_warning(recorded.summary)
-        if warning:
-            print(f'slide_sim: warning: {recorded.path}: {warning}', file=sys.stderr)
+        for i, one in enumerate(recorded.riders or [recorded]):
+            warning = passed_support_warning(one.summary)
+            if warning:
+                who = f' rider {i}' if recorded.riders else ''
+                print(f'slide_sim: warning: {recorded.path}{who}: {warning}', file=sys.stderr)
         runs.append(recorded)
     if args.csv:
         _write_csv(runs, args.csv)
     if args.plot:
         from slide_sim.analysis.plots import plot_runs
         try:
-            plot_runs(runs, args.plot)
+            plot_runs([one for r in runs for one in (r.riders or [r])], args.plot)
         except OSError as exc:
             raise RecordingError(f'--plot {args.plot}: {exc}') from None
         print(f'plot written to {args.plot}', file=sys.stderr)
