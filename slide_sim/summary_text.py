@@ -76,3 +76,27 @@ def line(summary: dict) -> str:
 def values(summary: dict) -> dict[str, str]:
     """Return the one-line figures by name (dots as ``_``), in full precision (/diagnostics)."""
     return {f.key.replace('.', '_'): str(value) for f, value in rows(summary, 'line')}
+
+
+def fleet_table(summary: dict) -> str:
+    """Return a summary of several riders on one line as ``slide_sim simulate`` prints it.
+
+    The line's figures (``figures.LINE_FIGURES``, shown in the table), each collision, then
+    each rider's table (:func:`table`) under its number.
+    """
+    flat = flatten({k: v for k, v in summary.items() if k != 'riders'})
+    lines = [f'  {f.label:<34} {value_text(flat.get(f.key), f.fmt or "", f.missing):>14}'
+             + (f' {f.unit}' if f.unit and flat.get(f.key) is not None else '')
+             for f in figures.LINE_FIGURES if 'table' in f.shown and f.key in flat]
+    for c in summary.get('collisions', []):
+        lines.append(f"  collision at t = {c['time_s']:.2f} s, {c['position_m']:.2f} m: riders "
+                     f"{c['riders'][0]} and {c['riders'][1]} at "
+                     f"{c['relative_speed_kmh']:.2f} km/h relative")
+    criteria = summary.get('criteria') or {}
+    failed = [n for n, c in criteria.items() if not c['pass']]
+    lines.append(f'  line criteria: {len(criteria) - len(failed)} of {len(criteria)} pass'
+                 + (f'; FAILED: {", ".join(failed)}' if failed else ''))
+    for i, rider in enumerate(summary.get('riders', [])):
+        lines.append(f"  rider {i} (leaves at {rider['release_time_s']:.1f} s)")
+        lines.append('\n'.join('  ' + row for row in table(rider).split('\n')))
+    return '\n'.join(lines)

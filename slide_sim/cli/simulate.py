@@ -149,7 +149,10 @@ def _print_table(path, summary, extra) -> None:
     line = _controller_line(summary)
     if line:
         print(line)
-    print(summary_text.table(summary))
+    if 'riders' in summary:  # several riders on one line
+        print(summary_text.fleet_table(summary))
+    else:
+        print(summary_text.table(summary))
     if 'reproduced_steps' in extra:
         verdict = ('matches the recording' if extra['matches_recording']
                    else 'does NOT match the recording')
@@ -178,9 +181,11 @@ def run(args) -> int:
     summary['wall_time_s'] = time.perf_counter() - start
     summary['config'] = path
     summary.update(extra)
-    warning = passed_support_warning(summary)
-    if warning:
-        print(f'slide_sim: warning: {warning}', file=sys.stderr)
+    for i, one in enumerate(summary.get('riders', [summary])):
+        warning = passed_support_warning(one)
+        if warning:
+            who = f'rider {i}: ' if 'riders' in summary else ''
+            print(f'slide_sim: warning: {who}{warning}', file=sys.stderr)
     if args.clearance and not _write_clearance(args, ride, path, summary):
         return EXIT_FAILED
     if args.json:

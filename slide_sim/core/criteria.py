@@ -52,6 +52,8 @@ reaches_platform                   arrival_time_s exists               retrieval
 arrival_speed                      arrival_speed_kmh <= 24             ACCT advisory (a rider
                                                                        who never arrives fails)
 arrival_speed_unbraked             arrival_speed_kmh <= 10             ACCT, ASTM F2959
+no_collision (N riders)            collision_count <= 0                two riders never touch
+min_gap_m (N riders)               min_gap_m >= 5                      criteria.min_gap_m
 =================================  ==================================  ========================
 
 Speeds are those of the combined centre of mass of trolley and rider (the figure that carries
@@ -255,6 +257,24 @@ LIBRARY: dict[str, Callable[[Mapping[str, Any]], Criterion]] = {
 }
 for _device in RATED:
     LIBRARY.update(_device_criteria(_device))
+
+# Several riders on one line: the line's own criteria, judged on the line's summary.
+LIBRARY.update({
+    'no_collision': lambda p: Criterion(
+        'no_collision', 'collision_count', max=0.0,
+        source='two trolleys (their riders, dispatch.bumper_distance apart) must never touch '
+               'on the line'),
+    'min_gap_m': lambda p: Criterion(
+        'min_gap_m', 'min_gap_m', min=p['criteria.min_gap_m'], if_missing='pass',
+        source='criteria.min_gap_m: the closest two riders on the line come, beyond '
+               'dispatch.bumper_distance (missing: never two on the line at once)'),
+})
+FLEET_CRITERIA = ('no_collision', 'min_gap_m')
+
+
+def fleet_criteria(p: Mapping[str, Any]) -> list[Criterion]:
+    """Return the line's criteria of several riders (each rider is judged by its own)."""
+    return [LIBRARY[n](p) for n in FLEET_CRITERIA]
 
 
 def _accelerometer(axis: str, side: str) -> Callable[[Mapping[str, Any]], Criterion]:

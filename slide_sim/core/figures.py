@@ -555,3 +555,33 @@ def json_safe(value):
 def shown(place: str) -> tuple[Figure, ...]:
     """Return the figures shown in ``place`` (table, line, report), in table order."""
     return tuple(f for f in FIGURES if place in f.shown)
+
+
+# The line's figures of several riders on one line (core/fleet_figures.py): at the top level
+# of the line's summary, beside ``riders`` (one summary of the rows above per rider).
+LINE_FIGURES = (
+    Figure('rider_count', 'riders', '', 'd', 'line', ('table',)),
+    Figure('collision_count', 'collisions', '', 'd', 'line', ('table', 'line')),
+    Figure('min_gap_m', 'closest approach of two riders', 'm', '.2f', 'line',
+           ('table', 'line'), missing='never two on the line'),
+    Figure('min_gap_time_s', 'closest approach at', 's', '.2f', 'line', ('table',),
+           missing='never two on the line'),
+    Figure('max_tension_n', 'max tension (every load)', 'N', '.1f', 'cable', ('table',)),
+    Figure('cable_safety_factor', 'cable safety factor (every load)', '', '.2f', 'cable',
+           ('table',)),
+    Figure('anchor_a_peak_force_n', 'upper anchor peak force (every load)', 'N', '.1f',
+           'anchors', ('table',)),
+    Figure('anchor_b_peak_force_n', 'lower anchor peak force (every load)', 'N', '.1f',
+           'anchors', ('table',)),
+    Figure('anchor_peak_force_n', 'peak anchor force (every load)', 'N', '.1f', 'anchors',
+           ('table', 'line')),
+    Figure('stranded.rider', 'stranded rider', '', 'd', 'line', ('table',), missing='none'),
+    Figure('stranded.position_m', 'stranded at', 'm', '.2f', 'line', ('table',),
+           missing='no'),
+    Figure('stranded.time_s', 'stranded, at rest from', 's', '.2f', 'line', ('table',),
+           missing='no'),
+    Figure('stranded.next_reaches', 'the next rider reaches it', '', '', 'line', ('table',),
+           missing='no'),
+    Figure('energy_drift_rel', 'energy drift (relative)', '', '.2e', 'run', ('table',)),
+    Figure('booked_energy_j', 'energy of riders clipped on and off', 'J', '.1f', 'run'),
+)

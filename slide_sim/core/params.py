@@ -102,6 +102,46 @@ class Spec:
         return value
 
 
+@dataclass(frozen=True)
+class ArraySpec(Spec):
+    """A per-rider array of numbers, stored as text (``'40.0 90.0'``; ``''``: none given).
+
+    Given as a YAML list (``[40.0, 90.0]``) or as numbers separated by blanks or commas;
+    each must lie in [low, high].  Stored as a string so that a ROS node declares it as one,
+    like ``ground.profile``; :func:`array_values` reads it back.  Its length is checked
+    against ``dispatch.count`` by :func:`check_joint`.
+    """
+
+    def allowed(self) -> str:
+        unit = f' {self.unit}' if self.unit and self.unit != '1' else ''
+        return (f'a list of finite numbers in [{self.low!r}, {self.high!r}]{unit}, one per '
+                "rider (dispatch.count of them), or '' for none")
+
+    def coerce(self, value: Any) -> Any:
+        if isinstance(value, str):
+            text = value.strip().strip('[]').replace(',', ' ')
+            items = text.split()
+        elif isinstance(value, (list, tuple)):
+            items = list(value)
+        else:
+            raise ParameterError(self.name, value, self.allowed())
+        numbers = []
+        for item in items:
+            try:
+                x = float(item) if not isinstance(item, bool) else math.nan
+            except (TypeError, ValueError):
+                raise ParameterError(self.name, value, self.allowed()) from None
+            if not (math.isfinite(x) and self.low <= x <= self.high):
+                raise ParameterError(self.name, value, self.allowed())
+            numbers.append(x)
+        return ' '.join(repr(x) for x in numbers)
+
+
+def array_values(text: str) -> list[float]:
+    """Return the numbers of an :class:`ArraySpec` value (``[]`` for ``''``)."""
+    return [float(x) for x in text.split()]
+
+
 _G = 'physics'
 # The one table of chunk compressions: record.compression -> the MCAP chunk's compression
 # field ('' = none). The recorder, the writer and recover take it from here.
@@ -287,6 +327,41 @@ SPECS: tuple[Spec, ...] = (
     # Rider load criteria: the integrator keeps the level's time, the rest are checked after.
     Spec('criteria.acceleration_level_g', 1.0, 'g',
          'rider acceleration level whose time above is counted', 0.0, 100.0),
+    # Several riders on one line (docs/model.md, "Several riders on one line"): rider 0 leaves
+    # at t = 0, rider i after i intervals (or at its release time); each rider's own mass,
+    # drag area and pendulum where given, else body.*/resistance.drag_area.
+    Spec('dispatch.count', 1, '', 'riders sent down the line (1: the single-rider line)', 1, 20,
+         group='dispatch'),
+    Spec('dispatch.interval_s', 60.0, 's', 'time between two riders leaving the platform',
+         0.0, 1e5, group='dispatch'),
+    ArraySpec('dispatch.release_times', '', 's', 'when each rider leaves the platform '
+              "(instead of dispatch.interval_s): the first 0, none earlier than the one "
+              "before; '' = every dispatch.interval_s", 0.0, 1e7, group='dispatch'),
+    ArraySpec('dispatch.masses', '', 'kg', "each rider's mass (instead of body.mass)",
+              1e-6, 1e6, group='dispatch'),
+    ArraySpec('dispatch.drag_areas', '', 'm^2',
+              "each rider's drag area (instead of resistance.drag_area)", 0.0, 100.0,
+              group='dispatch'),
+    ArraySpec('dispatch.pendulum_lengths', '', 'm',
+              "each rider's pendulum length (instead of body.pendulum_length)", 0.0, 100.0,
+              group='dispatch'),
+    Spec('dispatch.unload_time_s', 20.0, 's',
+         'a rider at rest in the landing zone is unclipped and leaves the line this long '
+         'after it came to rest (no landing zone: riders stay on the line)', 0.0, 1e5,
+         group='dispatch'),
+    Spec('dispatch.bumper_distance', 1.0, 'm',
+         'distance between two trolleys along the line at which they (their riders) touch',
+         0.0, 100.0, group='dispatch'),
+    Spec('dispatch.bumper_stiffness', 2.0e5, 'N/m',
+         'stiffness k of the contact between two trolleys (a rubber bumper)', 1.0, 1e9,
+         group='dispatch'),
+    Spec('dispatch.bumper_damping', 0.3, 's/m',
+         "Hunt-Crossley damping alpha of the contact: force k d (1 + alpha d'), d the "
+         'overlap (0: an elastic contact)', 0.0, 100.0, group='dispatch'),
+    Spec('criteria.min_gap_m', 5.0, 'm',
+         'smallest distance allowed between two riders on the line (beyond '
+         'dispatch.bumper_distance), for the min_gap_m criterion', 0.0, 1e4,
+         group='criteria'),
     # Integrator error control.
     Spec('integrator.rtol', 1e-8, '1', 'relative tolerance of the adaptive DOP853 integrator',
          1e-14, 1e-2),
@@ -617,6 +692,7 @@ def check_joint(v: Mapping[str, Any]) -> None:
                              f'round({duration * rate!r}) = 0 steps; give sim.duration >= '
                              f'1/sim.rate = {1.0 / rate!r} s (or 0: until shutdown)')
     check_devices(v)
+    check_dispatch(v)
 
 
 def check_devices(v: Mapping[str, Any]) -> None:
@@ -647,3 +723,63 @@ def check_devices(v: Mapping[str, Any]) -> None:
                                  f'cable.span - end_stop.clearance = {face!r} m (the trolley '
                                  'never gets behind the end stop, so the device would never '
                                  'engage)')
+
+
+DISPATCH_ARRAYS = ('dispatch.release_times', 'dispatch.masses', 'dispatch.drag_areas',
+                   'dispatch.pendulum_lengths')
+
+
+def check_dispatch(v: Mapping[str, Any]) -> None:
+    """Check the dispatch rows against each other; raise ParameterError on the first broken."""
+    n = v['dispatch.count']
+    for name in DISPATCH_ARRAYS:
+        values = array_values(v[name])
+        if values and len(values) != n:
+            raise ParameterError(name, v[name], f'one value per rider: dispatch.count = {n} '
+                                 f'values (got {len(values)}), or empty')
+    times = array_values(v['dispatch.release_times'])
+    if times and times[0] != 0.0:
+        raise ParameterError('dispatch.release_times', v['dispatch.release_times'],
+                             'the first rider leaves at 0 s')
+    if any(b < a for a, b in zip(times, times[1:], strict=False)):
+        raise ParameterError('dispatch.release_times', v['dispatch.release_times'],
+                             'each rider leaves no earlier than the one before')
+    if n > 1:
+        if v['sim.stop_on_arrival']:
+            raise ParameterError('sim.stop_on_arrival', True, 'false with dispatch.count > 1 '
+                                 '(several riders arrive at several instants): give '
+                                 'sim.duration')
+        if lateral_model(v):
+            raise ParameterError('dispatch.count', n, '1 for a line in 3D (model.lateral, a '
+                                 'crosswind, gust or turbulence, a lateral swing): several '
+                                 'riders ride the planar model')
+        if n > 1 and v['sim.stop_at_position'] > 0.0:
+            raise ParameterError('sim.stop_at_position', v['sim.stop_at_position'],
+                                 '0 with dispatch.count > 1: give sim.duration')
+
+
+def release_times(v: Mapping[str, Any]) -> list[float]:
+    """Return when each rider leaves the platform, s (rider 0 at 0)."""
+    times = array_values(v['dispatch.release_times'])
+    if times:
+        return times
+    return [i * v['dispatch.interval_s'] for i in range(v['dispatch.count'])]
+
+
+# The per-rider rows and the single-rider parameter each one replaces.
+RIDER_ROWS = {'dispatch.masses': 'body.mass', 'dispatch.drag_areas': 'resistance.drag_area',
+              'dispatch.pendulum_lengths': 'body.pendulum_length'}
+
+
+def rider_params(v: 'Params') -> list['Params']:
+    """Return each rider's own parameter set: ``v`` with its mass, drag area and pendulum."""
+    n = v['dispatch.count']
+    arrays = {row: array_values(v[row]) for row in RIDER_ROWS}
+    out = []
+    for i in range(n):
+        updates = {one: arrays[row][i] for row, one in RIDER_ROWS.items() if arrays[row]}
+        updates['dispatch.count'] = 1
+        for row in DISPATCH_ARRAYS:
+            updates[row] = ''
+        out.append(v.replace(updates))
+    return out

@@ -43,10 +43,36 @@ class Simulator:
     the others (geometry, masses, initial state) on the next :meth:`reset`.
     """
 
+    def __new__(cls, params: Params | None = None):
+        # Several riders on one line (dispatch.count > 1): the fleet's simulator, with the
+        # same API and per-rider read-outs (core/fleet_sim.py); one rider: this class.
+        if cls is Simulator and params is not None and params['dispatch.count'] > 1:
+            from slide_sim.core.fleet_sim import FleetSimulator
+            return FleetSimulator(params)
+        return super().__new__(cls)
+
     def __init__(self, params: Params):
         self._next = params
         self.state = State(self)  # the named view; reads the arrays live
         self.reset()
+
+    # One rider on the line: the per-rider API of several riders (core/fleet_sim.py).
+    rider_count = 1
+
+    @property
+    def riders(self) -> tuple:
+        """The riders' states: this one's (as ``FleetSimulator.riders``)."""
+        return (self.state,)
+
+    def released(self, i: int = 0) -> bool:
+        """Whether rider i has left the platform: the one rider has, from t = 0."""
+        if i != 0:
+            raise IndexError(f'rider {i}: this line carries one rider (rider 0)')
+        return True
+
+    @property
+    def brake_forces(self) -> tuple:
+        return (self.brake_force,)
 
     # --- set-up -----------------------------------------------------------------------
     def reset(self, params: Params | None = None) -> None:
@@ -262,7 +288,7 @@ class Simulator:
         return s
 
     # --- end-of-line read-outs (published by the node) ---------------------------
-    def device_readings(self) -> dict[str, DeviceReading]:
+    def device_readings(self, i: int = 0) -> dict[str, DeviceReading]:
         """Each device's state now, by name (``devices.DEVICE_NAMES``), world frame."""
         y = self._y
         dev.device_readings(y[dyn.Y_A], y[dyn.Y_U], y[dyn.Y_V], self._P, self._readings)
@@ -278,7 +304,7 @@ class Simulator:
                 energy=float(r[dev.R_V]), power=float(r[dev.R_PD]))
         return out
 
-    def device_array(self) -> np.ndarray:
+    def device_array(self, i: int = 0) -> np.ndarray:
         """Every device's reading now, one row each (``devices.DEVICE_NAMES``; ``R_*`` columns).
 
         The per-step read-out of the node: one call, no objects (:meth:`device_readings` is
@@ -288,7 +314,7 @@ class Simulator:
         dev.device_readings(y[dyn.Y_A], y[dyn.Y_U], y[dyn.Y_V], self._P, self._readings)
         return self._readings
 
-    def readout(self) -> np.ndarray:
+    def readout(self, i: int = 0) -> np.ndarray:
         """Everything a step publishes, now, as one array (:mod:`slide_sim.core.readout`).
 
         One compiled call; the slots are ``readout.O_*``. The array is reused by the next
@@ -330,7 +356,7 @@ class Simulator:
     def cable_has_weight(self) -> bool:
         return self._params['cable.mass_per_length'] > 0.0
 
-    def body_acceleration(self) -> np.ndarray:
+    def body_acceleration(self, i: int = 0) -> np.ndarray:
         """Acceleration of the rider's (body's) centre of mass now, world (x, y, z), m/s^2."""
         return np.array(dyn.rider_acceleration(self._y, self._dy, self._P))
 
