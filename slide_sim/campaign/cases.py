@@ -16,7 +16,7 @@ import json
 import numpy as np
 
 from slide_sim.campaign.spec import CONTROLLER_PREFIX, CampaignSpec, SpecError, check_value
-from slide_sim.core.params import ParameterError, Params
+from slide_sim.core.params import ParameterError, Params, with_elements
 
 TRUNC_TRIES = 1000  # rounds of redraws for a truncated normal before the spec is refused
 
@@ -41,7 +41,7 @@ def split(varied: dict) -> tuple[dict, dict]:
 def case_params(payload: dict, varied: dict) -> tuple[Params, dict]:
     """Return the full Params and controller settings of a case; raise ParameterError."""
     params, settings = split(varied)
-    full = Params({**payload['base_values'], **payload['overrides'], **params})
+    full = Params(with_elements({**payload['base_values'], **payload['overrides'], **params}))
     return full, {**payload['controller_settings'], **settings}
 
 

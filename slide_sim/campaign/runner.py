@@ -19,7 +19,7 @@ from slide_sim.campaign.cases import Case, case_params, generate
 from slide_sim.campaign.ride import CaseError, run_case
 from slide_sim.campaign.spec import CampaignSpec, SpecError, load_controller
 from slide_sim.campaign.store import JOURNAL, Journal
-from slide_sim.core.params import ParameterError, Params
+from slide_sim.core.params import ParameterError, Params, with_elements
 
 
 @dataclass
@@ -45,7 +45,7 @@ def probe(spec: CampaignSpec) -> tuple[dict, float]:
     """
     payload = spec.payload()
     try:
-        params = Params({**payload['base_values'], **payload['overrides']})
+        params = Params(with_elements({**payload['base_values'], **payload['overrides']}))
     except ParameterError as exc:
         raise SpecError(f'base with overrides: {exc}') from None
     factory = load_controller(spec.controller) if spec.controller else None

@@ -39,7 +39,7 @@ from typing import Any, Mapping
 
 from slide_sim.campaign.errors import SpecError
 from slide_sim.core import scenarios
-from slide_sim.core.params import SPEC_BY_NAME, ParameterError, closest
+from slide_sim.core.params import SPEC_BY_NAME, ParameterError, Spec, closest, element_name
 from slide_sim.core.params_file import (
     NotRegularFile,
     load_params_file,
@@ -142,6 +142,10 @@ def check_value(name: str, value: Any, controller_settings: Mapping | None = Non
         spec = braking_curve.SPEC_BY_NAME_CONTROLLER.get(key)
         if spec is None:
             return value  # another controller's own setting: its factory checks it
+    elif element_name(name) is not None:
+        # One rider's value of a per-rider array (dispatch.masses[1]): a number in its range.
+        base = SPEC_BY_NAME[element_name(name)[0]]
+        spec = Spec(name, 0.0, base.unit, base.description, base.low, base.high)
     else:
         spec = SPEC_BY_NAME.get(name)
         if spec is None:
@@ -242,7 +246,8 @@ def _draw(name: str, rule: str, arg: Any) -> tuple:
 def _axis(name: str, rule: Any) -> Axis:
     if not isinstance(name, str):
         raise SpecError(f'axes: the key {name!r} must be a parameter name')
-    if not name.startswith(CONTROLLER_PREFIX) and name not in SPEC_BY_NAME:
+    if (not name.startswith(CONTROLLER_PREFIX) and name not in SPEC_BY_NAME
+            and element_name(name) is None):
         check_value(name, None)  # raises: unknown parameter, with the known ones
     if not isinstance(rule, Mapping) or len(rule) != 1:
         raise SpecError(f'axes.{name} = {rule!r}: allowed is one of '

@@ -344,7 +344,8 @@ def flatten(summary: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
     """Flatten the nested parts of a run summary to dotted keys (the criteria's figures).
 
     ``{'devices': {'ead': {'max_stroke_m': 3.1}}}`` becomes ``{'devices.ead.max_stroke_m':
-    3.1}``: one results column per figure, and a criterion can name any of them.
+    3.1}``: one results column per figure, and a criterion can name any of them.  A list of
+    mappings (several riders' summaries) flattens by index: ``riders.1.max_speed_kmh``.
     """
     out: dict[str, Any] = {}
     for key, value in summary.items():
@@ -352,6 +353,10 @@ def flatten(summary: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
         if isinstance(value, dict) or (type(value) not in _LEAVES
                                        and isinstance(value, Mapping)):
             out.update(flatten(value, f'{prefix}{key}.'))
+        elif type(value) is list and value and all(isinstance(v, dict) for v in value):
+            # Several riders' summaries (and the line's contacts): riders.<i>.<figure>.
+            for i, item in enumerate(value):
+                out.update(flatten(item, f'{prefix}{key}.{i}.'))
         else:
             out[f'{prefix}{key}'] = value
     return out

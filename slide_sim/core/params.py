@@ -783,3 +783,48 @@ def rider_params(v: 'Params') -> list['Params']:
             updates[row] = ''
         out.append(v.replace(updates))
     return out
+
+
+def element_name(name: str) -> tuple[str, int] | None:
+    """Return ``(array, index)`` of an element name ``dispatch.masses[1]``, else None.
+
+    Only the per-rider arrays (:class:`ArraySpec`) have elements; a campaign varies one
+    rider's value by it.
+    """
+    if not name.endswith(']') or '[' not in name:
+        return None
+    base, _, index = name[:-1].partition('[')
+    if not isinstance(SPEC_BY_NAME.get(base), ArraySpec) or not index.isdigit():
+        return None
+    return base, int(index)
+
+
+def with_elements(values: Mapping[str, Any]) -> dict[str, Any]:
+    """Return ``values`` with every element (``dispatch.masses[1]: 90``) set in its array.
+
+    The array is the one ``values`` gives, else one value per rider (``dispatch.count``)
+    from the single-rider parameter it replaces (``body.mass``) or, for the release times,
+    from ``dispatch.interval_s``; an index at or past ``dispatch.count`` is refused.
+    """
+    out = {k: v for k, v in values.items() if element_name(k) is None}
+    elements = [(element_name(k), v) for k, v in values.items() if element_name(k)]
+    if not elements:
+        return out
+    n = out.get('dispatch.count', SPEC_BY_NAME['dispatch.count'].default)
+    for (base, index), value in elements:
+        name = f'{base}[{index}]'
+        spec = SPEC_BY_NAME[base]
+        if not isinstance(n, int) or isinstance(n, bool) or not index < n:
+            raise ParameterError(name, value, f'an index below dispatch.count = {n!r}')
+        array = array_values(spec.coerce(out.get(base, '')))
+        if not array:
+            if base == 'dispatch.release_times':
+                step = out.get('dispatch.interval_s', SPEC_BY_NAME['dispatch.interval_s'].default)
+                array = [i * float(step) for i in range(n)]
+            else:
+                one = RIDER_ROWS[base]
+                array = [float(out.get(one, SPEC_BY_NAME[one].default))] * n
+        one_value = ArraySpec(name, '', spec.unit, spec.description, spec.low, spec.high)
+        array[index] = float(array_values(one_value.coerce([value]))[0])
+        out[base] = spec.coerce(array)
+    return out
