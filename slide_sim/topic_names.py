@@ -47,3 +47,12 @@ def split_rider(name: str) -> tuple[int | None, str]:
         if sep and index.isdigit() and rest in PER_RIDER:
             return int(index), rest
     return None, name
+
+
+def every_rider_name(name: str, most: int) -> set[str]:
+    """Return ``name`` as one rider and as each of up to ``most`` riders would publish it.
+
+    A reader asks for these before it knows a file's rider count (its metadata comes with
+    its messages).
+    """
+    return {name, *(rider_name(name, i, max(2, most)) for i in range(most))}

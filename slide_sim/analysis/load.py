@@ -37,7 +37,14 @@ import numpy as np
 from slide_sim import topic_names as names
 from slide_sim.core.energy import energy_and_power
 from slide_sim.core.figures import cable_model
-from slide_sim.core.params import Params, lateral_model, total_weight
+from slide_sim.core.params import (
+    SPEC_BY_NAME,
+    Params,
+    lateral_model,
+    release_times,
+    rider_params,
+    total_weight,
+)
 from slide_sim.core.units import KMH, METADATA, STANDARD_GRAVITY, sim_time
 from slide_sim.recording import bag
 
@@ -95,8 +102,7 @@ class RecordedRun:
         mass = p['body.mass']
         who = ''
         if self.rider is not None:
-            masses = list(p.get('dispatch.masses') or ())
-            mass = masses[self.rider] if self.rider < len(masses) else mass
+            mass = rider_params(Params(p))[self.rider]['body.mass']
             who = f' rider {self.rider}'
         return (f'{os.path.splitext(os.path.basename(self.path))[0]}{who} (L = '
                 f'{p["cable.length"]:g} m, m = {mass:g} kg, Lp = '
@@ -121,8 +127,8 @@ def load(path: str, breaking_load: float | None = None) -> RecordedRun:
     """
     source = bag.RunFile(path)
     rows: dict[str, dict[str, list]] = {}
-    riders = recorded_riders(source)
-    wanted = {names.rider_name(t, i, riders) for t in STATE_TOPICS for i in range(riders)}
+    most = int(SPEC_BY_NAME['dispatch.count'].high)
+    wanted = {n for t in STATE_TOPICS for n in names.every_rider_name(t, most)}
     for topic, ns, _, decode in bag.messages(source, wanted):
         try:
             values = _fields(topic, decode())
@@ -141,6 +147,7 @@ def load(path: str, breaking_load: float | None = None) -> RecordedRun:
         series['t'].append(sim_time(ns))
         for key, value in values.items():
             series.setdefault(key, []).append(value)
+    riders = recorded_riders(source)
     first_pose = names.rider_name(names.TROLLEY_POSE, 0, riders)
     if len(rows.get(first_pose, {}).get('t', [])) < 2:
         raise bag.BagError(f'{path} holds no slide_sim state (fewer than two {first_pose} '
@@ -174,22 +181,6 @@ def recorded_riders(source: bag.RunFile) -> int:
         return 1
 
 
-def rider_params(p: Params, rider: int) -> Params:
-    """Return the parameters of one rider of several: its own mass where they differ."""
-    masses = list(p.get('dispatch.masses') or ())
-    if rider < len(masses):
-        return p.replace({'body.mass': float(masses[rider])})
-    return p
-
-
-def release_times(p: Params, riders: int) -> list[float]:
-    """Return each rider's release time (s): ``dispatch.release_times``, else the interval."""
-    given = list(p.get('dispatch.release_times') or ())
-    if len(given) == riders:
-        return [float(t) for t in given]
-    return [i * float(p.get('dispatch.interval_s', 0.0)) for i in range(riders)]
-
-
 # A rider's energy is not closed on a cable it shares (the cable's elastic energy is the
 # line's): these figures are the line's to give, not a rider's.
 SHARED_ENERGY = ('energy_start_j', 'energy_end_j', 'dissipated_work_j', 'energy_balance_rel')
@@ -207,18 +198,19 @@ def _derive_riders(run: RecordedRun, p: Params, riders: int,
     """
     line = {t: series for t, series in run.topics.items()
             if names.split_rider(t)[0] is None}
+    own_params = rider_params(p)
     run.riders = []
     for i in range(riders):
         own = {names.split_rider(t)[1]: series for t, series in run.topics.items()
                if names.split_rider(t)[0] == i}
         one = RecordedRun(run.path, run.params, run.meta, run.complete, run.problem,
                           run.lost_messages, {**line, **own}, rider=i)
-        _derive(one, rider_params(p, i), breaking_load)
+        _derive(one, own_params[i], breaking_load)
         one.summary.update(dict.fromkeys(SHARED_ENERGY))
         run.riders.append(one)
     first = run.riders[0]
     run.derived = first.derived
-    released = release_times(p, riders)
+    released = release_times(p)
     t = first.derived['t']
     gaps = []
     for i in range(riders - 1):

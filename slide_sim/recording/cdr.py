@@ -335,7 +335,7 @@ class StateEncoder:
 
     def encode_values(self, values: dict) -> list[bytes]:
         """Encode :meth:`slide_sim.messages.state.StateMessages.read`'s values, in order."""
-        sec, nanosec = values['clock']
+        sec, nanosec = values[self._by_key[0][0]]  # /clock comes first: the stamp
         return [fn(sec, nanosec, values[key]) for key, fn in self._by_key]
 
 

@@ -49,15 +49,22 @@ def readout_of(sim, rider: int):
 class MarkerBytes:
     """The MarkerArray's bytes of each marker step, from a template of the run's layout.
 
-    The layout is fixed for a run (the markers, their strings, the cable's point count), so
-    the array is encoded once (:class:`slide_sim.recording.cdr.Template`) and each step
-    patches the stamp, each rider's trolley and body poses, the bends of a massless cable
-    of several riders (the trolleys in their order along the line) and, for a cable with
-    weight, the catenary's points, instead of a schema walk per message. The bytes
+    The layout is fixed for a run (the markers, their strings, the cable's point count; with
+    several riders on a cable with weight it changes when a load comes on or leaves, and the
+    template is built again), so the array is encoded once
+    (:class:`slide_sim.recording.cdr.Template`) and each step patches the stamp, each
+    rider's trolley and body poses, the bends of a massless cable of several riders (the
+    trolleys in their order along the line) and, for a cable with weight, the catenary's
+    points, instead of a schema walk per message. The bytes
     equal :func:`slide_sim.recording.cdr.encode` of :meth:`CableMarkers.fill`.
     """
 
     def __init__(self, markers: CableMarkers, state, sim):
+        self._markers, self._state = markers, state
+        self._build(sim)
+
+    def _build(self, sim) -> None:
+        markers, state = self._markers, self._state
         states = state if isinstance(state, (list, tuple)) else [state]
         self._sim = sim
         self._points = None
@@ -96,7 +103,10 @@ class MarkerBytes:
                 along = sorted(trolley_pose, key=lambda rider: rider[0])
                 values += [v for rider in along for v in rider[:3]]
         if self._points is not None:
-            values += self._sim.cable_shape(CableMarkers.SHAPE_POINTS).ravel().tolist()
+            shape = self._sim.cable_shape(CableMarkers.SHAPE_POINTS)
+            if len(shape) != len(self._points):  # several riders: a load came on or left
+                self._build(self._sim)
+            values += shape.ravel().tolist()
         sec, nanosec = divmod(ns, 1_000_000_000)
         return self._template.pack(values, sec, nanosec)
 

@@ -16,13 +16,19 @@ import math
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64
 
-from slide_sim.core.params import NODE_NAME, Params
+from slide_sim.core.params import NODE_NAME, SPEC_BY_NAME, Params
 from slide_sim.core.run import Event, Run
 from slide_sim.core.units import sim_time
 from slide_sim.recording import bag
 from slide_sim.recording.emitter import StepEmitter
 from slide_sim.recording.run_recording import RunRecording, qualified_name
-from slide_sim.topic_names import BRAKE_COMMAND, PARAMETER_EVENTS, TROLLEY_POSE, rider_name
+from slide_sim.topic_names import (
+    BRAKE_COMMAND,
+    PARAMETER_EVENTS,
+    TROLLEY_POSE,
+    every_rider_name,
+    rider_name,
+)
 
 
 @dataclass
@@ -155,12 +161,18 @@ def reproduce(path: str, out: str | None = None) -> HeadlessResult:
     events = []
     expected = {}
     last_ns = None
-    riders = _recorded_riders(run)
-    poses = {rider_name(TROLLEY_POSE, i, riders): i for i in range(riders)}
-    commands = {rider_name(BRAKE_COMMAND, i, riders): i for i in range(riders)}
-    wanted = {PARAMETER_EVENTS, *poses, *commands}
+    # The rider count is in the metadata, which the reader meets with the messages: every
+    # name a rider may have is asked for, and the count read with the first message.
+    most = int(SPEC_BY_NAME['dispatch.count'].high)
+    wanted = {PARAMETER_EVENTS, *every_rider_name(TROLLEY_POSE, most),
+              *every_rider_name(BRAKE_COMMAND, most)}
+    riders = poses = commands = None
     several = {}  # ns -> every rider's pose so far (several riders)
     for topic, ns, _data, decode in bag.messages(run, wanted):
+        if riders is None:
+            riders = _recorded_riders(run)
+            poses = {rider_name(TROLLEY_POSE, i, riders): i for i in range(riders)}
+            commands = {rider_name(BRAKE_COMMAND, i, riders): i for i in range(riders)}
         try:
             msg = decode()
             if topic in poses:
@@ -184,6 +196,7 @@ def reproduce(path: str, out: str | None = None) -> HeadlessResult:
             raise bag.BagError(f'{path}: the {topic} message at t = {sim_time(ns):.3f} s is '
                                f'not of the type slide_sim records ({type(exc).__name__}: '
                                f'{exc}); the channel is {_channel_type(run, topic)}') from None
+    riders = riders or _recorded_riders(run)
     for ns in expected if riders > 1 else ():
         expected[ns] = tuple(several[ns])
     try:
