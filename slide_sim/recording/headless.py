@@ -21,6 +21,7 @@ from slide_sim.core.run import Event, Run
 from slide_sim.core.units import sim_time
 from slide_sim.recording import bag
 from slide_sim.recording.emitter import StepEmitter
+from slide_sim.recording.riders_run import make_run
 from slide_sim.recording.run_recording import RunRecording, qualified_name
 from slide_sim.topic_names import (
     BRAKE_COMMAND,
@@ -106,7 +107,7 @@ def record_run(params: Params, out: str | None, events=(), expected=None,
     ``namespace`` names the topics as a node in that namespace would publish them;
     ``relative_names`` writes a file as slide_sim did before fully qualified names (tests).
     """
-    run = Run(params)
+    run = make_run(params)
     run.schedule(events)
     recording = (RunRecording(params, time_mode, writer, out, include_diagnostics=False,
                               namespace=namespace, relative_names=relative_names)
@@ -118,8 +119,9 @@ def record_run(params: Params, out: str | None, events=(), expected=None,
 
     def record_event(event):
         if event.kind == 'command':
-            recording.write(recording.command_channels[getattr(event, 'rider', 0)], event.ns,
-                            Float64(data=event.payload))
+            rider, value = event.payload if isinstance(event.payload, tuple) else (
+                0, event.payload)  # several riders: (trolley, value)
+            recording.write(recording.command_channels[rider], event.ns, Float64(data=value))
         else:
             recording.parameters(event.ns, qualified_name(NODE_NAME, namespace), [
                 Parameter(n, value=v) for n, v in event.payload.items()])
@@ -188,7 +190,7 @@ def reproduce(path: str, out: str | None = None) -> HeadlessResult:
                 if riders == 1:
                     events.append(Event(ns, 'command', float(msg.data)))
                 else:
-                    events.append(Event(ns, 'command', float(msg.data), rider=commands[topic]))
+                    events.append(Event(ns, 'command', (commands[topic], float(msg.data))))
             else:
                 changes = {p.name: _parameter_value(p.value) for p in msg.changed_parameters}
                 events.append(Event(ns, 'parameters', changes))

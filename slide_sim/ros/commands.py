@@ -44,7 +44,7 @@ class CommandIntake:
         rec = self._recording()
         if rec is not None:  # stamped with the start of the step it applies to
             rec.write(rec.command_channels[self._rider], stamp_ns(run.t), msg)
-        if (run.offer_command(msg.data, rider=self._rider) if self._rider
+        if (run.offer_command(msg.data, self._rider) if self._rider
                 else run.offer_command(msg.data)):
             self._answered()
             return

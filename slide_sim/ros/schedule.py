@@ -104,8 +104,11 @@ class Schedule:
                        f'(no publisher for {timeout:g} s at t = {run.t:.3f} s); ending the run')
             return False
         if ended == lockstep.TIMEOUT:
+            command = run.command()  # several trolleys: one each
+            held = (f'{command:g} N' if not isinstance(command, tuple) else
+                    ', '.join(f'{c:g}' for c in command) + ' N (one per trolley)')
             self._logger.warning(
                 f'lockstep: no brake/command within {timeout:g} s at t = {run.t:.3f} s; '
-                f'stepping with {run.command():g} N ({self._lockstep.timeouts} timeouts so '
+                f'stepping with {held} ({self._lockstep.timeouts} timeouts so '
                 'far)', throttle_duration_sec=5.0)
         return ended != lockstep.INTERRUPTED

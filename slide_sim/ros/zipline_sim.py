@@ -24,12 +24,13 @@ from slide_sim.core.initial_conditions import InitialConditionError
 from slide_sim.core.loads import passed_support_warning
 from slide_sim.core.pacing import Pacer
 from slide_sim.core.params import NODE_NAME, SPEC_BY_NAME, SPECS, ParameterError, Params
-from slide_sim.core.run import FAILED, Run
+from slide_sim.core.run import FAILED
 from slide_sim.core.simulator import IntegrationError
 from slide_sim.core.units import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, stamp_ns
 from slide_sim.core.warmup import compile_kernels
 from slide_sim.messages import topics
 from slide_sim.recording.emitter import StepEmitter, rider_count
+from slide_sim.recording.riders_run import make_run
 from slide_sim.ros import lockstep, ros_params, usage
 from slide_sim.ros.commands import CommandIntake
 from slide_sim.ros.diagnostics import ERROR, Diagnostics
@@ -53,7 +54,7 @@ class ZiplineSim(Node):
         ros_params.refuse_unknown(self, SPECS)  # a typo in a params file is not a default
         params = Params(values)                # raises ParameterError
         compile_kernels(self.get_logger().info)  # before simulated time starts
-        self.simulation = Run(params)          # raises ParameterError, InitialConditionError
+        self.simulation = make_run(params)     # raises ParameterError, InitialConditionError
         self._accepted = None                  # the batch the on-set callback just validated
         self.exit_code = EXIT_OK
         self._stop_requested = self._paused = False
