@@ -206,8 +206,11 @@ def test_lockstep_waits_for_every_trolley_one_answer_is_not_enough():
         # Rider 1's command topic needs a publisher for the node to see a controller.
         only.create_publisher(Float64, 'rider_1/brake/command', qos.command_qos())
         result = loop.run(only, until='time', time_limit=0.05)
+        timeouts = loop_timeouts(result)  # while the harness keeps its recording
     assert result.summary['sim_time_s'] == pytest.approx(0.05)
-    assert loop_timeouts(result) == 5
+    assert timeouts == 5
+    # The trolley that was answered took its commands (law: 0 N for rider 0) all the same.
+    assert len(only.answered[0]) >= 5
 
 
 def loop_timeouts(result) -> int:
@@ -334,3 +337,54 @@ def test_the_node_publishes_each_riders_topics_over_dds():
         assert set(range(50)) <= set(x) <= set(range(51))
         assert all(v == a[i][k] for k, v in x.items())
     assert len(tension) >= 50 and all(m.data > 0.0 for m in tension)
+
+
+@pytest.mark.timeout(300)
+@pytest.mark.parametrize('name', ['zipline_massless', 'zipline'])
+def test_two_riders_bytes_equal_their_message_objects_encoded(name):
+    # The emitter's packed bytes of every state message, /tf and the markers against the
+    # same numbers in rclpy message objects encoded one by one (the markers by the schema
+    # encoder): a massless line and the shipped line on its heavy rope, while rider 1 waits,
+    # leaves, and both are on the rope (the heavy cable's polyline gains a segment then).
+    from slide_sim.messages.markers import CableMarkers
+    from slide_sim.messages.state import StateMessages
+    from slide_sim.recording import cdr
+    from slide_sim.recording.emitter import StepEmitter
+    from slide_sim.recording.riders_run import make_run
+    from slide_sim.recording.tf import TfState
+    source = MASSLESS if name == 'zipline_massless' else os.path.join(
+        HERE, '..', 'config', 'zipline.yaml')
+    params = Params({**load_params_file(source), **TWO, 'sim.duration': 3.0})
+    run = make_run(params)
+    emitter = StepEmitter(run, tf=True)
+    frame = params['frame_id']
+    objects = [StateMessages(frame, i) for i in (0, 1)]
+    layout = topics.step_topics(2)
+    messages = [getattr(objects[e.rider], e.topic.state) for e in layout]
+    tf = TfState(frame, 2)
+    markers = CableMarkers(frame, run.sim, 2)
+    counts = set()
+    while True:
+        handed = []
+        step = emitter.emit(run, first=handed.append)
+        assert handed == [step.state[:topics.motion_count(2)]]
+        for o in objects:
+            o.fill(run.sim)
+        assert step.state == [cdr.encode(m) for m in messages], (name, run.k)
+        transforms = [v for o in objects for v in
+                      tf_values(o.trolley_pose.pose, o.payload_pose.pose)]
+        stamp = objects[0].clock.clock
+        assert step.tf == tf.packer.pack(stamp.sec, stamp.nanosec, transforms)
+        if step.markers is not None:
+            array = markers.fill(objects)
+            assert step.markers == cdr.encode(array), (name, run.k)
+            counts.add(len(array.markers[1].points))
+        if run.done:
+            break
+        run.step()
+    assert len(counts) == (2 if name == 'zipline' else 1), counts
+
+
+def tf_values(trolley_pose, payload_pose):
+    from slide_sim.recording.tf import transform_values
+    return transform_values(trolley_pose, payload_pose)
