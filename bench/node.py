@@ -12,8 +12,9 @@
 * ``bytes``: the per-step encoding alone (``slide_sim.recording.emitter``), without DDS: a
   step's state bytes, and the MarkerArray from its template against the schema-driven
   encoder, alternated, on a massless and a heavy cable; the bytes are checked equal.
+* ``riders``: the per-step emit with 1, 2 and 3 riders on one line, alternated.
 
-Run: ``.venv/bin/python bench/node.py max|realtime|lockstep|record|bytes|all`` with
+Run: ``.venv/bin/python bench/node.py max|realtime|lockstep|record|bytes|riders|all`` with
 AMENT_PREFIX_PATH set
 (``make bench`` does).
 """
@@ -187,10 +188,44 @@ def bench_bytes(repeat: int, steps: int = 2000) -> None:
                   f'us per call ({repeat} runs of 200)')
 
 
+def bench_riders(repeat: int, calls: int = 500) -> None:
+    """Time the per-step emit (state bytes and /tf, no marker step) with 1, 2 and 3 riders.
+
+    Alternated run by run in this process, on the shipped line; the rider count's own part is
+    the difference per added rider (its read-out, its share of the pack, its bytes).
+    """
+    from slide_sim.core.params import Params
+    from slide_sim.core.params_file import load_params_file
+    from slide_sim.core.scenarios import resolve
+    from slide_sim.recording.emitter import StepEmitter
+    from slide_sim.recording.riders_run import make_run
+    emitters = {}
+    for n in (1, 2, 3):
+        values = load_params_file(resolve('zipline'))
+        values['sim.duration'] = 1.0
+        if n > 1:
+            values['dispatch.count'] = n
+        run = make_run(Params(values))
+        run.step()  # k = 1: not a marker step
+        emitters[n] = (run, StepEmitter(run, tf=True))
+    timings = {n: [] for n in emitters}
+    for _ in range(repeat):
+        for n, (run, emitter) in emitters.items():
+            start = time.perf_counter()
+            for _ in range(calls):
+                emitter.emit(run)
+            timings[n].append((time.perf_counter() - start) / calls)
+    medians = {n: statistics.median(t) for n, t in timings.items()}
+    for n, m in medians.items():
+        print(f'riders: {n}: emit median {m * 1e6:.1f} us per step ({repeat} runs of {calls}); '
+              f'{m / medians[1]:.2f}x one rider')
+    print(f'riders: per added rider {(medians[3] - medians[1]) / 2 * 1e6:.1f} us')
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('what', choices=('max', 'record', 'realtime', 'lockstep', 'bytes',
-                                         'all'))
+                                         'riders', 'all'))
     parser.add_argument('--repeat', type=int, default=5)
     args = parser.parse_args()
     print(f'machine: {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}, '
@@ -205,6 +240,8 @@ def main():
         bench_realtime()
     if args.what in ('bytes', 'all'):
         bench_bytes(args.repeat)
+    if args.what in ('riders', 'all'):
+        bench_riders(args.repeat)
 
 
 if __name__ == '__main__':

@@ -15,6 +15,8 @@ from std_msgs.msg import Float64
 
 from slide_sim.core.brake_input import ALLOWED
 from slide_sim.core.units import stamp_ns
+from slide_sim.messages.topics import TOPIC_BY_NAME
+from slide_sim.topic_names import BRAKE_COMMAND, rider_name
 
 REFUSAL_LOG_PERIOD = 1.0  # s of wall time between warnings about refused commands
 
@@ -31,7 +33,7 @@ class CommandIntake:
                  rider: int = 0, topic: str = 'brake/command'):
         self._run = run
         self._rider = rider   # whose trolley's brake (several riders: rider_<i>/brake/command)
-        self._topic = topic
+        self.topic = topic
         self._recording = recording
         self._answered = answered
         self._logger = logger
@@ -55,6 +57,26 @@ class CommandIntake:
         self._logged_at = now
         count, self._unlogged = self._unlogged, 0
         self._logger.warning(
-            f'{self._topic} {msg.data!r} N refused'
+            f'{self.topic} {msg.data!r} N refused'
             + (f' (and {count - 1} more since the last such warning)' if count > 1 else '')
             + f': allowed is {ALLOWED} (brake.max_force = {run.params["brake.max_force"]:g} N)')
+
+
+def command_topics(riders: int) -> tuple[str, ...]:
+    """Return each trolley's brake command topic (one rider: ``brake/command``)."""
+    return tuple(rider_name(BRAKE_COMMAND, i, riders) for i in range(riders))
+
+
+def subscribe_trolleys(node, run, recording: Callable, lockstep, riders: int):
+    """Subscribe ``node`` to every trolley's brake command; return (intakes, subscriptions).
+
+    Trolley i's intake offers its commands to trolley i and tells ``lockstep`` that i
+    answered (one rider: the lockstep's ``answered`` itself, as ever).
+    """
+    command = TOPIC_BY_NAME[BRAKE_COMMAND]
+    intakes = [CommandIntake(run, recording, (lambda i=i: lockstep.answered(i)) if riders > 1
+                             else lockstep.answered, node.get_logger(), rider=i, topic=name)
+               for i, name in enumerate(command_topics(riders))]
+    subscriptions = [node.create_subscription(command.kind, intake.topic, intake,
+                                              command.qos()) for intake in intakes]
+    return intakes, subscriptions

@@ -110,7 +110,9 @@ class Diagnostics:
             'brake_force_n': f'{s.brake_force:.1f}',
             'lockstep_timeouts': str(self._lockstep.timeouts),
             'lockstep_resent_states': str(self._lockstep.resent),
-            'rejected_commands': str(run.brake.rejected),
+            # Several trolleys: every trolley's refused commands (RidersRun.brakes).
+            'rejected_commands': str(sum(b.rejected for b in getattr(run, 'brakes',
+                                                                     (run.brake,)))),
             'recording': (rec.error or rec.path) if rec is not None else 'off',
             'step_lateness_p50_ms': f'{p50 * 1e3:.3f}',
             'step_lateness_p99_ms': f'{p99 * 1e3:.3f}',

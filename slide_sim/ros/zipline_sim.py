@@ -28,17 +28,16 @@ from slide_sim.core.run import FAILED
 from slide_sim.core.simulator import IntegrationError
 from slide_sim.core.units import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, stamp_ns
 from slide_sim.core.warmup import compile_kernels
-from slide_sim.messages import topics
 from slide_sim.recording.emitter import StepEmitter, rider_count
 from slide_sim.recording.riders_run import make_run
 from slide_sim.ros import lockstep, ros_params, usage
-from slide_sim.ros.commands import CommandIntake
+from slide_sim.ros.commands import command_topics, subscribe_trolleys
 from slide_sim.ros.diagnostics import ERROR, Diagnostics
 from slide_sim.ros.outputs import Outputs
 from slide_sim.ros.recordings import NodeRecordings
 from slide_sim.ros.schedule import Schedule, describe
 from slide_sim.ros.serve import ContextWatch, StopSignals, make_executor, serve
-from slide_sim.topic_names import BRAKE_COMMAND, DIAGNOSTICS, rider_name
+from slide_sim.topic_names import DIAGNOSTICS
 
 
 class ZiplineSim(Node):
@@ -78,33 +77,23 @@ class ZiplineSim(Node):
         self.get_logger().info(f'zipline_sim: {describe(self.simulation)}')
 
     def _subscribe_riders(self) -> None:
-        """Create the publishers and one brake command intake per trolley (several riders).
+        """Create the publishers, the lockstep and one brake command intake per trolley.
 
         The riders on the line (``dispatch.count``) are fixed for the node's life: each has
         its own topics.
         """
         self.riders = n = rider_count(self.simulation.sim)
         self._out = Outputs(self, lambda info: self.lockstep.reader_matched(info), riders=n)
-        names = [rider_name(BRAKE_COMMAND, i, n) for i in range(n)]
         self.lockstep = lockstep.Lockstep(self, self._out.state, self._resend_state,
-                                          self._keep_waiting, commands=tuple(names))
-        command = topics.TOPIC_BY_NAME[BRAKE_COMMAND]
-        self.brake_callbacks = [CommandIntake(
-            self.simulation, lambda: self._recordings.current,
-            (lambda i=i: self.lockstep.answered(i)) if n > 1 else self.lockstep.answered,
-            self.get_logger(), rider=i, topic=name) for i, name in enumerate(names)]
-        self.brake_callback = self.brake_callbacks[0]
-        self._command_subs = [self.create_subscription(command.kind, name, callback,
-                                                       command.qos())
-                              for name, callback in zip(names, self.brake_callbacks,
-                                                        strict=True)]
-        self._command_sub = self._command_subs[0]
+                                          self._keep_waiting, commands=command_topics(n))
+        self.brake_callbacks, self._command_subs = subscribe_trolleys(
+            self, self.simulation, lambda: self._recordings.current, self.lockstep, n)
+        self.brake_callback, self._command_sub = self.brake_callbacks[0], self._command_subs[0]
 
     def _topic_names(self) -> dict[str, str]:
         """Each topic as the code names it -> the name it is published on (ns, remaps)."""
-        return {**self._out.topic_names(),
-                **{rider_name(BRAKE_COMMAND, i, self.riders): sub.topic_name
-                   for i, sub in enumerate(self._command_subs)}}
+        return {**self._out.topic_names(), **{name: sub.topic_name for name, sub in zip(
+            command_topics(self.riders), self._command_subs, strict=True)}}
 
     def _new_emitter(self, recording) -> StepEmitter:
         return StepEmitter(self.simulation, recording, tf=self._out.tf is not None, faults=True)
@@ -131,12 +120,10 @@ class ZiplineSim(Node):
     # --- services -----------------------------------------------------------------------
     def reset_callback(self, request, response):
         """Re-solve the initial state with the current parameters and restart time."""
-        riders = self.simulation.pending.get('dispatch.count', 1)
-        if riders != self.riders:
-            response.success = False
-            response.message = (f'reset refused: dispatch.count = {riders}, but this node '
-                                f'publishes {self.riders} rider(s); restart the node to '
-                                'change the number of riders')
+        if (riders := self.simulation.pending['dispatch.count']) != self.riders:
+            response.success, response.message = False, (
+                f'reset refused: dispatch.count = {riders}, but this node publishes '
+                f'{self.riders} rider(s); restart the node to change the number of riders')
             return response
         try:
             self.simulation.reset()
@@ -266,8 +253,9 @@ class ZiplineSim(Node):
     def log_summary(self) -> None:
         s = self.summary()
         self.get_logger().info(summary_text.line(s))
-        if warning := passed_support_warning(s):  # the trolley left the line: say so
-            self.get_logger().warning(warning)
+        for i, one in enumerate(s.get('riders') or [s]):  # a trolley left the line: say so
+            if warning := passed_support_warning(one):
+                self.get_logger().warning(f'rider {i}: {warning}' if 'riders' in s else warning)
 
     def close(self) -> None:
         """Finish the recording (summary, indexes); safe to call twice."""
