@@ -7,7 +7,7 @@ import base64
 import html
 import os
 
-from slide_sim.campaign import wind_limit
+from slide_sim.campaign import dispatch_limit, wind_limit
 from slide_sim.campaign.labels import unit_of
 from slide_sim.campaign.store import replace_atomically
 from slide_sim.campaign.table import FAILURES, _fmt, _past, _value, percent
@@ -129,5 +129,6 @@ accelerations are the rider's.</p>
 <h2>Envelope</h2>{pics(envelope)}
 <h2>Margin maps</h2>{pics(maps)}
 {_wind_html(summary, wind_image)}
+{dispatch_limit.html_section(summary.get('dispatch'))}
 <h2>Failing cases ({len(records)})</h2>{failures_html}</body></html>"""
     replace_atomically(path, lambda p: open(p, 'w', encoding='utf-8').write(doc))

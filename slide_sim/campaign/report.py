@@ -18,7 +18,7 @@ import signal
 import sys
 import threading
 
-from slide_sim.campaign import wind_limit
+from slide_sim.campaign import dispatch_limit, wind_limit
 from slide_sim.campaign.labels import figure_label, param_label  # noqa: F401 (re-exported)
 from slide_sim.campaign.page import write_html
 from slide_sim.campaign.plots import (  # noqa: F401 (re-exported)
@@ -104,6 +104,9 @@ def write_all(spec, df, summary: dict, out: str) -> None:
         if wind_limit.plot(spec, found, os.path.join(out, wind_limit.PNG)):
             wind_image = os.path.join(out, wind_limit.PNG)
             summary['outputs'].append(wind_limit.PNG)
+    dispatch = dispatch_limit.of_campaign(spec, df)
+    if dispatch:
+        summary['dispatch'] = dispatch
     _move_stale(out, summary)
     replace_atomically(os.path.join(out, 'summary.json'),
                        lambda p: open(p, 'w', encoding='utf-8').write(

@@ -114,5 +114,10 @@ def _print_result(args, spec, result) -> None:
         from slide_sim.campaign import wind_limit
         print('  ' + wind_limit.line(wind_limit.of_campaign(spec, result.table)))
         wind = f', {wind_limit.CSV}, {wind_limit.PNG}'
+    if s.get('dispatch'):
+        d = s['dispatch']
+        safe = d['min_safe_interval_s']
+        print('  minimum safe dispatch interval: ' + ('none in the grid' if safe is None else
+              f"{safe:g} s, {d['throughput_riders_per_hour']:.1f} riders per hour"))
     print(f'  results in {os.path.join(args.out, "results.parquet")}, .csv, failures.csv, '
           'summary.json, report.html' + wind)

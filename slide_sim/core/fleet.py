@@ -107,7 +107,8 @@ N_L = L_WARM + catn.warm_size(N_MAX)
 (X_GAP_MIN, X_GAP_T, X_GAP_A, X_GAP_I, X_GAP_J, X_ANCHOR_A, X_ANCHOR_B, X_ANCHOR_AX,
  X_ANCHOR_AZ, X_ANCHOR_BX, X_ANCHOR_BZ, X_TENSION, X_N_CONTACTS, X_ACCEPTED,
  X_REJECTED, X_SAMPLE_K) = range(16)
-X_CONTACTS = 16
+X_ZONE = 16                     # when each rider first reached landing.start (NaN: not yet)
+X_CONTACTS = X_ZONE + N_MAX
 CONTACT_N = 5                   # time, position, rider behind, rider ahead, relative speed
 LX_CONTACTS = 64
 N_LX = X_CONTACTS + CONTACT_N * LX_CONTACTS
@@ -132,6 +133,7 @@ def new_line_figures() -> np.ndarray:
     lx[X_GAP_MIN] = math.inf
     for i in (X_GAP_T, X_GAP_A, X_GAP_I, X_GAP_J):
         lx[i] = math.nan
+    lx[X_ZONE:X_ZONE + N_MAX] = math.nan
     for i in (X_ANCHOR_A, X_ANCHOR_B, X_ANCHOR_AX, X_ANCHOR_AZ, X_ANCHOR_BX, X_ANCHOR_BZ,
               X_TENSION):
         lx[i] = -math.inf
@@ -612,9 +614,13 @@ def _fold_samples(EXT, lx, t, y, h, t_new, t_upto, PP, UU, LN, K, dense, STARTS,
         if P0[P_MU] > 0.0:
             _set_anchors(PP, LN)
         _fold_line(lx, ts, ys, LN)
+        zone = P0[xt.P_LZ_START]
         for r in range(n):
             if LN[L_ST + r] != ON:
                 continue
+            if (P0[xt.P_LZ_END] > zone and ys[r * N_Y + Y_A] >= zone
+                    and not math.isfinite(lx[X_ZONE + r])):
+                lx[X_ZONE + r] = ts
             ext = EXT[r]
             while xt.next_sample_time(ext, PP[r]) <= ts:
                 o = r * N_Y

@@ -9,9 +9,10 @@ holds what happens between its calls (docs/model.md, "Several riders on one line
   until then it waits off the rope.  It is clipped on where the rope passes
   ``initial.position`` and hangs there at rest, at the height where the rope carries it
   (its static equilibrium with the others held where they are);
-* **unloading**: a rider at rest in the landing zone is unclipped
-  ``dispatch.unload_time_s`` after it came to rest (the at-rest test of ``landing.hold_time``)
-  and leaves the line; a rider stranded elsewhere stays;
+* **unloading**: the staff unclip a rider ``dispatch.unload_time_s`` after it first reached
+  the landing zone (``landing.start``), if it is at the landing end then (from
+  ``landing.start`` on; else as soon as it is back there), and it leaves the line; a rider
+  stranded short of the landing zone stays; a line without a landing zone unloads no one;
 * **the end of the line catches one trolley at a time**: the line-mounted devices (arrest,
   arrestor, EAD, end stop: a brake block on the line, a bumper) act on the foremost trolley
   only; the one behind meets the rider in front, not the brake, until that rider is unloaded
@@ -206,17 +207,21 @@ class FleetSimulator:
         y[dyn.Y_F] = brentq(fall, lo, hi, xtol=1e-12, rtol=1e-15, maxiter=200)
 
     def _unload_due(self):
-        """Take off every rider at rest in the landing zone for dispatch.unload_time_s."""
-        p = self._params
-        if not p['landing.end'] > p['landing.start']:
-            return
-        wait = p['landing.hold_time'] + p['dispatch.unload_time_s']
+        """Take off every rider due at the platform (see the module: unloading)."""
         for i in range(self.rider_count):
-            if self._LN[fl.L_ST + i] != fl.ON:
-                continue
-            rest = self._EXT[i, xt.X.landing_rest_time]
-            if math.isfinite(rest) and self._t >= rest + wait - 1e-9:
+            due = self._unload_time(i)
+            if (due is not None and self._t >= due - 1e-9
+                    and self._Y[i * dyn.N_Y + dyn.Y_A] >= self._params['landing.start']):
                 self._changed(lambda i=i: self._take_off(i))
+
+    def _unload_time(self, i):
+        """When rider i is due to be unclipped (None: not on the line, or not yet arrived)."""
+        if self._LN[fl.L_ST + i] != fl.ON:
+            return None
+        entry = self._LX[fl.X_ZONE + i]
+        if not math.isfinite(entry):
+            return None
+        return float(entry) + self._params['dispatch.unload_time_s']
 
     def _take_off(self, i):
         self._LN[fl.L_ST + i] = fl.OFF
@@ -230,19 +235,24 @@ class FleetSimulator:
         ends += [r for i, r in enumerate(self._release) if not self._released[i] and
                  r > self._t]
         if p['landing.end'] > p['landing.start']:
-            wait = p['landing.hold_time'] + p['dispatch.unload_time_s']
             for i in range(self.rider_count):
                 if self._LN[fl.L_ST + i] != fl.ON:
                     continue
-                rest = self._EXT[i, xt.X.landing_rest_time]
-                if math.isfinite(rest):
-                    ends.append(max(rest + wait, self._t))
-                else:
-                    # A rest found inside a call is known only at its end: calls no longer
+                due = self._unload_time(i)
+                if due is None:
+                    # An arrival inside a call is known only at its end: calls no longer
                     # than the wait, so that no unload instant is passed unseen.
                     ends.append(self._t + max(p['dispatch.unload_time_s'], 0.5))
-        return min(e for e in ends if e > self._t) if any(e > self._t for e in ends) \
-            else t_end
+                elif due > self._t:
+                    ends.append(due)
+                else:  # due, but rolled back out of the landing zone: look again soon
+                    ends.append(self._t + 0.5)
+        # An instant within rounding of the call's end (or of now) is the end: no sliver of a
+        # step is left to integrate (it would be below the integrator's smallest step).
+        eps = 1e-9 * max(1.0, abs(t_end))
+        later = [e for e in ends if e > self._t + eps]
+        t_to = min(later) if later else t_end
+        return t_end if t_end - t_to < eps else t_to
 
     # --- stepping ---------------------------------------------------------------------
     def update(self, params: Params) -> None:

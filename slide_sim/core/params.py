@@ -345,10 +345,10 @@ SPECS: tuple[Spec, ...] = (
     ArraySpec('dispatch.pendulum_lengths', '', 'm',
               "each rider's pendulum length (instead of body.pendulum_length)", 0.0, 100.0,
               group='dispatch'),
-    Spec('dispatch.unload_time_s', 20.0, 's',
-         'a rider at rest in the landing zone is unclipped and leaves the line this long '
-         'after it came to rest (no landing zone: riders stay on the line)', 0.0, 1e5,
-         group='dispatch'),
+    Spec('dispatch.unload_time_s', 30.0, 's',
+         'a rider is unclipped and leaves the line this long after it first reached the '
+         'landing zone (landing.start), if it is at the landing end then (no landing zone: '
+         'riders stay on the line)', 0.0, 1e5, group='dispatch'),
     Spec('dispatch.bumper_distance', 1.0, 'm',
          'distance between two trolleys along the line at which they (their riders) touch',
          0.0, 100.0, group='dispatch'),
