@@ -624,7 +624,9 @@ def _fold_samples(EXT, lx, t, y, h, t_new, t_upto, PP, UU, LN, K, dense, STARTS,
             ext = EXT[r]
             while xt.next_sample_time(ext, PP[r]) <= ts:
                 o = r * N_Y
-                xt.fold_sample(ext, ts, ys[o:o + N_Y], dys[o:o + N_Y], LN[L_TEN + r], PP[r],
+                # The cable's largest tension: a rider's max_tension_n and safety factor are
+                # the line's while it rides (its trolley's own is readout's O_TENSION).
+                xt.fold_sample(ext, ts, ys[o:o + N_Y], dys[o:o + N_Y], LN[L_TMAX], PP[r],
                                STARTS[r])
                 ext[xt.X.sample_k] += 1.0
         lx[X_SAMPLE_K] += 1.0

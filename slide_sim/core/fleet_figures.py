@@ -2,8 +2,9 @@
 
 ``riders[i]`` is rider i's summary with every figure a single rider has (the rows of
 :data:`slide_sim.core.figures.FIGURES`, folded by the same kernels on its own state), except
-that the cable and its supports carry every load: its tension is the tension at its trolley,
-its anchor figures the supports' with every rider on the line (``figures.LINE_FIGURES``
+that the cable and its supports carry every load: its tension and safety factor are the
+cable's largest tension while it rides, its anchor figures the supports' with every rider on
+the line (``figures.LINE_FIGURES``
 names the line's own, at the top level).  The line's criteria (``criteria.fleet_criteria``)
 judge the top level; ``criteria_pass`` holds only when every rider's and the line's pass.
 """

@@ -147,7 +147,7 @@ class FleetSimulator:
         self._ctl[itg.C_TENSION] = tension
         o = i * dyn.N_Y
         xt.start_samples(self._EXT[i], self._t, self._Y[o:o + dyn.N_Y],
-                         self._dY[o:o + dyn.N_Y], self._LN[fl.L_TEN + i], self._PP[i])
+                         self._dY[o:o + dyn.N_Y], tension, self._PP[i])
 
     def _hand_over(self):
         """Give the line's devices to the foremost trolley on the line; the others' are off."""
@@ -222,6 +222,23 @@ class FleetSimulator:
         if not math.isfinite(entry):
             return None
         return float(entry) + self._params['dispatch.unload_time_s']
+
+    def place(self, i: int, a: float, f: float, u: float = 0.0, v: float = 0.0) -> None:
+        """Put rider i (on the line) at (a, f) with the trolley's velocity (u, v), swing at rest.
+
+        A set-up for tests and scenarios (two trolleys head-on); the energy it adds is
+        booked (:attr:`booked_energy`), so the balance still measures the integration.
+        """
+        if self._LN[fl.L_ST + i] != fl.ON:
+            raise ValueError(f'rider {i} is not on the line')
+
+        def move():
+            y = self._rider_y(i)
+            y[dyn.Y_A], y[dyn.Y_F], y[dyn.Y_U], y[dyn.Y_V] = a, f, u, v
+            y[dyn.Y_TH] = y[dyn.Y_OM] = 0.0
+
+        self._changed(move)
+        self._start_rider(i)
 
     def _take_off(self, i):
         self._LN[fl.L_ST + i] = fl.OFF
