@@ -370,6 +370,8 @@ def test_two_riders_bytes_equal_their_message_objects_encoded(name):
         assert handed == [step.state[:topics.motion_count(2)]]
         for o in objects:
             o.fill(run.sim)
+        # The line's cable/tension is the cable's largest, not rider 0's trolley's.
+        objects[0].tension.data = run.sim.tension
         assert step.state == [cdr.encode(m) for m in messages], (name, run.k)
         transforms = [v for o in objects for v in
                       tf_values(o.trolley_pose.pose, o.payload_pose.pose)]

@@ -122,7 +122,8 @@ class StepEmitter:
 
     Several riders: the messages are those of :func:`slide_sim.messages.topics.step_topics`,
     filled from each rider's read-out (:meth:`Simulator.readout` of rider i, the line's
-    topics from rider 0's), one read-out per rider into one array and one pack of it all.
+    topics from rider 0's, but ``cable/tension``: the cable's largest tension, ``sim.tension``),
+    one read-out per rider into one array and one pack of it all.
     """
 
     def __init__(self, run, recording=None, tf: bool = False, faults: bool = False):
@@ -205,6 +206,8 @@ class StepEmitter:
         buffer, size = self._buffer, ro.N_OUT
         for i in range(self.riders):
             buffer[i * size:(i + 1) * size] = sim.readout(i)
+        # The line's cable/tension (read from rider 0's slots): the cable's largest tension.
+        buffer[ro.O_TENSION] = sim.tension
         return buffer
 
     def emit(self, run, first: Callable[[list[bytes]], None] | None = None) -> StepBytes:
