@@ -12,7 +12,8 @@
 Several riders (``{'dispatch.count': 2, ...}``): the simulator waits each step for one command
 per trolley (``rider_<i>/brake/command``), from one controller node for all or one node per
 trolley (``loop.run([node_0, node_1])``); ``result.rider(i)`` is rider i's trajectory and
-summary, ``result.summary`` the line's (``riders``: every rider's).
+summary, ``result.summary`` the line's (``riders``: every rider's). Several riders end by
+time only (``until='time'``): the core refuses the arrival and position stops for them.
 
 The simulator runs in this process in ``lockstep`` mode, with its own rclpy Context; a node
 controller shares its executor, a command controller is started as a process (any language)

@@ -184,9 +184,10 @@ def test_the_harness_brakes_two_trolleys_in_lockstep_one_controller_or_one_per_t
     free = reference(values, 400, brake=lambda i, v: 0.0)
     for result in (one, two):
         for i in (0, 1):
+            # A rider's run is from its release on (rider 1: 1.5 s), the core's to the bit.
             rider = result.rider(i)
-            assert len(rider.x) == 401
-            np.testing.assert_array_equal(rider.x, a[i])  # the core's, to the bit
+            assert len(rider.x) == 401 - 150 * i
+            np.testing.assert_array_equal(rider.x, a[i][150 * i:])
         # The brake on rider_1 brakes rider 1's trolley only.
         assert np.all(result.rider(0).brake_force == 0.0)
         assert result.rider(1).brake_force.max() > 100.0
@@ -390,3 +391,14 @@ def test_two_riders_bytes_equal_their_message_objects_encoded(name):
 def tf_values(trolley_pose, payload_pose):
     from slide_sim.recording.tf import transform_values
     return transform_values(trolley_pose, payload_pose)
+
+
+def test_a_rider_not_released_in_the_recording_reads_as_not_released(tmp_path):
+    path = tmp_path / 'early.mcap'
+    values = {**two_riders(), 'dispatch.interval_s': 5.0, 'sim.duration': 1.0}
+    record_run(Params(values), str(path))
+    from slide_sim import analysis
+    run = analysis.load(str(path))
+    assert run.summary['riders'][1] == {'released': False, 'samples': 0}
+    assert run.summary['riders'][0]['released'] and run.summary['min_gap_m'] is None
+    assert run.riders[0].summary['samples'] == 101  # rider 0's run: every state

@@ -41,6 +41,7 @@ from slide_sim.topic_names import (
     MARKERS,
     PARAMETER_EVENTS,
     rider_name,
+    split_rider,
 )
 
 
@@ -98,7 +99,10 @@ class RunRecording:
             if topic == CLOCK and not params['record.clock']:
                 return None
             full = topic_names.get(topic) or qualified_name(topic, self.namespace)
-            if wanted is not None and not {topic.lstrip('/'), full.lstrip('/')} & wanted:
+            # A rider's topic is asked for by its own name or by the one-rider name (every
+            # rider's ``trolley/pose``).
+            if wanted is not None and not {topic.lstrip('/'), full.lstrip('/'),
+                                           split_rider(topic)[1]} & wanted:
                 return None
             recorded = topic if relative_names else full
             self.topic_names[topic] = recorded
