@@ -209,17 +209,24 @@ def bench_riders(repeat: int, calls: int = 500) -> None:
         run.step()  # k = 1: not a marker step
         emitters[n] = (run, StepEmitter(run, tf=True))
     timings = {n: [] for n in emitters}
+    reads = {n: [] for n in emitters}
     for _ in range(repeat):
         for n, (run, emitter) in emitters.items():
             start = time.perf_counter()
             for _ in range(calls):
                 emitter.emit(run)
             timings[n].append((time.perf_counter() - start) / calls)
+            # The core's part: the read-out of every rider (one rider's is cached per state).
+            start = time.perf_counter()
+            for _ in range(calls):
+                emitter._read(run.sim)
+            reads[n].append((time.perf_counter() - start) / calls)
     medians = {n: statistics.median(t) for n, t in timings.items()}
+    own = {n: medians[n] - statistics.median(reads[n]) for n in medians}
     for n, m in medians.items():
-        print(f'riders: {n}: emit median {m * 1e6:.1f} us per step ({repeat} runs of {calls}); '
-              f'{m / medians[1]:.2f}x one rider')
-    print(f'riders: per added rider {(medians[3] - medians[1]) / 2 * 1e6:.1f} us')
+        print(f'riders: {n}: emit median {m * 1e6:.1f} us per step ({repeat} runs of {calls}), '
+              f'of which the read-outs {(m - own[n]) * 1e6:.1f} us and the rest (pack, copy) '
+              f"{own[n] * 1e6:.1f} us = {own[n] / own[1]:.2f}x one rider's")
 
 
 def main():
