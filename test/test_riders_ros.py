@@ -402,3 +402,49 @@ def test_a_rider_not_released_in_the_recording_reads_as_not_released(tmp_path):
     assert run.summary['riders'][1] == {'released': False, 'samples': 0}
     assert run.summary['riders'][0]['released'] and run.summary['min_gap_m'] is None
     assert run.riders[0].summary['samples'] == 101  # rider 0's run: every state
+
+
+@pytest.mark.timeout(120)
+def test_a_change_of_the_rider_count_is_refused_with_the_reason():
+    # The node's topics are its riders': dispatch.count changes on a restart, not a reset.
+    from rclpy.parameter import Parameter
+    from std_srvs.srv import Trigger
+
+    from slide_sim.ros.zipline_sim import ZiplineSim
+    values = {**two_riders(), 'sim.time_mode': 'max', 'record.enabled': False}
+    with ros_context() as ctx:
+        node = ZiplineSim(context=ctx, parameter_overrides=[
+            Parameter(k, value=v) for k, v in values.items()])
+        try:
+            assert node.riders == 2 and len(node.brake_callbacks) == 2
+            refused = node.set_parameters([Parameter('dispatch.count', value=3)])[0]
+            assert not refused.successful
+            assert 'dispatch.count = 3' in refused.reason and 'restart' in refused.reason
+            assert node.simulation.pending['dispatch.count'] == 2
+            assert node.set_parameters([Parameter('dispatch.count', value=2)])[0].successful
+            assert node.reset_callback(Trigger.Request(), Trigger.Response()).success
+        finally:
+            node.close()
+            node.destroy_node()
+
+
+def test_with_state_faults_each_rider_is_shown_its_own_noise_and_the_truth_recorded():
+    from slide_sim.recording.emitter import StepEmitter
+    from slide_sim.recording.riders_run import make_run
+    values = {**two_riders(), 'sim.duration': 3.0, 'faults.position_noise': 0.05}
+    run = make_run(Params(values))
+    emitter = StepEmitter(run, faults=True)
+    layout = [e.name for e in emitter.layout]
+    for _ in range(200):  # both riders on the line
+        step = emitter.emit(run)
+        run.step()
+    poses = [layout.index(f'rider_{i}/trolley/pose') for i in (0, 1)]
+    decoded = [STORE.deserialize_cdr(step.published[k], 'geometry_msgs/msg/PoseStamped')
+               for k in poses]
+    truth = [STORE.deserialize_cdr(step.state[k], 'geometry_msgs/msg/PoseStamped')
+             for k in poses]
+    errors = [d.pose.position.x - t.pose.position.x for d, t in zip(decoded, truth,
+                                                                    strict=True)]
+    # Each rider's own draw (one noise repeated for both would give equal errors).
+    assert errors[0] != 0.0 and errors[1] != 0.0 and errors[0] != errors[1]
+    assert all(abs(e) < 0.5 for e in errors)

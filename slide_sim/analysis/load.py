@@ -186,12 +186,23 @@ def recorded_riders(source: bag.RunFile) -> int:
 SHARED_ENERGY = ('energy_start_j', 'energy_end_j', 'dissipated_work_j', 'energy_balance_rel')
 
 
+RELEASE_SLACK_S = 1e-9  # a sample stamped at the release instant is the rider's first
+
+
+def _since(series: dict[str, np.ndarray], t0: float) -> dict[str, np.ndarray]:
+    """Return the samples of ``series`` from simulated time ``t0`` on."""
+    keep = series['t'] >= t0 - RELEASE_SLACK_S
+    return {k: v[keep] for k, v in series.items()}
+
+
 def _derive_riders(run: RecordedRun, p: Params, riders: int,
                    breaking_load: float | None) -> None:
     """Derive each rider's figures as for one (``run.riders``) and the line's.
 
     ``run.summary``: ``riders`` (one summary a rider, the keys of a one-rider summary; the
-    energy terms None, see ``SHARED_ENERGY``), and for the line the peak tension, the safety
+    energy terms None, see ``SHARED_ENERGY``; from the rider's release on, ``sim_time_s``
+    the line's; ``{'released': False}`` for one not released in the file), and for the line
+    the peak tension, the safety
     factor, and ``min_gap_m``: the least distance along the line between neighbouring
     trolleys while both are released (the recorded states; the simulator's own figure is
     in its summary). ``run.derived`` is rider 0's (each rider's in ``run.riders[i]``).
@@ -199,27 +210,33 @@ def _derive_riders(run: RecordedRun, p: Params, riders: int,
     line = {t: series for t, series in run.topics.items()
             if names.split_rider(t)[0] is None}
     own_params = rider_params(p)
+    released = release_times(p)
     run.riders = []
     for i in range(riders):
         own = {names.split_rider(t)[1]: series for t, series in run.topics.items()
                if names.split_rider(t)[0] == i}
+        # A rider's run begins at its release (it waited at the platform before).
+        mine = {t: _since(series, released[i]) for t, series in {**line, **own}.items()}
         one = RecordedRun(run.path, run.params, run.meta, run.complete, run.problem,
-                          run.lost_messages, {**line, **own}, rider=i)
-        _derive(one, own_params[i], breaking_load)
-        one.summary.update(dict.fromkeys(SHARED_ENERGY))
+                          run.lost_messages, mine, rider=i)
+        pose = mine.get(names.TROLLEY_POSE, {'t': ()})
+        if len(pose['t']) < 2:  # not released within the recording
+            one.summary = {'released': False, 'samples': len(pose['t'])}
+        else:
+            _derive(one, own_params[i], breaking_load)
+            one.summary.update({'released': True, **dict.fromkeys(SHARED_ENERGY)})
         run.riders.append(one)
     first = run.riders[0]
     run.derived = first.derived
-    released = release_times(p)
-    t = first.derived['t']
+    poses = [run.topics[names.rider_name(names.TROLLEY_POSE, i, riders)] for i in range(riders)]
     gaps = []
     for i in range(riders - 1):
-        ahead, behind = run.riders[i].derived['a'], run.riders[i + 1].derived['a']
-        n = min(len(ahead), len(behind), len(t))
-        both = t[:n] >= max(released[i], released[i + 1])
+        ahead, behind = poses[i], poses[i + 1]
+        n = min(len(ahead['t']), len(behind['t']))
+        both = ahead['t'][:n] >= max(released[i], released[i + 1]) - RELEASE_SLACK_S
         if both.any():
-            gaps.append(float(np.nanmin(ahead[:n][both] - behind[:n][both])))
-    tension = max(r.summary['max_tension_n'] for r in run.riders)
+            gaps.append(float(np.nanmin(ahead['x'][:n][both] - behind['x'][:n][both])))
+    tension = max(r.summary.get('max_tension_n', 0.0) for r in run.riders)
     load = first.summary['cable_breaking_load_n']
     run.summary = {
         'file': run.path,

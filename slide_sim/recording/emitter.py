@@ -41,11 +41,6 @@ def rider_count(sim) -> int:
     return getattr(sim, 'rider_count', 1)
 
 
-def readout_of(sim, rider: int):
-    """Return rider ``rider``'s read-out (the one rider's: :meth:`Simulator.readout`)."""
-    return sim.readout(rider) if rider else sim.readout()
-
-
 class MarkerBytes:
     """The MarkerArray's bytes of each marker step, from a template of the run's layout.
 
@@ -118,7 +113,7 @@ class StepEmitter:
     every step; ``tf`` asks for the /tf bytes even when they are not recorded (a live /tf
     publisher); ``faults`` applies the run's ``faults.*`` state faults to ``published``
     (the node does; the recording always keeps the truth; several riders: each rider's
-    observed state through faults of its own).
+    observed state through faults of its own, seeded ``faults.seed + i``).
 
     Several riders: the messages are those of :func:`slide_sim.messages.topics.step_topics`,
     filled from each rider's read-out (:meth:`Simulator.readout` of rider i, the line's
@@ -161,8 +156,10 @@ class StepEmitter:
         self._faults = StateFaults.from_params(run.params, OBSERVED_UNITS) if faults else None
         if self._faults is not None and self._faults.enabled:
             # The faulted copy has its own messages and encoder (and each rider its faults).
-            self._rider_faults = [self._faults] + [
-                StateFaults.from_params(run.params, OBSERVED_UNITS) for _ in range(1, n)]
+            # Rider i's noise from the seed + i: the riders' noise is not one draw repeated.
+            self._rider_faults = [self._faults] + [StateFaults.from_params(
+                {**run.params, 'faults.seed': run.params['faults.seed'] + i}, OBSERVED_UNITS)
+                for i in range(1, n)]
             self._observed = [StateMessages(frame, i) for i in range(n)]
             self._observed_messages = [getattr(self._observed[e.rider], e.topic.state)
                                        for e in self.layout]

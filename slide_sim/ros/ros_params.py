@@ -282,6 +282,10 @@ def changed(current: Mapping[str, Any], changes: Iterable[Parameter]) -> list[st
     return names
 
 
+# What a running node cannot change, not even on ~/reset: its topics depend on it.
+FIXED_FOR_THE_NODE = frozenset(('dispatch.count',))
+
+
 def validate(current: Params, changes: Iterable[Parameter]) -> tuple[Params | None, str]:
     """Check a batch of parameter changes; return the new Params (or None) and a reason."""
     updates = {}
@@ -291,6 +295,10 @@ def validate(current: Params, changes: Iterable[Parameter]) -> tuple[Params | No
             continue  # not ours (use_sim_time, qos overrides): rclpy handles those
         if param.type_ == Parameter.Type.NOT_SET:
             return None, f'parameter {param.name!r} cannot be undeclared'
+        if param.name in FIXED_FOR_THE_NODE and param.value != current[param.name]:
+            return None, (f'{param.name} = {param.value!r} refused: the node publishes '
+                          f'{current[param.name]} rider(s), each on its own topics; restart '
+                          'the node to change the number of riders')
         updates[param.name] = param.value
     try:
         return current.replace(updates), ''

@@ -120,11 +120,6 @@ class ZiplineSim(Node):
     # --- services -----------------------------------------------------------------------
     def reset_callback(self, request, response):
         """Re-solve the initial state with the current parameters and restart time."""
-        if (riders := self.simulation.pending['dispatch.count']) != self.riders:
-            response.success, response.message = False, (
-                f'reset refused: dispatch.count = {riders}, but this node publishes '
-                f'{self.riders} rider(s); restart the node to change the number of riders')
-            return response
         try:
             self.simulation.reset()
         except (InitialConditionError, ParameterError) as exc:
