@@ -108,7 +108,8 @@ def _independent(points, L, EA, w):
 def _solve(xs, fs, span, h, L, EA, w):
     m = len(xs)
     ws = np.zeros(catn.warm_size(m) + 1)
-    assert catn.solve(np.array(xs, float), np.array(fs, float), m, span, h, L, EA, w, ws, 0) >= 0
+    assert catn.solve(np.array(xs, float), np.array(fs, float), m, span, h, L, EA, w, ws, 0,
+                      np.zeros(catn.scratch_size(m))) >= 0
     return ws
 
 

@@ -2,7 +2,7 @@
 # down config/zipline.yaml one interval apart, over the envelope of rider order (light after
 # heavy, heavy after light, and two alike) and wind (a tailwind and a headwind), judged by the
 # line's dispatch criteria: the trolleys never touch and never come closer than 5 m (beyond
-# the 1 m bumper distance). docs/campaigns.md, "Dispatch interval"; docs/model.md, "Several
+# the 1 m bumper distance). docs/design.md, "Several riders on one line"; docs/model.md, "Several
 # riders on one line".
 #
 # What sets the interval: a heavy rider behind a light one rides faster (its drag is a smaller

@@ -11,7 +11,7 @@ import os
 import sys
 from typing import Iterable
 
-from slide_sim.core.params import SPECS, Spec
+from slide_sim.core.params import SPECS, ArraySpec, Spec
 
 HEADER = """# Parameters
 
@@ -29,8 +29,9 @@ the same names. {count} parameters.
   (the node logs which). See [ros.md](ros.md#parameters) for how a set is checked.
 * **group**: `physics`, the core's model; `criteria`, limits the summary judges a ride by
   ([design.md](design.md#criteria)); `faults`, faults shown to a brake controller
-  ([controller.md](controller.md#faults-a-controller-must-survive)); `node`, the run control
-  and recording of the node and the CLI.
+  ([controller.md](controller.md#faults-a-controller-must-survive)); `dispatch`, several
+  riders on one line ([design.md](design.md#several-riders-on-one-line)); `node`, the run
+  control and recording of the node and the CLI.
 
 """
 
@@ -59,6 +60,8 @@ def range_text(spec: Spec) -> str:
         return ', '.join(f'`{c}`' for c in spec.choices)
     if spec.kind is bool:
         return '`true`, `false`'
+    if isinstance(spec, ArraySpec):
+        return f'one number per rider, each in [{number(spec.low)}, {number(spec.high)}]'
     if spec.kind is str:
         return 'any string'
     low = '-inf' if spec.low is None else number(spec.low)

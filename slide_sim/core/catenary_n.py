@@ -19,8 +19,6 @@ does.  With N = 0 it is the unloaded cable.
 
 import math
 
-import numpy as np
-
 from slide_sim.core import catenary as cat
 from slide_sim.core._jit import njit
 
@@ -75,11 +73,10 @@ def _residual(x, m, L, EA, w, px, pz, r):
 
 @njit
 def _jacobian(x, m, L, EA, w, J):
-    """Fill the Jacobian J of :func:`_residual` at x."""
+    """Fill the Jacobian of :func:`_residual` at x into J, row by row (``J[i * n + j]``)."""
     n = 3 * m + 2
-    for i in range(n):
-        for j in range(n):
-            J[i, j] = 0.0
+    for i in range(n * n):
+        J[i] = 0.0
     last = L
     for k in range(m):
         last -= x[2 * (m + 1) + k]
@@ -87,70 +84,76 @@ def _jacobian(x, m, L, EA, w, J):
         s_k = x[2 * (m + 1) + k] if k < m else last
         H, V0 = x[2 * k], x[2 * k + 1]
         _, _, xh, xv, xl, zh, zv, zl, V1, T0, T1 = cat.segment(H, V0, s_k, w, EA)
-        J[2 * k, 2 * k] = xh
-        J[2 * k, 2 * k + 1] = xv
-        J[2 * k + 1, 2 * k] = zh
-        J[2 * k + 1, 2 * k + 1] = zv
+        J[(2 * k) * n + 2 * k] = xh
+        J[(2 * k) * n + 2 * k + 1] = xv
+        J[(2 * k + 1) * n + 2 * k] = zh
+        J[(2 * k + 1) * n + 2 * k + 1] = zv
         # The length s_k: its own unknown, or (the last) minus all the others.
         if k < m:
-            J[2 * k, 2 * (m + 1) + k] = xl
-            J[2 * k + 1, 2 * (m + 1) + k] = zl
+            J[(2 * k) * n + 2 * (m + 1) + k] = xl
+            J[(2 * k + 1) * n + 2 * (m + 1) + k] = zl
         else:
             for j in range(m):
-                J[2 * k, 2 * (m + 1) + j] = -xl
-                J[2 * k + 1, 2 * (m + 1) + j] = -zl
+                J[(2 * k) * n + 2 * (m + 1) + j] = -xl
+                J[(2 * k + 1) * n + 2 * (m + 1) + j] = -zl
         # Tension rows: row (k - 1) gets -dT0_k; row k gets +dT1_k.
         if k > 0:
             row = 2 * (m + 1) + k - 1
-            J[row, 2 * k] -= H / T0
-            J[row, 2 * k + 1] -= V0 / T0
+            J[(row) * n + 2 * k] -= H / T0
+            J[(row) * n + 2 * k + 1] -= V0 / T0
         if k < m:
             row = 2 * (m + 1) + k
-            J[row, 2 * k] += H / T1
-            J[row, 2 * k + 1] += V1 / T1
+            J[(row) * n + 2 * k] += H / T1
+            J[(row) * n + 2 * k + 1] += V1 / T1
             dl = w * V1 / T1
             if k < m:
-                J[row, 2 * (m + 1) + k] += dl
+                J[(row) * n + 2 * (m + 1) + k] += dl
 
 
 @njit
 def _lin_solve(A, b, n):
-    """Solve A x = b in place (Gaussian elimination, partial pivoting); False if singular."""
+    """Solve A x = b in place, A row by row (``A[i * n + j]``); False if it is singular.
+
+    Gaussian elimination with partial pivoting.
+    """
     for c in range(n):
         p = c
-        best = abs(A[c, c])
+        best = abs(A[c * n + c])
         for r in range(c + 1, n):
-            if abs(A[r, c]) > best:
-                best = abs(A[r, c])
+            if abs(A[r * n + c]) > best:
+                best = abs(A[r * n + c])
                 p = r
         if not best > 0.0:
             return False
         if p != c:
             for j in range(n):
-                A[c, j], A[p, j] = A[p, j], A[c, j]
+                A[c * n + j], A[p * n + j] = A[p * n + j], A[c * n + j]
             b[c], b[p] = b[p], b[c]
         for r in range(c + 1, n):
-            f = A[r, c] / A[c, c]
+            f = A[r * n + c] / A[c * n + c]
             if f != 0.0:
                 for j in range(c, n):
-                    A[r, j] -= f * A[c, j]
+                    A[r * n + j] -= f * A[c * n + j]
                 b[r] -= f * b[c]
     for c in range(n - 1, -1, -1):
         acc = b[c]
         for j in range(c + 1, n):
-            acc -= A[c, j] * b[j]
-        b[c] = acc / A[c, c]
+            acc -= A[c * n + j] * b[j]
+        b[c] = acc / A[c * n + c]
     return True
 
 
 @njit
-def _newton(x, m, L, EA, w, px, pz, max_iter, damped):
-    """Newton on the segment equations from x (in place); iterations, or -1 on failure."""
+def _newton(x, m, L, EA, w, px, pz, max_iter, damped, sc):
+    """Newton on the segment equations from x (in place); iterations, or -1 on failure.
+
+    ``sc`` is scratch of :func:`scratch_size` floats (no allocation inside the rhs).
+    """
     n = 3 * m + 2
-    r = np.empty(n)
-    J = np.empty((n, n))
-    trial = np.empty(n)
-    rt = np.empty(n)
+    r = sc[0:n]
+    trial = sc[n:2 * n]
+    rt = sc[2 * n:3 * n]
+    J = sc[3 * n:3 * n + n * n]
     for it in range(max_iter):
         r0 = _residual(x, m, L, EA, w, px, pz, r)
         if not math.isfinite(r0):
@@ -199,22 +202,30 @@ def _newton(x, m, L, EA, w, px, pz, max_iter, damped):
     return -1
 
 
+def scratch_size(n_loads: int) -> int:
+    """Return the scratch :func:`solve` needs for ``n_loads`` loads."""
+    n = 3 * n_loads + 2
+    return 4 * n + n * n + 2 * (n_loads + 2)
+
+
 @njit
-def solve(xs, fs, m, span, h, L, EA, w, ws, o):
+def solve(xs, fs, m, span, h, L, EA, w, ws, o, sc):
     """Solve the cable through the m loads at (xs[i], fs[i]) (f down, in order along a).
 
     The warm start is ``ws[o:o + 3m + 3]`` (the unknowns, then a flag), overwritten with the
-    solution.  Returns the Newton iterations, or -1 (the flag cleared).
+    solution; ``sc`` is scratch of ``scratch_size(m)`` floats or more.  Returns the Newton
+    iterations, or -1 (the flag cleared).
     """
     n = 3 * m + 2
-    px = np.empty(m + 2)
-    pz = np.empty(m + 2)
+    base = 3 * n + n * n
+    x = sc[base:base + n]
+    px = sc[base + n:base + n + m + 2]
+    pz = sc[base + n + m + 2:base + n + 2 * (m + 2)]
     _points(xs, fs, m, span, h, px, pz)
-    x = np.empty(n)
     if ws[o + n] != 0.0:
         for i in range(n):
             x[i] = ws[o + i]
-        it = _newton(x, m, L, EA, w, px, pz, WARM_ITER, False)
+        it = _newton(x, m, L, EA, w, px, pz, WARM_ITER, False, sc)
         if it >= 0:
             for i in range(n):
                 ws[o + i] = x[i]
@@ -231,7 +242,7 @@ def solve(xs, fs, m, span, h, L, EA, w, ws, o):
         H, V0 = cat._guess(px[k + 1] - px[k], pz[k + 1] - pz[k], s_k, w, EA)
         x[2 * k] = H
         x[2 * k + 1] = V0
-    it = _newton(x, m, L, EA, w, px, pz, MAX_ITER, True)
+    it = _newton(x, m, L, EA, w, px, pz, MAX_ITER, True, sc)
     if it < 0:
         ws[o + n] = 0.0
         return -1

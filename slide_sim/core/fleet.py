@@ -100,7 +100,9 @@ L_ORD = L_CP + N_MAX            # the riders on the line, in order along a
 L_XS = L_ORD + N_MAX            # their (a, f), in that order (the cable's points)
 L_FS = L_XS + N_MAX
 L_WARM = L_FS + N_MAX           # the heavy cable's solution (catenary_n's warm start)
-N_L = L_WARM + catn.warm_size(N_MAX)
+L_SCRATCH = L_WARM + catn.warm_size(N_MAX)   # catenary_n's scratch
+L_WARM1 = L_SCRATCH + catn.scratch_size(N_MAX)  # one load: catenary.solve's warm start
+N_L = L_WARM1 + cat.N_WARM
 
 # The line's figures LX: the closest approach, the supports' peaks with every load, and
 # each contact (up to LX_CONTACTS, in order).
@@ -219,9 +221,25 @@ def _heavy(Y, P, LN, m):
         LN[L_FS + q] = Y[i * N_Y + Y_F]
     w = P[P_MU] * P[P_G]
     L = P[P_LEN]
+    if m == 1:
+        # One load on the rope: today's one-load solve (catenary.py), the same equations
+        # as catenary_n's for m = 1 by a faster block elimination.
+        i = int(LN[L_ORD])
+        t_max, fa1, ff1 = cat.trolley_force(Y[i * N_Y + Y_A], Y[i * N_Y + Y_F], P[P_SPAN],
+                                            P[P_H], L, P[P_EA], w, LN, L_WARM1)
+        if not math.isfinite(t_max):
+            return math.nan
+        o = L_WARM1
+        LN[L_FA + i] = fa1
+        LN[L_FF + i] = ff1
+        LN[L_TEN + i] = math.hypot(LN[o + cat.W_H1], LN[o + cat.W_V1] + w * LN[o + cat.W_S1])
+        LN[L_AX], LN[L_AZ] = LN[o + cat.W_H1], LN[o + cat.W_V1]
+        LN[L_BX], LN[L_BZ] = LN[o + cat.W_H2], LN[o + cat.W_V2]
+        return t_max
     xs = LN[L_XS:L_XS + N_MAX]
     fs = LN[L_FS:L_FS + N_MAX]
-    if catn.solve(xs, fs, m, P[P_SPAN], P[P_H], L, P[P_EA], w, LN, L_WARM) < 0:
+    if catn.solve(xs, fs, m, P[P_SPAN], P[P_H], L, P[P_EA], w, LN, L_WARM,
+                  LN[L_SCRATCH:]) < 0:
         return math.nan
     fa = LN[L_CA:L_CA + N_MAX]   # scratch, overwritten by the contacts after
     ff = LN[L_CP:L_CP + N_MAX]
@@ -371,8 +389,14 @@ def energy(Y, PP, LN):
     if P0[P_MU] > 0.0:
         if not math.isfinite(_heavy(Y, P0, ln, m)):
             return math.nan
-        total += catn.cable_energy(ln, L_WARM, m, P0[P_LEN], P0[P_EA], P0[P_MU] * P0[P_G],
-                                   ln[L_FS:L_FS + N_MAX])
+        w = P0[P_MU] * P0[P_G]
+        if m == 1:
+            i = int(ln[L_ORD])
+            total += cat.cable_energy(Y[i * N_Y + Y_A], Y[i * N_Y + Y_F], P0[P_SPAN],
+                                      P0[P_H], P0[P_LEN], P0[P_EA], w, ln, L_WARM1)
+        else:
+            total += catn.cable_energy(ln, L_WARM, m, P0[P_LEN], P0[P_EA], w,
+                                       ln[L_FS:L_FS + N_MAX])
     else:
         _massless(Y, P0, ln, m)
         e = _stretch(Y, P0, ln, m)

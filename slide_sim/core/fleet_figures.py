@@ -133,6 +133,14 @@ def cable_shape(sim, n: int = 32) -> np.ndarray:
     pts = np.zeros((n * (m + 1) + 1, 3))
     k = np.arange(n + 1) / n
     w = P0[dyn.P_MU] * P0[dyn.P_G]
+    if w > 0.0:  # the N-load solution (with one load the kernel solves it its own way)
+        if ln[fl.L_WM] != m:
+            ln[fl.L_WARM + 3 * m + 2] = 0.0
+        fs = -np.array(zs[1:-1])
+        if catn.solve(np.array(xs[1:-1]), fs, m, P0[dyn.P_SPAN], P0[dyn.P_H], P0[dyn.P_LEN],
+                      P0[dyn.P_EA], w, ln, fl.L_WARM, ln[fl.L_SCRATCH:]) < 0:
+            raise ValueError('the cable with its weight cannot be solved through the '
+                             'riders where they are now')
     for seg in range(m + 1):
         rows = slice(seg * n, seg * n + n + 1)
         if w > 0.0:
