@@ -22,6 +22,11 @@ poses and twists: the lateral figures (``lateral_swing_max_rad``, ``rider_latera
 ``trolley_lateral_offset_max_m``, ``wind_max_mps`` from the ``wind`` topic) join the summary and
 the energy balance includes the lateral terms and the wind's work.  Files recorded before the
 3D model read as planar runs.
+
+A recording of several riders (``dispatch.count`` > 1) has each rider's topics under
+``rider_<i>/``: ``run.riders[i]`` is rider i's run as one rider's would be (its topics by the
+one-rider names, with the line's), and ``run.summary`` holds ``riders`` (their summaries) and
+the line's figures (:func:`_derive_riders`).
 """
 
 from dataclasses import dataclass, field
@@ -32,7 +37,14 @@ import numpy as np
 from slide_sim import topic_names as names
 from slide_sim.core.energy import energy_and_power
 from slide_sim.core.figures import cable_model
-from slide_sim.core.params import Params, lateral_model, total_weight
+from slide_sim.core.params import (
+    SPEC_BY_NAME,
+    Params,
+    lateral_model,
+    release_times,
+    rider_params,
+    total_weight,
+)
 from slide_sim.core.units import KMH, METADATA, STANDARD_GRAVITY, sim_time
 from slide_sim.recording import bag
 
@@ -73,6 +85,8 @@ class RecordedRun:
     topics: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
     derived: dict[str, np.ndarray] = field(default_factory=dict)
     summary: dict[str, Any] = field(default_factory=dict)
+    riders: list = field(default_factory=list)  # several riders: one RecordedRun each
+    rider: int | None = None                    # which rider of several this run is
 
     def __getitem__(self, topic: str) -> dict[str, np.ndarray]:
         try:
@@ -85,8 +99,13 @@ class RecordedRun:
     def label(self) -> str:
         p = self.params
         import os
-        return (f'{os.path.splitext(os.path.basename(self.path))[0]} (L = '
-                f'{p["cable.length"]:g} m, m = {p["body.mass"]:g} kg, Lp = '
+        mass = p['body.mass']
+        who = ''
+        if self.rider is not None:
+            mass = rider_params(Params(p))[self.rider]['body.mass']
+            who = f' rider {self.rider}'
+        return (f'{os.path.splitext(os.path.basename(self.path))[0]}{who} (L = '
+                f'{p["cable.length"]:g} m, m = {mass:g} kg, Lp = '
                 f'{p["body.pendulum_length"]:g} m)')
 
 
@@ -108,7 +127,9 @@ def load(path: str, breaking_load: float | None = None) -> RecordedRun:
     """
     source = bag.RunFile(path)
     rows: dict[str, dict[str, list]] = {}
-    for topic, ns, _, decode in bag.messages(source, set(STATE_TOPICS)):
+    most = int(SPEC_BY_NAME['dispatch.count'].high)
+    wanted = {n for t in STATE_TOPICS for n in names.every_rider_name(t, most)}
+    for topic, ns, _, decode in bag.messages(source, wanted):
         try:
             values = _fields(topic, decode())
         except Exception as exc:  # corrupt bytes surface as many error types in the decoder
@@ -116,18 +137,20 @@ def load(path: str, breaking_load: float | None = None) -> RecordedRun:
                               f'be decoded ({type(exc).__name__}: {exc}); read up to there')
             source.complete = False
             break
-        if topic not in NEEDED:
+        if names.split_rider(topic)[1] not in NEEDED:
             if not values:  # the wind topic of a foreign type: read without it
                 continue
-        elif NEEDED[topic] not in values:
+        elif NEEDED[names.split_rider(topic)[1]] not in values:
             raise bag.BagError(f'{path}: {topic} carries {_type_of(source, topic)}, not the '
                                'message type slide_sim records there')
         series = rows.setdefault(topic, {'t': []})
         series['t'].append(sim_time(ns))
         for key, value in values.items():
             series.setdefault(key, []).append(value)
-    if len(rows.get('trolley/pose', {}).get('t', [])) < 2:
-        raise bag.BagError(f'{path} holds no slide_sim state (fewer than two trolley/pose '
+    riders = recorded_riders(source)
+    first_pose = names.rider_name(names.TROLLEY_POSE, 0, riders)
+    if len(rows.get(first_pose, {}).get('t', [])) < 2:
+        raise bag.BagError(f'{path} holds no slide_sim state (fewer than two {first_pose} '
                            'messages); '
                            'topics: ' + ', '.join(sorted(c.topic for c in
                                                          source.channels.values())))
@@ -143,8 +166,93 @@ def load(path: str, breaking_load: float | None = None) -> RecordedRun:
     for t, series in rows.items():
         n = min(len(v) for v in series.values())
         run.topics[t] = {k: np.asarray(v[:n], float) for k, v in series.items()}
-    _derive(run, p, breaking_load)
+    if riders == 1:
+        _derive(run, p, breaking_load)
+    else:
+        _derive_riders(run, p, riders, breaking_load)
     return run
+
+
+def recorded_riders(source: bag.RunFile) -> int:
+    """Return the riders a recording carries (its ``dispatch.count``; 1 before riders)."""
+    try:
+        return max(1, int(source.parameters().get('dispatch.count', 1)))
+    except (ValueError, TypeError, AttributeError):  # BagError too: refused further on
+        return 1
+
+
+# A rider's energy is not closed on a cable it shares (the cable's elastic energy is the
+# line's): these figures are the line's to give, not a rider's.
+SHARED_ENERGY = ('energy_start_j', 'energy_end_j', 'dissipated_work_j', 'energy_balance_rel')
+
+
+RELEASE_SLACK_S = 1e-9  # a sample stamped at the release instant is the rider's first
+
+
+def _since(series: dict[str, np.ndarray], t0: float) -> dict[str, np.ndarray]:
+    """Return the samples of ``series`` from simulated time ``t0`` on."""
+    keep = series['t'] >= t0 - RELEASE_SLACK_S
+    return {k: v[keep] for k, v in series.items()}
+
+
+def _derive_riders(run: RecordedRun, p: Params, riders: int,
+                   breaking_load: float | None) -> None:
+    """Derive each rider's figures as for one (``run.riders``) and the line's.
+
+    ``run.summary``: ``riders`` (one summary a rider, the keys of a one-rider summary; the
+    energy terms None, see ``SHARED_ENERGY``; from the rider's release on, ``sim_time_s``
+    the line's; ``{'released': False}`` for one not released in the file), and for the line
+    the peak tension, the safety
+    factor, and ``min_gap_m``: the least distance along the line between neighbouring
+    trolleys while both are released (the recorded states; the simulator's own figure is
+    in its summary). ``run.derived`` is rider 0's (each rider's in ``run.riders[i]``).
+    """
+    line = {t: series for t, series in run.topics.items()
+            if names.split_rider(t)[0] is None}
+    own_params = rider_params(p)
+    released = release_times(p)
+    run.riders = []
+    for i in range(riders):
+        own = {names.split_rider(t)[1]: series for t, series in run.topics.items()
+               if names.split_rider(t)[0] == i}
+        # A rider's run begins at its release (it waited at the platform before).
+        mine = {t: _since(series, released[i]) for t, series in {**line, **own}.items()}
+        one = RecordedRun(run.path, run.params, run.meta, run.complete, run.problem,
+                          run.lost_messages, mine, rider=i)
+        pose = mine.get(names.TROLLEY_POSE, {'t': ()})
+        if len(pose['t']) < 2:  # not released within the recording
+            one.summary = {'released': False, 'samples': len(pose['t'])}
+        else:
+            _derive(one, own_params[i], breaking_load)
+            one.summary.update({'released': True, **dict.fromkeys(SHARED_ENERGY)})
+        run.riders.append(one)
+    first = run.riders[0]
+    run.derived = first.derived
+    poses = [run.topics[names.rider_name(names.TROLLEY_POSE, i, riders)] for i in range(riders)]
+    gaps = []
+    for i in range(riders - 1):
+        ahead, behind = poses[i], poses[i + 1]
+        n = min(len(ahead['t']), len(behind['t']))
+        both = ahead['t'][:n] >= max(released[i], released[i + 1]) - RELEASE_SLACK_S
+        if both.any():
+            gaps.append(float(np.nanmin(ahead['x'][:n][both] - behind['x'][:n][both])))
+    tension = max(r.summary.get('max_tension_n', 0.0) for r in run.riders)
+    load = first.summary['cable_breaking_load_n']
+    run.summary = {
+        'file': run.path,
+        'complete': run.complete,
+        'lost_messages': run.lost_messages,
+        'sim_time_s': first.summary['sim_time_s'],
+        'samples': first.summary['samples'],
+        'rider_count': riders,
+        'riders': [r.summary for r in run.riders],
+        'release_times_s': released,
+        'min_gap_m': min(gaps) if gaps else None,
+        'max_tension_n': tension,
+        'cable_breaking_load_n': load,
+        'cable_safety_factor': load / tension if tension > 0 else None,
+        'cable_model': first.summary['cable_model'],
+    }
 
 
 def _type_of(source: bag.RunFile, topic: str) -> str:

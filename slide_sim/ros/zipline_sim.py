@@ -2,12 +2,10 @@
 
 It declares the parameters, publishes each step's bytes, takes brake commands and serves
 ``~/reset``, ``~/pause``, ``~/step`` and the simulation standard (:mod:`.sim_standard`). A run
-(stop rules, failure, parameters in force and pending, stale commands) is the core's
-:class:`Run`, as for the headless tools. One module per concern: the bytes (emitter), the time
-modes :mod:`.schedule`, :mod:`.lockstep`, :mod:`.diagnostics`, the files :mod:`.recordings`,
-the publishers :mod:`.outputs`, signals and executors :mod:`.serve`, ``--help`` :mod:`.usage`.
-The loop runs in the thread that calls :meth:`ZiplineSim.run` and serves the executor
-between steps, so callbacks never race the integrator.
+(stop rules, failure, parameters, stale commands) is the core's :class:`Run`, as headless.
+Concerns: the bytes (emitter), :mod:`.schedule`, :mod:`.lockstep`, :mod:`.diagnostics`,
+:mod:`.recordings`, :mod:`.outputs`, :mod:`.serve`, :mod:`.usage`. The loop runs in the thread
+calling :meth:`ZiplineSim.run` and serves the executor between steps: no callback races it.
 """
 
 import gc
@@ -24,28 +22,27 @@ from slide_sim.core.initial_conditions import InitialConditionError
 from slide_sim.core.loads import passed_support_warning
 from slide_sim.core.pacing import Pacer
 from slide_sim.core.params import NODE_NAME, SPEC_BY_NAME, SPECS, ParameterError, Params
-from slide_sim.core.run import FAILED, Run
+from slide_sim.core.run import FAILED
 from slide_sim.core.simulator import IntegrationError
 from slide_sim.core.units import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, stamp_ns
 from slide_sim.core.warmup import compile_kernels
-from slide_sim.messages import topics
-from slide_sim.recording.emitter import StepEmitter
+from slide_sim.recording.emitter import StepEmitter, rider_count
+from slide_sim.recording.riders_run import make_run
 from slide_sim.ros import lockstep, ros_params, usage
-from slide_sim.ros.commands import CommandIntake
+from slide_sim.ros.commands import command_topics, subscribe_trolleys
 from slide_sim.ros.diagnostics import ERROR, Diagnostics
 from slide_sim.ros.outputs import Outputs
 from slide_sim.ros.recordings import NodeRecordings
 from slide_sim.ros.schedule import Schedule, describe
 from slide_sim.ros.serve import ContextWatch, StopSignals, make_executor, serve
 from slide_sim.ros.sim_standard import SimStandard
-from slide_sim.topic_names import BRAKE_COMMAND, DIAGNOSTICS
+from slide_sim.topic_names import DIAGNOSTICS
 
 
 class ZiplineSim(Node):
-    """Zipline simulator node; see the module docstring and the README for the interface.
+    """Zipline simulator node (module docstring, README); ``simulation``: the :class:`Run`.
 
-    ``simulation`` is the core's :class:`Run` it drives (read it, e.g. ``.state``,
-    ``.summary()``; change it only through parameters, topics and services).
+    Read ``simulation`` (``.state``, ``.summary()``); change it by parameters, topics, services.
     """
 
     def __init__(self, **kwargs):
@@ -54,21 +51,14 @@ class ZiplineSim(Node):
         ros_params.refuse_unknown(self, SPECS)  # a typo in a params file is not a default
         params = Params(values)                # raises ParameterError
         compile_kernels(self.get_logger().info)  # before simulated time starts
-        self.simulation = Run(params)          # raises ParameterError, InitialConditionError
+        self.simulation = make_run(params)     # raises ParameterError, InitialConditionError
         self._accepted = None                  # the batch the on-set callback just validated
         self.exit_code = EXIT_OK
         self._stop_requested = self.paused = False
         self._watch = ContextWatch(self.context)  # a flag, not ok() at every step
         self._pacer = Pacer()
         self._step = None                      # the bytes of the state last published
-        self._out = Outputs(self, lambda info: self.lockstep.reader_matched(info))
-        self.lockstep = lockstep.Lockstep(self, self._out.state, self._resend_state,
-                                          self._keep_waiting)
-        command = topics.TOPIC_BY_NAME[BRAKE_COMMAND]
-        self.brake_callback = CommandIntake(self.simulation, lambda: self._recordings.current,
-                                            self.lockstep.answered, self.get_logger())
-        self._command_sub = self.create_subscription(command.kind, command.name,
-                                                     self.brake_callback, command.qos())
+        self._subscribe_riders()
         self._schedule = Schedule(self.simulation, self._pacer, self.lockstep,
                                   self.get_logger(), self._interrupted, self._fail)
         self._recordings = NodeRecordings(self.get_logger(), self._topic_names, lambda why: (
@@ -86,9 +76,20 @@ class ZiplineSim(Node):
         self.standard = SimStandard(self, self._schedule.ready, self._watch.step, self._advance)
         self.get_logger().info(f'zipline_sim: {describe(self.simulation)}')
 
+    def _subscribe_riders(self) -> None:
+        """Make the publishers, the lockstep, a brake intake per trolley (fixed for life)."""
+        self.riders = n = rider_count(self.simulation.sim)
+        self._out = Outputs(self, lambda info: self.lockstep.reader_matched(info), riders=n)
+        self.lockstep = lockstep.Lockstep(self, self._out.state, self._resend_state,
+                                          self._keep_waiting, commands=command_topics(n))
+        self.brake_callbacks, self._command_subs = subscribe_trolleys(
+            self, self.simulation, lambda: self._recordings.current, self.lockstep, n)
+        self.brake_callback, self._command_sub = self.brake_callbacks[0], self._command_subs[0]
+
     def _topic_names(self) -> dict[str, str]:
         """Each topic as the code names it -> the name it is published on (ns, remaps)."""
-        return {**self._out.topic_names(), BRAKE_COMMAND: self._command_sub.topic_name}
+        commands = zip(self.brake_callbacks, self._command_subs, strict=True)
+        return {**self._out.topic_names(), **{c.topic: s.topic_name for c, s in commands}}
 
     def _new_emitter(self, recording) -> StepEmitter:
         return StepEmitter(self.simulation, recording, tf=self._out.tf is not None, faults=True)
@@ -180,8 +181,7 @@ class ZiplineSim(Node):
 
     def run(self, executor) -> int:
         """Step until a stop rule holds or :meth:`request_stop`; return the exit code."""
-        # Move everything alive now (modules, numba, rclpy) out of the collector's sight: a
-        # full collection over it would make a realtime step late.
+        # Everything alive now out of the collector's sight: a full pass makes a step late.
         gc.collect()
         gc.freeze()
         sim = self.simulation
@@ -230,8 +230,7 @@ class ZiplineSim(Node):
         self._out.send(self._step)
 
     # --- reporting ----------------------------------------------------------------------
-    def _idle(self) -> bool:
-        """No simulated time passes (paused, failed): /diagnostics goes on by wall time."""
+    def _idle(self) -> bool:  # no simulated time passes: /diagnostics goes on by wall time
         return self.paused or self.simulation.stop_reason == FAILED
 
     @property
@@ -253,8 +252,9 @@ class ZiplineSim(Node):
     def log_summary(self) -> None:
         s = self.summary()
         self.get_logger().info(summary_text.line(s))
-        if warning := passed_support_warning(s):  # the trolley left the line: say so
-            self.get_logger().warning(warning)
+        for i, one in enumerate(s.get('riders') or [s]):  # a trolley left the line: say so
+            if warning := passed_support_warning(one):
+                self.get_logger().warning(f'rider {i}: {warning}' if 'riders' in s else warning)
 
     def close(self) -> None:
         """Finish the recording (summary, indexes); safe to call twice."""
