@@ -365,3 +365,40 @@ def test_the_replay_steps_through_the_file_and_quits_through_the_standard(short_
         assert client.state() == SimulationState.STATE_PAUSED
         assert client.set_state(SimulationState.STATE_QUITTING).result == Result.RESULT_OK
     replay(short_recording, playing)
+
+
+@pytest.mark.timeout(240)
+def test_every_rider_on_the_line_is_an_entity_of_the_standard(tmp_path):
+    """Two riders: trolley_<i> and rider_<i>, each in the core's state; placing one refused."""
+    from slide_sim.recording.riders_run import make_run
+    extra = {'dispatch.count': 2, 'dispatch.interval_s': 0.05}
+    proc = start_node(tmp_path / 'run.mcap', '-p', 'sim.time_mode:=realtime',
+                      *[a for k, v in extra.items() for a in ('-p', f'{k}:={v}')])
+    with ros_context() as ctx:
+        client = standard.StandardClient('/zipline_sim', context=ctx)
+        try:
+            client.wait(90.0)
+            assert client.entities() == ['trolley_0', 'rider_0', 'trolley_1', 'rider_1']
+            result, _ = client.entity_state('trolley')
+            assert result.result == Result.RESULT_NOT_FOUND and 'trolley_1' in result.error_message
+            assert client.set_state(SimulationState.STATE_PAUSED).result == Result.RESULT_OK
+            assert client.reset().result == Result.RESULT_OK
+            assert client.step(10).result == Result.RESULT_OK
+            states = {name: client.entity_state(name)[1] for name in client.entities()}
+            placed = client.set_entity_state('trolley_1', states['trolley_1'])
+            assert placed.result == Result.RESULT_FEATURE_UNSUPPORTED
+        finally:
+            client.close()
+            proc.send_signal(signal.SIGINT)
+            log = finish(proc)
+    assert proc.returncode == 0 and 'Traceback' not in log, log
+    core = make_run(Params({**PARAMS, **extra}))
+    for _ in range(10):
+        core.step()
+    for i in range(2):
+        trolley, rider = states[f'trolley_{i}'], states[f'rider_{i}']
+        assert ns_of(trolley) == ns_of(rider) == SIM_EPOCH_NS + 10 * STEP_NS
+        assert trolley.pose.position.x == core.sim.riders[i].a
+        assert trolley.twist.linear.x == core.sim.riders[i].u
+        assert rider.pose.position.z < trolley.pose.position.z
+    assert states['trolley_1'].twist.linear.x < states['trolley_0'].twist.linear.x  # 50 ms later

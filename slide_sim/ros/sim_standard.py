@@ -26,6 +26,7 @@ import collections
 import math
 import re
 import threading
+from typing import NamedTuple
 
 import rclpy
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -54,6 +55,7 @@ from slide_sim import __version__
 from slide_sim.core.initial_conditions import InitialConditionError, solve_initial
 from slide_sim.core.params import ParameterError
 from slide_sim.core.run import FAILED as RUN_FAILED
+from slide_sim.recording.emitter import rider_count
 from slide_sim.ros.serve import serve
 
 OK = Result.RESULT_OK
@@ -80,14 +82,37 @@ FEATURES = (
 )
 
 TROLLEY, RIDER = 'trolley', 'rider'
-# name -> (category, description)
-ENTITIES = {
-    TROLLEY: (EntityCategory.CATEGORY_DYNAMIC_OBJECT,
-              'the trolley: the point where the body hangs from the cable; SetEntityState '
-              'places it on the line (position and speed along the cable)'),
-    RIDER: (EntityCategory.CATEGORY_HUMAN,
-            'the rider (the hanging body): its centre of mass, hanging from the trolley'),
-}
+
+
+class Entity(NamedTuple):
+    """One of the standard's entities: a trolley or a rider, of rider ``index`` on the line."""
+
+    category: int
+    description: str
+    kind: str   # TROLLEY or RIDER
+    index: int  # the rider on the line (dispatch), 0 for one rider
+
+
+def entities(riders: int) -> dict[str, Entity]:
+    """Return the entities of a line with ``riders`` riders, by name.
+
+    One rider: ``trolley`` and ``rider``. Several (``dispatch.count``): ``trolley_<i>`` and
+    ``rider_<i>``, the names of their /tf frames.
+    """
+    out = {}
+    for i in range(riders):
+        tail = '' if riders == 1 else f'_{i}'
+        whose = '' if riders == 1 else f' of rider {i} of {riders}'
+        out[TROLLEY + tail] = Entity(
+            EntityCategory.CATEGORY_DYNAMIC_OBJECT,
+            f'the trolley{whose}: the point where the body hangs from the cable'
+            + ('; SetEntityState places it on the line (position and speed along the cable)'
+               if riders == 1 else ''), TROLLEY, i)
+        out[RIDER + tail] = Entity(
+            EntityCategory.CATEGORY_HUMAN,
+            f'the rider{whose} (the hanging body): its centre of mass, hanging from the '
+            'trolley', RIDER, i)
+    return out
 
 # SetEntityState: how far (m) a requested trolley position may lie from the loaded cable, and
 # how much of a requested velocity (m/s, plus this fraction of the speed) may point off it.
@@ -175,6 +200,7 @@ class SimStandard:
 
     def __init__(self, node, ready, guard, advance):
         self._node = node
+        self._entities = entities(rider_count(node.simulation.sim))
         self._ready = ready
         self._step = lambda: guard(advance)
         self.requests = StepRequests()
@@ -192,9 +218,11 @@ class SimStandard:
         srv(GetEntityBounds, '~/get_entity_bounds', self.unsupported(
             'entity bounds: the model gives the trolley and the rider no extent'))
         srv(SpawnEntity, '~/spawn_entity', self.unsupported(
-            'spawning: the line carries one trolley and its rider'))
+            'spawning: riders join the line by its dispatch parameters (dispatch.count, '
+            "dispatch.interval_s), fixed for the node's life"))
         srv(DeleteEntity, '~/delete_entity', self.unsupported(
-            'deleting: the line carries one trolley and its rider'))
+            'deleting: a rider leaves the line when unclipped at the landing (dispatch.'
+            'unload_time_s)'))
         self._action = ActionServer(node, SimulateSteps, '~/simulate_steps', self._simulate,
                                     goal_callback=lambda goal: GoalResponse.ACCEPT,
                                     cancel_callback=lambda goal: CancelResponse.ACCEPT)
@@ -261,7 +289,7 @@ class SimStandard:
         response.features.features = list(FEATURES)
         response.features.spawn_formats = []
         response.features.custom_info = (
-            f'slide_sim {__version__}: one zipline; entities {TROLLEY!r} and {RIDER!r}; '
+            f'slide_sim {__version__}: one zipline; entities {", ".join(self._entities)}; '
             'ResetSimulation resets time and state together; docs/ros.md, "The simulation '
             'standard"')
         return response
@@ -386,9 +414,9 @@ class SimStandard:
         except re.error as exc:
             return f'filter {filters.filter!r}: not a regular expression ({exc})'
         categories = {c.category for c in filters.categories}
-        return [name for name, (category, _) in ENTITIES.items()
+        return [name for name, entity in self._entities.items()
                 if (pattern is None or pattern.search(name))
-                and (not categories or category in categories)]
+                and (not categories or entity.category in categories)]
 
     def entities_callback(self, request, response):
         names = self._names(request.filters)
@@ -411,7 +439,7 @@ class SimStandard:
         return response
 
     def entity_state_callback(self, request, response):
-        if request.entity not in ENTITIES:
+        if request.entity not in self._entities:
             _result(response.result, NOT_FOUND, self._unknown(request.entity))
             return response
         self._fill_state(request.entity, response.state)
@@ -419,25 +447,27 @@ class SimStandard:
         return response
 
     def entity_info_callback(self, request, response):
-        if request.entity not in ENTITIES:
+        if request.entity not in self._entities:
             _result(response.result, NOT_FOUND, self._unknown(request.entity))
             return response
-        response.info.category.category, response.info.description = ENTITIES[request.entity]
+        entity = self._entities[request.entity]
+        response.info.category.category, response.info.description = (entity.category,
+                                                                       entity.description)
         _result(response.result, OK)
         return response
 
-    @staticmethod
-    def _unknown(name: str) -> str:
-        return f'no entity {name!r}: the entities are {", ".join(map(repr, ENTITIES))}'
+    def _unknown(self, name: str) -> str:
+        return f'no entity {name!r}: the entities are {", ".join(map(repr, self._entities))}'
 
     def _fill_state(self, name: str, state):
         """Fill an EntityState with the state last published (the node's frame)."""
         node = self._node
-        values = node.emitter.values  # the state last published
+        entity = self._entities[name]
+        values = node.emitter.rider_values(entity.index)  # the state last published
         state.header.frame_id = node.simulation.params['frame_id']
         state.header.stamp.sec, state.header.stamp.nanosec = values['clock']
         pose, twist, accel = state.pose, state.twist, state.acceleration
-        key = 'trolley' if name == TROLLEY else 'payload'
+        key = 'trolley' if entity.kind == TROLLEY else 'payload'
         p = values[key + '_pose']
         v = values[key + '_twist']
         pose.position.x, pose.position.y, pose.position.z = p[:3]
@@ -445,7 +475,7 @@ class SimStandard:
         o.x, o.y, o.z, o.w = p[3:]
         twist.linear.x, twist.linear.y, twist.linear.z = v[:3]
         twist.angular.x, twist.angular.y, twist.angular.z = v[3:]
-        if name == RIDER:  # the model's, as rider/acceleration publishes it
+        if entity.kind == RIDER:  # the model's, as rider/acceleration publishes it
             accel.linear.x, accel.linear.y, accel.linear.z = values['rider_acceleration'][:3]
             accel.angular.x = accel.angular.y = accel.angular.z = NOT_READ
         else:
@@ -455,10 +485,14 @@ class SimStandard:
 
     def set_entity_state_callback(self, request, response):
         name, r = request.entity, response.result
-        if name not in ENTITIES:
+        if name not in self._entities:
             _result(r, NOT_FOUND, self._unknown(name))
             return response
-        if name == RIDER:
+        if len(self._entities) > 2:
+            _result(r, UNSUPPORTED, 'placing a rider among several: the riders are released '
+                    'by dispatch.release_times or dispatch.interval_s, from initial.position')
+            return response
+        if self._entities[name].kind == RIDER:
             _result(r, UNSUPPORTED, "the rider hangs from the trolley: set the trolley's "
                     'state (its position and speed on the line)')
             return response
