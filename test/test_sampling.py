@@ -1,17 +1,17 @@
 """A ride's figures do not depend on how it is cut into integrator calls.
 
-The read-outs sample the trajectory at ``k / integrator.sample_rate`` from the integrator's
-dense output, and instants (the arrival, a device's engagement) are located, so the open-loop
-ride a campaign runs in one call per stretch and the same ride stepped tick by tick, at any
-tick rate, agree to the integrator's accuracy.  References: the same ride cut differently,
-the integrated dissipated work (a state of the ODE), and the sampling grid itself.
+The read-outs fold the continuous ride from the integrator's dense output (test
+test_tick_independence.py covers every figure in three cuts), and instants (the arrival, a
+device's engagement) are located, so the open-loop ride a campaign runs in one call per
+stretch and the same ride stepped tick by tick, at any tick rate, agree to the integrator's
+accuracy.  References: the same ride cut differently, the integrated dissipated work (a
+state of the ODE).
 """
 
 import glob
 import math
 import os
 
-from conftest import scenario
 import pytest
 from test_devices import ARRESTOR, launch, straight_line
 
@@ -83,31 +83,13 @@ def test_one_call_and_ticks_give_the_same_figures(name):
 
 @pytest.mark.parametrize('name', ['zipline', 'real_12mm_rope_150kg', 'paper_short_mass'])
 def test_a_tick_rate_that_puts_samples_inside_ticks_changes_no_figure(name):
-    # 7 Hz ticks: most 100 Hz sample times fall inside a tick, read from the dense output.
+    # 7 Hz ticks: tick ends that fall anywhere in the integrator's steps.
     base = shipped(name).replace({'sim.duration': 63.0})  # a whole number of 7 Hz ticks
     at_7 = Run(base.replace({'sim.rate': 7.0}))
     at_7.run_to_end(ticks=True)
     at_100 = Run(base)
     at_100.run_to_end(ticks=True)
     assert differences(figures(at_7.summary()), figures(at_100.summary()), 1e-6) == []
-
-
-def test_the_figures_sit_on_the_sampling_grid():
-    p = scenario('zipline')
-    for rate in (100.0, 40.0):
-        run = Run(p.replace({'integrator.sample_rate': rate}))
-        run.run_to_end()
-        s = run.summary()
-        for key in ('rider_time_above_level_s', 'rest_time_s'):
-            k = s[key] * rate
-            assert abs(k - round(k)) < 1e-6, (key, rate)
-    # A coarser grid samples fewer instants, so a peak can only read lower or the same.
-    fine = Run(p.replace({'integrator.sample_rate': 1000.0}))
-    fine.run_to_end()
-    coarse = Run(p.replace({'integrator.sample_rate': 40.0}))
-    coarse.run_to_end()
-    for key in ('rider_peak_acceleration_g', 'max_tension_n', 'max_speed_kmh'):
-        assert coarse.summary()[key] <= fine.summary()[key] * (1 + 1e-9), key
 
 
 def test_device_work_is_the_integral_of_its_power():

@@ -108,17 +108,20 @@ def ramp(x, d):
 
 
 @njit
-def push_only(force):
-    """``max(force, 0)`` with its corner rounded over +-CLIP_BAND N (C1, and >= the force).
+def push_only(force, r=1.0):
+    """``max(force, 0)`` with its corner rounded over +-``r`` CLIP_BAND N (C1, >= the force).
 
     A line or a buffer cannot pull; the rounded corner keeps the force C1 where a
-    rebounding damper lets go.
+    rebounding damper lets go.  ``r`` is the device's engagement ramp (:func:`ramp`): the
+    corner narrows to nothing as the device engages, so the force starts from 0 there (a
+    corner of full width would start it at CLIP_BAND / 4: a step in the force).
     """
-    if force >= CLIP_BAND:
+    band = CLIP_BAND * r
+    if force >= band:
         return force
-    if force <= -CLIP_BAND:
+    if force <= -band:
         return 0.0
-    return (force + CLIP_BAND) ** 2 / (4.0 * CLIP_BAND)
+    return (force + band) ** 2 / (4.0 * band)
 
 
 @njit
@@ -223,7 +226,7 @@ def spring(a, u, P, i_fault, s):
     elastic = strength * (preload * r + k * x * (1.0 + stiffening * q * q))
     energy = strength * (preload * big_r + 0.5 * k * x * x
                          + 0.25 * k * stiffening * x * x * q * q)
-    total = push_only(elastic + strength * damping * r * u)
+    total = push_only(elastic + strength * damping * r * u, r)
     bottom = 0.0
     over = x - stroke
     if over > 0.0:
@@ -251,7 +254,7 @@ def buffer(a, u, P, s):
     k = P[s[1]]
     elastic = k * x / q
     energy = k * c * c * (-math.log(q) - x / c)
-    total = push_only(elastic * (1.0 + P[s[2]] * u))
+    total = push_only(elastic * (1.0 + P[s[2]] * u), ramp(x, P[P_ENG])[0])
     return -total, 0.0, energy, (total - elastic) * u, x, 1.0
 
 

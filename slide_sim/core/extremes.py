@@ -1,10 +1,12 @@
-"""The run's read-outs, folded in at every sample of the trajectory: one float array ``ext``.
+"""The run's read-outs, folded in along the continuous ride: one float array ``ext``.
 
-The integrator (:func:`slide_sim.core.integrator.advance`) calls :func:`fold_sample` with the
-state at each sample time, :func:`fold_engagement` and :func:`fold_arrival` at the located
-instants and :func:`fold_work` at the quadrature nodes of each step; :mod:`slide_sim.core.loads`
-turns the array into the summary.  The array's slots are laid out from the figure table
-(:mod:`slide_sim.core.figures`), where every figure is named for the body it measures:
+The integrator (:func:`slide_sim.core.integrator.advance`) hands over every accepted step with
+its dense output (Hairer's 7th-order interpolant of DOP853): :func:`fold_path` and
+:func:`fold_point` fold the step into the read-outs, :func:`fold_engagement` and
+:func:`fold_arrival` the located instants, :func:`fold_work` the quadrature nodes of each
+step; :mod:`slide_sim.core.loads` turns the array into the summary.  The array's slots are
+laid out from the figure table (:mod:`slide_sim.core.figures`), where every figure is named
+for the body it measures:
 
 * **trolley**: the attachment point on the cable (``a, f`` and ``u, v``);
 * **rider**: the body's centre of mass (``r_p = r + Lp (sin th, cos th)``);
@@ -13,18 +15,28 @@ turns the array into the summary.  The array's slots are laid out from the figur
   does not swing with the pendulum: it is the speed that carries the energy into a device, and
   the one the unprefixed speed figures and the criteria use.
 
-The read-outs sample the trajectory on a fixed grid of times, ``t = k / integrator.sample_rate``
-(:func:`fold_sample`), not at the integrator's accepted steps: the integrator evaluates its
-dense output (Hairer's 7th-order interpolant of DOP853) at every grid time inside a step.  So a
-ride integrated in one call and the same ride stepped in 6000 ticks give the same figures, to
-the integrator's accuracy, and a recording at the same rate samples the same instants.
-Peaks, the at-rest windows, the time above the acceleration level and the onset rate
-(between consecutive samples) are grid figures.  Integrals are not sampled: each device's
-dissipated work is integrated over every step (:func:`fold_work`, Gauss-Legendre on the
-dense output).  Instants are located: the arrival at the lower support by the integrator
-itself (:func:`fold_arrival`), a device's engagement in the dense output of the step that
-crosses its position (:func:`fold_engagement`); passing the upper support is interpolated
-between samples.
+The figures are properties of the continuous ride, not of a grid of samples, so a ride
+integrated in one call and the same ride cut into ticks of any length give the same figures
+to the integrator's accuracy.  By fold rule (the figure table's ``fold``):
+
+* ``max`` / ``min`` (the peaks of :data:`PEAKS`, per device and per obstacle): every step's
+  end is a point of the ride; where the sequence of points has a local extreme that could
+  beat the peak so far, the extreme is located in the dense output of the two steps around
+  it by Brent's bounded search (to 1e-6 of the bracket), and every point it evaluates is
+  folded too.  The trolley's furthest position and the rollback after it, the clearance
+  envelope's bins and the at-rest windows follow the path itself (:func:`fold_path`): the
+  extremes of ``a`` where ``u`` changes sign, the bins' edges where the rider crosses them,
+  the rider's highest and lowest points where its vertical velocity changes sign;
+* ``sum``: the devices' dissipated work is integrated over every step (Gauss-Legendre on
+  the dense output), the time above the acceleration level between the located crossings of
+  the level; the step counts count;
+* ``first``: instants are located: the arrival at the lower support by the integrator, a
+  device's engagement, passing a support and the start of the first at-rest window in the
+  dense output;
+* ``at_peak``: taken at the located peak of the figure it belongs to.
+
+The onset rate is the rider's jerk, ``|d a_rider / dt|``, at each point by a central
+difference of the right-hand side along the trajectory (``JERK_DT``).
 """
 
 from collections import namedtuple
@@ -35,9 +47,20 @@ import numpy as np
 from slide_sim.core import devices as dev
 from slide_sim.core import figures
 from slide_sim.core._jit import njit
+from slide_sim.core.dense import (
+    G_A,
+    G_RIDER_VX,
+    G_RIDER_VY,
+    G_RIDER_VZ,
+    G_RIDER_X,
+    G_U,
+    dense_eval,
+    rider_position,
+    rider_velocity,
+    root_on,
+)
 from slide_sim.core.dynamics import (
     N_Y,
-    N_Y3,
     P_G,
     P_H,
     P_LP,
@@ -57,6 +80,7 @@ from slide_sim.core.dynamics import (
     hanger,
     kinetic_energy,
     kinetic_energy3,
+    rhs,
     rider_acceleration,
     support_forces3,
 )
@@ -70,26 +94,49 @@ P_LEVEL = SLOT['criteria.acceleration_level_g']
 P_LZ_START = SLOT['landing.start']
 P_LZ_END = SLOT['landing.end']
 P_HOLD = SLOT['landing.hold_time']
-P_SAMPLE_RATE = SLOT['integrator.sample_rate']
 # Index of the mount choices as packed in P (params: lower_support, upper_support, foundation).
 MOUNT_LOWER, MOUNT_UPPER, MOUNT_FOUNDATION = range(3)
+# The time step of the onset rate's central difference, s: well below the shortest time scale
+# of the ride (an end stop's impact: tens of ms), well above the rounding of the rhs.
+JERK_DT = 1e-6
+# The located peaks: to this fraction of the bracket of two steps (the value's error is of
+# order its square).
+PEAK_XTOL = 1e-6
+
+# The peaks of a point of the ride, in the order _values fills them (slots of X).  Each is
+# folded by its figure's rule (max or min); ke_max is the kernel's own (the energy's scale).
+PEAKS = ('trolley_speed_max', 'rider_speed_max', 'speed_max', 'tension_max', 'f_max',
+         'theta_min', 'theta_max', 'trolley_decel_max', 'rider_decel_max', 'swing_across_max',
+         'trolley_offset_max', 'rider_offset_max', 'ke_max', 'sag_max', 'accel_x_min',
+         'accel_x_max', 'accel_y_min', 'accel_y_max', 'accel_z_min', 'accel_z_max',
+         'accel_max', 'accel_lateral_max', 'onset_rate_max', 'anchor_a_x_max',
+         'anchor_a_z_max', 'anchor_b_x_max', 'anchor_b_z_max', 'anchor_a_y_max',
+         'anchor_b_y_max', 'anchor_a_max', 'anchor_b_max', 'structure_a_max',
+         'structure_b_max')
+# ... then per device (its stroke and force) and per obstacle (its clearance).
+DEVICE_PEAKS = ('stroke_max', 'force_max')
+OBSTACLE_PEAKS = ('clearance',)
+# The kernel's max and min figures that follow the path instead (fold_path).
+PATH_PEAKS = ('a_max', 'a_min_after')
 
 # The layout of ``ext``: first one slot per kernel figure of the figure table, in table
 # order (:data:`slide_sim.core.figures.FIGURES`: its start value there), then the kernel's
 # own scratch below, all named by ``X.<slot>``; then one block per device (``XD``, in
 # ``devices.DEVICE_NAMES`` order), the clearance envelope, one block per obstacle (``XO``),
-# and the state of the last sample.
+# and the last two points' peaks (the local extremes' test).
 SCRATCH = (
     ('ke_max', -math.inf),          # the largest kinetic energy: the energy drift's scale
-    # The at-rest windows (_fold_window): where each began, the band of a since, a there.
+    # The at-rest windows (_window): where each began, the band of a since, a there.
     ('rest_start', math.nan), ('rest_lo', math.nan), ('rest_hi', math.nan),
     ('rest_a0', math.nan),
     ('landing_start', math.nan), ('landing_lo', math.nan), ('landing_hi', math.nan),
     ('landing_a0', math.nan),
-    # The previous sample's rider acceleration, for the onset rate.
-    ('prev_ax', math.nan), ('prev_ay', math.nan), ('prev_az', math.nan), ('prev_t', math.nan),
-    # The sampling: the time and index of the last sample taken.
-    ('sample_t', 0.0), ('sample_k', 0.0),
+    # The points folded so far (0, 1, 2: more), the times of the last two.
+    ('pt_n', 0.0), ('pt_t1', math.nan), ('pt_t2', math.nan),
+    # The previous step (its interpolant is kept by the integrator): whether there is one,
+    # its start, length, and the brake input over it.
+    ('prev_ok', 0.0), ('prev_t0', 0.0), ('prev_h', 0.0), ('prev_u0', 0.0), ('prev_u1', 0.0),
+    ('prev_u2', 0.0), ('prev_u3', 0.0),
 )
 _SCALARS = figures.kernel_slots() + SCRATCH
 X = namedtuple('Slots', [name for name, _ in _SCALARS])(*range(len(_SCALARS)))
@@ -113,10 +160,53 @@ OB_SLOTS = np.array([[SLOT[f'obstacle{i}.{key}'] for key in ('enabled', 'x', 'y'
                      for i in range(1, N_OBST + 1)], dtype=np.int64)
 P_RIDER_RADIUS = SLOT['obstacles.rider_radius']
 X_CLEAR = X_ENV + 4 * N_BINS
-# Then the state of the last sample taken (N_Y3 entries; a planar run uses the first N_Y).
-X_SAMPLE_Y = X_CLEAR + XO_N * N_OBST
-N_X = X_SAMPLE_Y + N_Y3
-# The at-rest windows' slots, in the order _fold_window reads them.
+
+# The peaks' vector: PEAKS, then the devices', then the obstacles'; where each folds in ext
+# and by which rule (+1: max, -1: min).
+V = namedtuple('Peaks', PEAKS)(*range(len(PEAKS)))
+V_DEV = len(PEAKS)
+V_OBST = V_DEV + len(DEVICE_PEAKS) * dev.N_DEV
+NV = V_OBST + len(OBSTACLE_PEAKS) * N_OBST
+# The values taken at a peak (at_peak): the rider's acceleration components where its
+# magnitude peaks, the rider's x where each obstacle's clearance is least.
+E_AX, E_AZ, E_OBST = 0, 1, 2
+N_EXTRA = E_OBST + N_OBST
+X_PV1 = X_CLEAR + XO_N * N_OBST     # the peaks at the last point
+X_PV2 = X_PV1 + NV                  # ... and at the one before
+N_X = X_PV2 + NV
+
+
+def _rules():
+    """Return the peaks' slots in ext and their signs, checked against the figure table.
+
+    Every kernel figure folded by ``max`` or ``min`` must be a peak here or follow the path:
+    a figure added to the table with such a rule and no fold fails at import.
+    """
+    rule = {f.slot: f.fold for f in figures.FIGURES if f.slot is not None}
+    rule['ke_max'] = 'max'
+    slots, signs = [], []
+    for name in PEAKS:
+        slots.append(getattr(X, name))
+        signs.append(rule[name])
+    for d in range(dev.N_DEV):
+        for name in DEVICE_PEAKS:
+            slots.append(X_DEV + XD_N * d + getattr(XD, name))
+            signs.append(rule[name])
+    for i in range(N_OBST):
+        for name in OBSTACLE_PEAKS:
+            slots.append(X_CLEAR + XO_N * i + getattr(XO, name))
+            signs.append(rule[name])
+    folded = set(PEAKS) | set(DEVICE_PEAKS) | set(OBSTACLE_PEAKS) | set(PATH_PEAKS)
+    loose = sorted(f.slot for f in figures.FIGURES
+                   if f.fold in ('max', 'min') and f.slot not in folded)
+    if loose or any(s not in ('max', 'min') for s in signs):
+        raise ValueError(f'figures folded by max or min without a fold in extremes: {loose}')
+    return (np.array(slots, dtype=np.int64),
+            np.array([1.0 if s == 'max' else -1.0 for s in signs]))
+
+
+PK_SLOT, PK_SIGN = _rules()
+# The at-rest windows' slots, in the order _window reads them.
 W_REST = (X.rest_start, X.rest_lo, X.rest_hi, X.rest_a0, X.rest_time, X.rest_position)
 W_LANDING = (X.landing_start, X.landing_lo, X.landing_hi, X.landing_a0, X.landing_rest_time,
              X.landing_rest_position)
@@ -145,40 +235,6 @@ def _fresh() -> np.ndarray:
 
 
 _FRESH = _fresh()
-
-
-@njit
-def _fold_envelope(ext, y, P):
-    """Fold the rider's centre of mass into the clearance envelope and the obstacles' clearance.
-
-    An obstacle is a box (a point when its sizes are 0): the clearance is the distance from
-    the rider's centre of mass to the box less ``obstacles.rider_radius`` (negative: a hit).
-    """
-    lp, span = P[P_LP], P[P_SPAN]
-    if y.shape[0] > N_Y:
-        n = hanger(y[Y_TH], y[Y_PH])
-        x, yy, z = y[Y_A] + lp * n[0], y[Y_Y] + lp * n[1], -(y[Y_F] + lp * n[2])
-    else:
-        th = y[Y_TH]
-        x, yy, z = y[Y_A] + lp * math.sin(th), 0.0, -(y[Y_F] + lp * math.cos(th))
-    for i in range(N_OBST):
-        o = OB_SLOTS[i]
-        if P[o[0]] == 0.0:
-            continue
-        dx = max(abs(x - P[o[1]]) - 0.5 * P[o[4]], 0.0)
-        dyy = max(abs(yy - P[o[2]]) - 0.5 * P[o[5]], 0.0)
-        dz = max(abs(z - P[o[3]]) - 0.5 * P[o[6]], 0.0)
-        clear = math.sqrt(dx * dx + dyy * dyy + dz * dz) - P[P_RIDER_RADIUS]
-        if clear < ext[X_CLEAR + XO_N * i + XO.clearance]:
-            ext[X_CLEAR + XO_N * i + XO.clearance] = clear
-            ext[X_CLEAR + XO_N * i + XO.clearance_x] = x
-    if not 0.0 <= x < span:
-        return
-    base = X_ENV + 4 * int(x / span * N_BINS)
-    ext[base + ENV_Y_MIN] = min(ext[base + ENV_Y_MIN], yy)
-    ext[base + ENV_Y_MAX] = max(ext[base + ENV_Y_MAX], yy)
-    ext[base + ENV_Z_MIN] = min(ext[base + ENV_Z_MIN], z)
-    ext[base + ENV_Z_MAX] = max(ext[base + ENV_Z_MAX], z)
 
 
 @njit
@@ -216,58 +272,6 @@ def fold_arrival(ext, y, P):
 
 
 @njit
-def fold_state(ext, y, dy, tension, P):
-    """Fold the state ``y`` (with derivative ``dy`` and tension) into the extremes."""
-    _fold_peaks(ext, y, dy, tension, P, velocities(y, P), rider_acceleration(y, dy, P))
-
-
-@njit
-def _fold_peaks(ext, y, dy, tension, P, vel, acc3):
-    """:func:`fold_state` given the state's ``velocities`` and rider acceleration."""
-    u, v = y[Y_U], y[Y_V]
-    speed, body_speed, cm_speed, ub, yb, vb = vel
-    th = y[Y_TH]
-    g = G0
-    ext[X.trolley_speed_max] = max(ext[X.trolley_speed_max], speed)
-    ext[X.rider_speed_max] = max(ext[X.rider_speed_max], body_speed)
-    ext[X.speed_max] = max(ext[X.speed_max], cm_speed)
-    ext[X.tension_max] = max(ext[X.tension_max], tension)
-    ext[X.f_max] = max(ext[X.f_max], y[Y_F])
-    ext[X.theta_min] = min(ext[X.theta_min], th)
-    ext[X.theta_max] = max(ext[X.theta_max], th)
-    lateral = y.shape[0] > N_Y
-    if speed > 1e-9:
-        power = u * dy[Y_U] + v * dy[Y_V]
-        if lateral:
-            power += y[Y_UY] * dy[Y_UY]
-        ext[X.trolley_decel_max] = max(ext[X.trolley_decel_max], -power / speed / g)
-    if body_speed > 1e-9:
-        # The rider's deceleration along its own path: -(r_p'' . r_p') / |r_p'|, world frame.
-        ax, ay, az = acc3
-        along = ax * ub - az * vb
-        if lateral:
-            along += ay * yb
-        ext[X.rider_decel_max] = max(ext[X.rider_decel_max], -along / body_speed / g)
-    if lateral:
-        lp = P[P_LP]
-        n = hanger(th, y[Y_PH])
-        ext[X.swing_across_max] = max(ext[X.swing_across_max], abs(y[Y_PH]))
-        ext[X.trolley_offset_max] = max(ext[X.trolley_offset_max], abs(y[Y_Y]))
-        ext[X.rider_offset_max] = max(ext[X.rider_offset_max], abs(y[Y_Y] + lp * n[1]))
-        ext[X.ke_max] = max(ext[X.ke_max], kinetic_energy3(y, P))
-    else:
-        ext[X.ke_max] = max(ext[X.ke_max], kinetic_energy(y, P))
-    ext[X.sag_max] = max(ext[X.sag_max], y[Y_F] - y[Y_A] * P[P_H] / P[P_SPAN])
-    sx, sy, sz = accelerometer(acc3, th, y[Y_PH] if lateral else 0.0, P[P_G])
-    ext[X.accel_x_min] = min(ext[X.accel_x_min], sx / g)
-    ext[X.accel_x_max] = max(ext[X.accel_x_max], sx / g)
-    ext[X.accel_y_min] = min(ext[X.accel_y_min], sy / g)
-    ext[X.accel_y_max] = max(ext[X.accel_y_max], sy / g)
-    ext[X.accel_z_min] = min(ext[X.accel_z_min], sz / g)
-    ext[X.accel_z_max] = max(ext[X.accel_z_max], sz / g)
-
-
-@njit
 def accelerometer(acc3, th, ph, gravity):
     """Return what an accelerometer at the rider's centre of mass reads, in the rider's axes.
 
@@ -283,15 +287,6 @@ def accelerometer(acc3, th, ph, gravity):
     y = -sp * st * ax + cp * ay + sp * ct * az
     z = -cp * st * ax - sp * ay + cp * ct * az
     return x, y, z
-
-
-@njit
-def _fold_device(ext, d, row):
-    """One device's largest stroke and force."""
-    base = X_DEV + XD_N * d
-    ext[base + XD.stroke_max] = max(ext[base + XD.stroke_max], row[dev.R_X])
-    force = math.hypot(row[dev.R_FA], row[dev.R_FF])
-    ext[base + XD.force_max] = max(ext[base + XD.force_max], force)
 
 
 @njit
@@ -322,100 +317,86 @@ def fold_engagement(ext, d, t, y, P):
 
 
 @njit
-def _fold_window(ext, w, t, a, band, hold, allowed):
-    """Advance one at-rest window (slots ``w``: start, lo, hi, a0, t, a); see below.
+def _values(y, dy, tension, P, starts, vals, extra):
+    """Fill ``vals`` with the peaks of the state ``y`` (derivative ``dy``, tension) (:data:`V`).
 
-    The window restarts wherever the trolley has moved more than ``band`` since it began (or
-    where ``allowed`` is false: outside the landing zone); a window that lasts ``hold``
-    seconds is the first time at rest, kept in its t and a slots.
+    A figure without a value at this state (a deceleration at rest) reads -inf.  The onset
+    rate is left at -inf: :func:`_jerk` gives it.  ``extra`` takes the at-peak values.
     """
-    start, lo, hi, a0, t_rest, a_rest = w
-    if not allowed:
-        ext[start] = math.nan
-        return
-    if math.isfinite(ext[start]):
-        ext[lo] = min(ext[lo], a)
-        ext[hi] = max(ext[hi], a)
-    if not math.isfinite(ext[start]) or ext[hi] - ext[lo] > band:
-        ext[start] = t
-        ext[lo] = a
-        ext[hi] = a
-        ext[a0] = a
-    if not math.isfinite(ext[t_rest]) and t - ext[start] >= hold:
-        ext[t_rest] = ext[start]
-        ext[a_rest] = ext[a0]
-
-
-@njit
-def _fold_rest(ext, t, a, P):
-    """Track when the rider comes to rest, anywhere and in the landing zone.
-
-    At rest means: over ``landing.hold_time`` the trolley moves along the line less than
-    ``devices.rest_speed * landing.hold_time``, i.e. its mean speed over the hold is below
-    the rest speed.  A mean over the hold, not the speed at an instant: a trolley that the
-    rider's swing rocks to and fro about one place is at rest, one that creeps is not.
-    """
-    hold = P[P_HOLD]
-    band = P[P_REST] * hold
-    _fold_window(ext, W_REST, t, a, band, hold, True)
-    lo, hi = P[P_LZ_START], P[P_LZ_END]
-    _fold_window(ext, W_LANDING, t, a, band, hold, hi > lo and lo <= a <= hi)
-
-
-@njit
-def _fold_passed(ext, t0, y0, t, a, v1, span, P):
-    """Record the first time the trolley goes beyond a support (lower: a > span, upper: a < 0).
-
-    A run stopped at the located arrival ends a rounding error from ``span``; beyond 1e-9 of
-    the span it has passed.
-    """
-    if math.isfinite(ext[X.pass_time]):
-        return
-    if a > span * (1.0 + 1e-9):
-        if math.isfinite(ext[X.t_arrival]):  # located by the integrator, to its accuracy
-            ext[X.pass_time] = ext[X.t_arrival]
-            ext[X.pass_speed] = ext[X.v_arrival]
-            ext[X.pass_speed_trolley] = ext[X.v_arrival_trolley]
-            ext[X.pass_side] = PASSED_LOWER
-            return
-        edge, side = span, PASSED_LOWER
-    elif a < 0.0:
-        edge, side = 0.0, PASSED_UPPER
-    else:
-        return
-    a0 = y0[Y_A]
-    v0 = velocities(y0, P)
-    s = (edge - a0) / (a - a0) if a != a0 else 1.0
-    ext[X.pass_time] = t0 + s * (t - t0)
-    ext[X.pass_speed] = v0[2] + s * (v1[2] - v0[2])
-    ext[X.pass_speed_trolley] = v0[0] + s * (v1[0] - v0[0])
-    ext[X.pass_side] = side
-
-
-@njit
-def _fold_interval(ext, t0, y0, t, y, P, starts, v1, acc3):
-    """Fold the interval from the sample (t0, y0) to the sample (t, y) into the read-outs.
-
-    ``v1`` and ``acc3`` are the new state's ``velocities`` and rider acceleration; ``starts``
-    the devices' engagement positions (:func:`slide_sim.core.devices.device_starts`).
-    """
-    a = y[Y_A]
-    h = t - t0
     g = G0
-    first = starts[0]
-    for d in range(1, dev.N_DEV):
-        first = min(first, starts[d])
-    fax, fay, faz, fbx, fby, fbz = support_forces3(y, P)
+    lateral = y.shape[0] > N_Y
+    speed, body_speed, cm_speed, ub, yb, vb = velocities(y, P)
+    ax, ay, az = rider_acceleration(y, dy, P)
+    th = y[Y_TH]
+    vals[V.trolley_speed_max] = speed
+    vals[V.rider_speed_max] = body_speed
+    vals[V.speed_max] = cm_speed
+    vals[V.tension_max] = tension
+    vals[V.f_max] = y[Y_F]
+    vals[V.theta_min] = th
+    vals[V.theta_max] = th
+    vals[V.trolley_decel_max] = -math.inf
+    if speed > 1e-9:
+        power = y[Y_U] * dy[Y_U] + y[Y_V] * dy[Y_V]
+        if lateral:
+            power += y[Y_UY] * dy[Y_UY]
+        vals[V.trolley_decel_max] = -power / speed / g
+    vals[V.rider_decel_max] = -math.inf
+    if body_speed > 1e-9:
+        # The rider's deceleration along its own path: -(r_p'' . r_p') / |r_p'|, world frame.
+        along = ax * ub - az * vb
+        if lateral:
+            along += ay * yb
+        vals[V.rider_decel_max] = -along / body_speed / g
+    if lateral:
+        lp = P[P_LP]
+        n = hanger(th, y[Y_PH])
+        vals[V.swing_across_max] = abs(y[Y_PH])
+        vals[V.trolley_offset_max] = abs(y[Y_Y])
+        vals[V.rider_offset_max] = abs(y[Y_Y] + lp * n[1])
+        vals[V.ke_max] = kinetic_energy3(y, P)
+        acc = math.sqrt(ax * ax + ay * ay + az * az) / g
+        vals[V.accel_lateral_max] = abs(ay) / g
+    else:
+        vals[V.swing_across_max] = 0.0
+        vals[V.trolley_offset_max] = 0.0
+        vals[V.rider_offset_max] = 0.0
+        vals[V.ke_max] = kinetic_energy(y, P)
+        acc = math.sqrt(ax * ax + az * az) / g
+        vals[V.accel_lateral_max] = 0.0
+    vals[V.sag_max] = y[Y_F] - y[Y_A] * P[P_H] / P[P_SPAN]
+    sx, sy, sz = accelerometer((ax, ay, az), th, y[Y_PH] if lateral else 0.0, P[P_G])
+    vals[V.accel_x_min] = sx / g
+    vals[V.accel_x_max] = sx / g
+    vals[V.accel_y_min] = sy / g
+    vals[V.accel_y_max] = sy / g
+    vals[V.accel_z_min] = sz / g
+    vals[V.accel_z_max] = sz / g
+    vals[V.accel_max] = acc
+    extra[E_AX] = ax / g
+    extra[E_AZ] = az / g
+    vals[V.onset_rate_max] = -math.inf
     # Structure loads: the cable's force on each support plus the reactions of the devices
     # mounted there, taken to ADD to the cable's pull (an upper bound, docs/model.md): on the
     # lower support in the direction the device pulls the trolley (a braking line redirected
     # to a unit on the tower), on the upper support opposite to it (a line from the top).
+    fax, fay, faz, fbx, fby, fbz = support_forces3(y, P)
     sax, say, saz, sbx, sby, sbz = fax, fay, faz, fbx, fby, fbz
+    a = y[Y_A]
+    first = starts[0]
+    for d in range(1, dev.N_DEV):
+        first = min(first, starts[d])
+    for d in range(dev.N_DEV):
+        base = V_DEV + len(DEVICE_PEAKS) * d
+        vals[base] = 0.0
+        vals[base + 1] = 0.0
     # Short of the first device every reading is zero: most of a ride costs nothing here.
     if a > first:
         for d in range(dev.N_DEV):
             row = dev.device_row(d, a, y[Y_U], y[Y_V], P)
-            _fold_device(ext, d, row)
+            base = V_DEV + len(DEVICE_PEAKS) * d
+            vals[base] = row[dev.R_X]
+            vals[base + 1] = math.hypot(row[dev.R_FA], row[dev.R_FF])
             mount = P[dev.DEV_MOUNT[d]]
             if mount == MOUNT_LOWER:  # world frame: force on the trolley (F_a, -F_f)
                 sbx += row[dev.R_FA]
@@ -423,98 +404,456 @@ def _fold_interval(ext, t0, y0, t, y, P, starts, v1, acc3):
             elif mount == MOUNT_UPPER:
                 sax -= row[dev.R_FA]
                 saz += row[dev.R_FF]
-    if a > ext[X.a_max]:
-        ext[X.a_max] = a
-        ext[X.a_min_after] = a
-    else:
-        ext[X.a_min_after] = min(ext[X.a_min_after], a)
-    _fold_rest(ext, t, a, P)
-    _fold_passed(ext, t0, y0, t, a, v1, P[P_SPAN], P)
-    ax, ay, az = acc3
-    if y.shape[0] > N_Y:
-        acc = math.sqrt(ax * ax + ay * ay + az * az) / g
-        ext[X.accel_lateral_max] = max(ext[X.accel_lateral_max], abs(ay) / g)
-    else:
-        acc = math.sqrt(ax * ax + az * az) / g
-    if acc > ext[X.accel_max]:
-        ext[X.accel_max] = acc
-        ext[X.accel_x_at_peak] = ax / g
-        ext[X.accel_z_at_peak] = az / g
-    if acc > P[P_LEVEL]:
-        ext[X.time_above_level] += h
-    if math.isfinite(ext[X.prev_t]) and t > ext[X.prev_t]:
-        if y.shape[0] > N_Y:
-            jerk = math.sqrt((ax - ext[X.prev_ax]) ** 2 + (ay - ext[X.prev_ay]) ** 2
-                             + (az - ext[X.prev_az]) ** 2) / g / (t - ext[X.prev_t])
-        else:
-            jerk = math.hypot(ax - ext[X.prev_ax], az - ext[X.prev_az]) / g / (t - ext[X.prev_t])
-        ext[X.onset_rate_max] = max(ext[X.onset_rate_max], jerk)
-    ext[X.prev_ax] = ax
-    ext[X.prev_ay] = ay
-    ext[X.prev_az] = az
-    ext[X.prev_t] = t
-    _fold_envelope(ext, y, P)
-    ext[X.anchor_a_x_max] = max(ext[X.anchor_a_x_max], abs(fax))
-    ext[X.anchor_a_z_max] = max(ext[X.anchor_a_z_max], abs(faz))
-    ext[X.anchor_b_x_max] = max(ext[X.anchor_b_x_max], abs(fbx))
-    ext[X.anchor_b_z_max] = max(ext[X.anchor_b_z_max], abs(fbz))
-    ext[X.anchor_a_y_max] = max(ext[X.anchor_a_y_max], abs(fay))
-    ext[X.anchor_b_y_max] = max(ext[X.anchor_b_y_max], abs(fby))
-    if y.shape[0] > N_Y:
-        anchor_a = math.sqrt(fax * fax + fay * fay + faz * faz)
-        anchor_b = math.sqrt(fbx * fbx + fby * fby + fbz * fbz)
-        structure_a = math.sqrt(sax * sax + say * say + saz * saz)
-        structure_b = math.sqrt(sbx * sbx + sby * sby + sbz * sbz)
-    else:
-        anchor_a = math.hypot(fax, faz)
-        anchor_b = math.hypot(fbx, fbz)
-        structure_a = math.hypot(sax, saz)
-        structure_b = math.hypot(sbx, sbz)
-    ext[X.anchor_a_max] = max(ext[X.anchor_a_max], anchor_a)
-    ext[X.anchor_b_max] = max(ext[X.anchor_b_max], anchor_b)
-    ext[X.structure_a_max] = max(ext[X.structure_a_max], structure_a)
-    ext[X.structure_b_max] = max(ext[X.structure_b_max], structure_b)
+    vals[V.anchor_a_x_max] = abs(fax)
+    vals[V.anchor_a_z_max] = abs(faz)
+    vals[V.anchor_b_x_max] = abs(fbx)
+    vals[V.anchor_b_z_max] = abs(fbz)
+    vals[V.anchor_a_y_max] = abs(fay)
+    vals[V.anchor_b_y_max] = abs(fby)
+    vals[V.anchor_a_max] = math.sqrt(fax * fax + fay * fay + faz * faz)
+    vals[V.anchor_b_max] = math.sqrt(fbx * fbx + fby * fby + fbz * fbz)
+    vals[V.structure_a_max] = math.sqrt(sax * sax + say * say + saz * saz)
+    vals[V.structure_b_max] = math.sqrt(sbx * sbx + sby * sby + sbz * sbz)
+    # An obstacle is a box (a point when its sizes are 0): the clearance is the distance from
+    # the rider's centre of mass to the box less ``obstacles.rider_radius`` (negative: a hit).
+    x, yy, z = rider_position(y, P)
+    for i in range(N_OBST):
+        o = OB_SLOTS[i]
+        extra[E_OBST + i] = x
+        if P[o[0]] == 0.0:
+            vals[V_OBST + i] = math.inf
+            continue
+        dx = max(abs(x - P[o[1]]) - 0.5 * P[o[4]], 0.0)
+        dyy = max(abs(yy - P[o[2]]) - 0.5 * P[o[5]], 0.0)
+        dz = max(abs(z - P[o[3]]) - 0.5 * P[o[6]], 0.0)
+        vals[V_OBST + i] = math.sqrt(dx * dx + dyy * dyy + dz * dz) - P[P_RIDER_RADIUS]
 
 
 @njit
-def sample_time(k, P):
-    """Return the time of sample ``k``, ``k / integrator.sample_rate``, as a tick's end is."""
-    return k * (1.0 / P[P_SAMPLE_RATE])
+def _fold_values(ext, vals, extra):
+    """Fold one point's peaks into the peaks so far (and the at-peak values with them)."""
+    for i in range(NV):
+        slot = PK_SLOT[i]
+        if PK_SIGN[i] * vals[i] > PK_SIGN[i] * ext[slot]:
+            ext[slot] = vals[i]
+            if i == V.accel_max:
+                ext[X.accel_x_at_peak] = extra[E_AX]
+                ext[X.accel_z_at_peak] = extra[E_AZ]
+            elif i >= V_OBST:
+                ext[X_CLEAR + XO_N * (i - V_OBST) + XO.clearance_x] = extra[E_OBST + i - V_OBST]
 
 
 @njit
-def start_samples(ext, t, y, dy, tension, P):
-    """Take the first sample at ``t`` (a reset, or a new entry speed) and aim at the next."""
-    fold_state(ext, y, dy, tension, P)
-    n = y.shape[0]
-    ext[X_SAMPLE_Y:X_SAMPLE_Y + n] = y
-    ext[X.sample_t] = t
-    k = math.floor(t * P[P_SAMPLE_RATE])
-    while sample_time(k, P) > t:
-        k -= 1
-    while sample_time(k, P) <= t:
-        k += 1
-    ext[X.sample_k] = k
+def _jerk(t, y, dy, P, U, z, dz):
+    """Return the rider's jerk |d a_rider / dt| at the state y (derivative dy), g/s.
 
-
-@njit
-def next_sample_time(ext, P):
-    """Return the time of the next sample to take."""
-    return sample_time(ext[X.sample_k], P)
-
-
-@njit
-def fold_sample(ext, t, y, dy, tension, P, starts):
-    """Fold the state ``y`` at the sample time ``t`` (derivative ``dy``, tension) in.
-
-    The interval since the previous sample folds into the totals and the windows
-    (:func:`_fold_interval`), the state into the peaks (:func:`fold_state`).
+    A central difference over ``JERK_DT`` along the trajectory through y (its tangent: the
+    second-order terms cancel); ``z`` and ``dz`` are scratch.
     """
+    e = JERK_DT
     n = y.shape[0]
-    vel = velocities(y, P)
-    acc3 = rider_acceleration(y, dy, P)
-    _fold_interval(ext, ext[X.sample_t], ext[X_SAMPLE_Y:X_SAMPLE_Y + n], t, y, P, starts, vel,
-                   acc3)
-    _fold_peaks(ext, y, dy, tension, P, vel, acc3)
-    ext[X_SAMPLE_Y:X_SAMPLE_Y + n] = y
-    ext[X.sample_t] = t
+    for i in range(n):
+        z[i] = y[i] + e * dy[i]
+    rhs(t + e, z, P, U, dz)
+    px, py, pz = rider_acceleration(z, dz, P)
+    for i in range(n):
+        z[i] = y[i] - e * dy[i]
+    rhs(t - e, z, P, U, dz)
+    mx, my, mz = rider_acceleration(z, dz, P)
+    return math.sqrt((px - mx) ** 2 + (py - my) ** 2 + (pz - mz) ** 2) / (2.0 * e) / G0
+
+
+@njit
+def _fold_bin(ext, x, yy, z, P):
+    """Fold the rider's (y, z) at x into its bin of the clearance envelope (both, on an edge)."""
+    span = P[P_SPAN]
+    if not 0.0 <= x <= span:
+        return
+    w = span / N_BINS
+    k = int(x / w)
+    for i in (k - 1, k):
+        if 0 <= i < N_BINS and i * w <= x <= (i + 1) * w:
+            base = X_ENV + 4 * i
+            ext[base + ENV_Y_MIN] = min(ext[base + ENV_Y_MIN], yy)
+            ext[base + ENV_Y_MAX] = max(ext[base + ENV_Y_MAX], yy)
+            ext[base + ENV_Z_MIN] = min(ext[base + ENV_Z_MIN], z)
+            ext[base + ENV_Z_MAX] = max(ext[base + ENV_Z_MAX], z)
+
+
+@njit
+def _fold_bin_at(ext, z, P):
+    x, yy, zz = rider_position(z, P)
+    _fold_bin(ext, x, yy, zz, P)
+
+
+@njit
+def _held(ext, w, t, hold):
+    """Record the window ``w`` as the first at rest if it has lasted ``hold`` by ``t``."""
+    start, _, _, a0, t_rest, a_rest = w
+    if not math.isfinite(ext[t_rest]) and t - ext[start] >= hold:
+        ext[t_rest] = ext[start]
+        ext[a_rest] = ext[a0]
+
+
+@njit
+def _window(ext, w, band, hold, zoned, zlo, zhi, t0, h, y0, F, P, xa, aa, xb, ab, out):
+    """Advance an at-rest window along a piece of the step over which ``a`` is monotone.
+
+    The window (slots ``w``: start, lo, hi, a0, t, a) restarts where the trolley has moved
+    more than ``band`` since it began (located: where ``a`` reaches the band's edge); a window
+    ``zoned`` holds only inside [zlo, zhi] (the landing zone) and starts where the trolley
+    enters it.  One that lasts ``hold`` seconds is the first time at rest.
+    """
+    start, lo, hi, a0, _, _ = w
+    x, a = xa, aa
+    for _ in range(10000):
+        if zoned and not zlo <= a <= zhi:
+            ext[start] = math.nan
+            if a < zlo <= ab:
+                edge = zlo
+            elif a > zhi >= ab:
+                edge = zhi
+            else:
+                return
+            x = root_on(y0, F, G_A, edge, P, x, xb, out)
+            a = edge
+        if not math.isfinite(ext[start]):
+            ext[start] = t0 + x * h
+            ext[lo] = ext[hi] = ext[a0] = a
+        xe, ae, leaves = xb, ab, False
+        if zoned and not zlo <= ab <= zhi:
+            edge = zhi if ab > zhi else zlo
+            xe = root_on(y0, F, G_A, edge, P, x, xb, out)
+            ae, leaves = edge, True
+        up = ae > a
+        edge = ext[lo] + band if up else ext[hi] - band
+        if (up and ae > edge) or (not up and ae < edge):
+            xk = root_on(y0, F, G_A, edge, P, x, xe, out)
+            _held(ext, w, t0 + xk * h, hold)
+            if xk <= x:  # no progress (a band of zero): restart at the piece's end
+                xk, edge = xe, ae
+            ext[start] = t0 + xk * h
+            ext[lo] = ext[hi] = ext[a0] = edge
+            x, a = xk, edge
+            if x >= xb:
+                return
+            continue
+        ext[lo] = min(ext[lo], ae)
+        ext[hi] = max(ext[hi], ae)
+        _held(ext, w, t0 + xe * h, hold)
+        if leaves:
+            ext[start] = math.nan
+        return
+
+
+@njit
+def _a_piece(ext, t0, h, y0, F, P, xa, aa, xb, ab, out):
+    """Fold a piece of the step over which the trolley's ``a`` is monotone, from xa to xb."""
+    if ab > ext[X.a_max]:
+        ext[X.a_max] = ab
+        ext[X.a_min_after] = ab
+    else:
+        ext[X.a_min_after] = min(ext[X.a_min_after], ab)
+    if not math.isfinite(ext[X.pass_time]):
+        span = P[P_SPAN]
+        # A run stopped at the located arrival ends a rounding error from ``span``; beyond
+        # 1e-9 of the span it has passed.
+        if ab > span * (1.0 + 1e-9):
+            if math.isfinite(ext[X.t_arrival]):  # located by the integrator, to its accuracy
+                ext[X.pass_time] = ext[X.t_arrival]
+                ext[X.pass_speed] = ext[X.v_arrival]
+                ext[X.pass_speed_trolley] = ext[X.v_arrival_trolley]
+                ext[X.pass_side] = PASSED_LOWER
+            else:
+                _passed(ext, t0, h, y0, F, P, xa, xb, span, PASSED_LOWER, out)
+        elif ab < 0.0:
+            _passed(ext, t0, h, y0, F, P, xa, xb, 0.0, PASSED_UPPER, out)
+    hold = P[P_HOLD]
+    band = P[P_REST] * hold
+    _window(ext, W_REST, band, hold, False, 0.0, 0.0, t0, h, y0, F, P, xa, aa, xb, ab, out)
+    lo, hi = P[P_LZ_START], P[P_LZ_END]
+    if hi > lo:
+        _window(ext, W_LANDING, band, hold, True, lo, hi, t0, h, y0, F, P, xa, aa, xb, ab,
+                out)
+    else:
+        ext[X.landing_start] = math.nan
+
+
+@njit
+def _passed(ext, t0, h, y0, F, P, xa, xb, edge, side, out):
+    """Record the first time the trolley goes beyond a support (located in the step)."""
+    x = root_on(y0, F, G_A, edge, P, xa, xb, out)
+    v = velocities(out, P)
+    ext[X.pass_time] = t0 + x * h
+    ext[X.pass_speed] = v[2]
+    ext[X.pass_speed_trolley] = v[0]
+    ext[X.pass_side] = side
+
+
+@njit
+def _crosses(g0, g1):
+    return (g0 < 0.0) != (g1 < 0.0) and g0 != 0.0 and g1 != 0.0
+
+
+@njit
+def fold_path(ext, t0, h, y0, F, x_end, y_end, P, out):
+    """Fold what follows the path over the step from (t0, y0), of length h, to x_end of it.
+
+    ``F`` is the step's interpolant, ``y_end`` the state at its end (x_end), ``out`` scratch.
+    The trolley's position along the line in pieces over which it is monotone (split where
+    ``u`` changes sign): the furthest position and the rollback, passing a support, the
+    at-rest windows.  The rider's centre of mass in pieces monotone in x: each edge of the
+    envelope's bins it crosses, and its highest and lowest points (where its vertical
+    velocity, or across the line its lateral one, changes sign) into their bins.
+    """
+    xa, aa = 0.0, y0[Y_A]
+    if _crosses(y0[Y_U], y_end[Y_U]):
+        xr = root_on(y0, F, G_U, 0.0, P, 0.0, x_end, out)
+        ar = out[Y_A]
+        _a_piece(ext, t0, h, y0, F, P, xa, aa, xr, ar, out)
+        xa, aa = xr, ar
+    _a_piece(ext, t0, h, y0, F, P, xa, aa, x_end, y_end[Y_A], out)
+    # The clearance envelope.
+    v0 = rider_velocity(y0, P)
+    v1 = rider_velocity(y_end, P)
+    for kind, g0, g1 in ((G_RIDER_VZ, v0[2], v1[2]), (G_RIDER_VY, v0[1], v1[1])):
+        if _crosses(g0, g1):
+            root_on(y0, F, kind, 0.0, P, 0.0, x_end, out)
+            _fold_bin_at(ext, out, P)
+    xa, pa = 0.0, rider_position(y0, P)[0]
+    xb, pb = x_end, rider_position(y_end, P)[0]
+    if _crosses(v0[0], v1[0]):
+        xr = root_on(y0, F, G_RIDER_VX, 0.0, P, 0.0, x_end, out)
+        pr = rider_position(out, P)[0]
+        _fold_bin_at(ext, out, P)
+        _edges(ext, y0, F, P, xa, pa, xr, pr, out)
+        xa, pa = xr, pr
+    _edges(ext, y0, F, P, xa, pa, xb, pb, out)
+    _fold_bin_at(ext, y_end, P)
+
+
+@njit
+def _edges(ext, y0, F, P, xa, pa, xb, pb, out):
+    """Fold the rider where it crosses the bins' edges on a piece monotone in its x."""
+    w = P[P_SPAN] / N_BINS
+    lo, hi = min(pa, pb), max(pa, pb)
+    k0 = max(1, int(math.floor(lo / w)) + 1)
+    k1 = min(N_BINS - 1, int(math.ceil(hi / w)) - 1)
+    for k in range(k0, k1 + 1):
+        edge = k * w
+        if lo < edge < hi:
+            root_on(y0, F, G_RIDER_X, edge, P, xa, xb, out)
+            _, yy, z = rider_position(out, P)
+            _fold_bin(ext, edge, yy, z, P)
+
+
+@njit
+def _point_at(tau, ext, t0, h, y0, F, U, pF, py0, P, starts, S, vals, extra, jerk):
+    """Evaluate and fold the point of the ride at time ``tau`` (in this step or the last)."""
+    pu = np.empty(4)
+    if tau < t0 and ext[X.prev_ok] != 0.0:
+        for i in range(4):
+            pu[i] = ext[X.prev_u0 + i]
+        dense_eval(min(1.0, max(0.0, (tau - ext[X.prev_t0]) / ext[X.prev_h])), py0, pF, S[0])
+        uu = pu
+    else:
+        dense_eval(min(1.0, max(0.0, (tau - t0) / h)), y0, F, S[0])
+        uu = U
+    tension = rhs(tau, S[0], P, uu, S[1])
+    _values(S[0], S[1], tension, P, starts, vals, extra)
+    if jerk:
+        vals[V.onset_rate_max] = _jerk(tau, S[0], S[1], P, uu, S[2], S[3])
+    _fold_values(ext, vals, extra)
+
+
+@njit
+def _refine(i, a, b, ext, t0, h, y0, F, U, pF, py0, P, starts, S, vals, extra):
+    """Locate the extreme of peak ``i`` over the times [a, b] (Brent's bounded search).
+
+    Every point evaluated is a point of the ride: all peaks fold it.
+    """
+    s = PK_SIGN[i]
+    jerk = i == V.onset_rate_max
+    width = b - a
+    gm = 0.5 * (3.0 - math.sqrt(5.0))
+    sqrt_eps = 1.5e-8
+    xtol = PEAK_XTOL
+    lo, hi = 0.0, 1.0
+    fulc = lo + gm * (hi - lo)
+    nfc = xf = fulc
+    rat = e = 0.0
+    _point_at(a + xf * width, ext, t0, h, y0, F, U, pF, py0, P, starts, S, vals, extra, jerk)
+    fx = -s * vals[i]
+    ffulc = fnfc = fx
+    xm = 0.5 * (lo + hi)
+    tol1 = sqrt_eps * abs(xf) + xtol / 3.0
+    tol2 = 2.0 * tol1
+    for _ in range(60):
+        if abs(xf - xm) <= tol2 - 0.5 * (hi - lo):
+            break
+        golden = True
+        if abs(e) > tol1:
+            golden = False
+            r = (xf - nfc) * (fx - ffulc)
+            q = (xf - fulc) * (fx - fnfc)
+            p = (xf - fulc) * q - (xf - nfc) * r
+            q = 2.0 * (q - r)
+            if q > 0.0:
+                p = -p
+            q = abs(q)
+            r = e
+            e = rat
+            if abs(p) < abs(0.5 * q * r) and p > q * (lo - xf) and p < q * (hi - xf):
+                rat = p / q
+                x = xf + rat
+                if x - lo < tol2 or hi - x < tol2:
+                    rat = tol1 if xm >= xf else -tol1
+            else:
+                golden = True
+        if golden:
+            e = (lo - xf) if xf >= xm else (hi - xf)
+            rat = gm * e
+        step = max(abs(rat), tol1)
+        x = xf + (step if rat >= 0.0 else -step)
+        _point_at(a + x * width, ext, t0, h, y0, F, U, pF, py0, P, starts, S, vals, extra,
+                  jerk)
+        fu = -s * vals[i]
+        if not math.isfinite(fu):
+            fu = math.inf
+        if fu <= fx:
+            if x >= xf:
+                lo = xf
+            else:
+                hi = xf
+            fulc, ffulc = nfc, fnfc
+            nfc, fnfc = xf, fx
+            xf, fx = x, fu
+        else:
+            if x < xf:
+                lo = x
+            else:
+                hi = x
+            if fu <= fnfc or nfc == xf:
+                fulc, ffulc = nfc, fnfc
+                nfc, fnfc = x, fu
+            elif fu <= ffulc or fulc == xf or fulc == nfc:
+                fulc, ffulc = x, fu
+        xm = 0.5 * (lo + hi)
+        tol1 = sqrt_eps * abs(xf) + xtol / 3.0
+        tol2 = 2.0 * tol1
+
+
+@njit
+def _level_crossing(x0, x1, level, t0, h, y0, F, U, P, S):
+    """Return where in [x0, x1] of the step the rider's acceleration crosses ``level`` (g)."""
+    lo, hi = x0, x1
+    g_lo = _accel_at(lo, level, t0, h, y0, F, U, P, S)
+    g_hi = _accel_at(hi, level, t0, h, y0, F, U, P, S)
+    x = hi
+    side = 0
+    for _ in range(100):
+        if g_hi == g_lo or hi - lo < 1e-13:
+            break
+        x = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+        g = _accel_at(x, level, t0, h, y0, F, U, P, S)
+        if g == 0.0:
+            break
+        if (g < 0.0) == (g_lo < 0.0):
+            lo, g_lo = x, g
+            if side == -1:
+                g_hi *= 0.5
+            side = -1
+        else:
+            hi, g_hi = x, g
+            if side == 1:
+                g_lo *= 0.5
+            side = 1
+    return x
+
+
+@njit
+def _accel_at(x, level, t0, h, y0, F, U, P, S):
+    dense_eval(x, y0, F, S[0])
+    rhs(t0 + x * h, S[0], P, U, S[1])
+    ax, ay, az = rider_acceleration(S[0], S[1], P)
+    return math.sqrt(ax * ax + ay * ay + az * az) / G0 - level
+
+
+@njit
+def fold_point(ext, t0, h, y0, F, x_end, t1, y1, P, U, pF, py0, starts, S):
+    """Fold the point at the end (t1, y1) of the step from (t0, y0) (x_end of h, interpolant F).
+
+    The time above the acceleration level since the last point (its crossings located),
+    then the local extremes of the last point (between the points before and after it) that
+    could beat the peaks so far, located by :func:`_refine` in this step and the last one
+    (``pF``, ``py0``: its interpolant and start), then the point itself.  ``S``: four rows
+    of scratch.  The integrator calls it after :func:`fold_path`.
+    """
+    vals = np.empty(NV)
+    extra = np.empty(N_EXTRA)
+    tension = rhs(t1, y1, P, U, S[1])
+    _values(y1, S[1], tension, P, starts, vals, extra)
+    vals[V.onset_rate_max] = _jerk(t1, y1, S[1], P, U, S[2], S[3])
+    pv1 = ext[X_PV1:X_PV1 + NV]
+    pv2 = ext[X_PV2:X_PV2 + NV]
+    # The time above the level, between the crossings of the level in the step.
+    level = P[P_LEVEL]
+    acc0, acc1 = pv1[V.accel_max], vals[V.accel_max]
+    if (acc0 > level) != (acc1 > level):
+        xc = _level_crossing(0.0, x_end, level, t0, h, y0, F, U, P, S)
+        ext[X.time_above_level] += (x_end - xc) * h if acc1 > level else xc * h
+    elif acc1 > level:
+        ext[X.time_above_level] += t1 - t0
+    # The local extremes at the last point.
+    cur = vals.copy()
+    cur_extra = extra.copy()
+    t_last = ext[X.pt_t1]
+    a = ext[X.pt_t2] if ext[X.pt_n] >= 2.0 and ext[X.prev_ok] != 0.0 else t_last
+    for i in range(NV):
+        s = PK_SIGN[i]
+        g1 = s * pv1[i]
+        if not math.isfinite(g1):
+            continue
+        g0 = s * pv2[i] if ext[X.pt_n] >= 2.0 else -math.inf
+        g2 = s * cur[i]
+        if g1 < g0 or g1 < g2:
+            continue
+        margin = max(g1 - g0, g1 - g2)
+        if not g1 + margin > s * ext[PK_SLOT[i]]:
+            continue
+        _refine(i, a, t1, ext, t0, h, y0, F, U, pF, py0, P, starts, S, vals, extra)
+    _fold_values(ext, cur, cur_extra)
+    pv2[:] = pv1
+    pv1[:] = cur
+    ext[X.pt_t2] = t_last
+    ext[X.pt_t1] = t1
+    ext[X.pt_n] = min(ext[X.pt_n] + 1.0, 2.0)
+
+
+@njit
+def start(ext, t, y, dy, tension, P, U, starts, S):
+    """Fold the first point of a ride at ``t`` (a reset, or a new entry speed)."""
+    vals = np.empty(NV)
+    extra = np.empty(N_EXTRA)
+    _values(y, dy, tension, P, starts, vals, extra)
+    vals[V.onset_rate_max] = _jerk(t, y, dy, P, U, S[2], S[3])
+    _fold_values(ext, vals, extra)
+    ext[X_PV1:X_PV1 + NV] = vals
+    ext[X.pt_t1] = t
+    ext[X.pt_n] = 1.0
+    ext[X.prev_ok] = 0.0
+    ext[X.a_max] = y[Y_A]
+    ext[X.a_min_after] = y[Y_A]
+    _fold_bin_at(ext, y, P)
+
+
+@njit
+def keep_step(ext, t0, h, U):
+    """Remember the step just folded (its interpolant the integrator keeps) for the next one."""
+    ext[X.prev_ok] = 1.0
+    ext[X.prev_t0] = t0
+    ext[X.prev_h] = h
+    for i in range(4):
+        ext[X.prev_u0 + i] = U[i]
+
+

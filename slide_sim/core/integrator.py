@@ -4,13 +4,12 @@ One call of :func:`advance` integrates from ``t`` to ``t_end`` under a brake inp
 the interval (zero-order hold), with error control as in Hairer, Norsett & Wanner, *Solving
 ODEs I*, section II.10: the 5th- and 3rd-order error estimates are blended, and the step is
 scaled by ``0.9 * err**(-1/8)`` within [0.2, 10].  The Butcher tableau is the published one,
-read from scipy.  While it integrates, it samples the run's read-outs
-(:mod:`slide_sim.core.extremes`) at the fixed times ``k / integrator.sample_rate`` that fall
-inside each accepted step, from the method's dense output (Hairer's 7th-order interpolant,
-``contd8``: three more stages per step, computed only for a step that holds a sample or an
-instant to locate); it locates the arrival at the lower support (``a = span``) to the
-integrator's accuracy by regula falsi on the step length, and a device's engagement in the
-dense output.
+read from scipy.  Every accepted step builds the method's dense output (Hairer's 7th-order
+interpolant, ``contd8``: three more stages per step) and hands it to the read-outs
+(:mod:`slide_sim.core.extremes`), which fold the continuous ride from it; the interpolant of
+the step before is kept beside it (a peak between two steps is located in both).  It locates
+the arrival at the lower support (``a = span``) to the integrator's accuracy by regula falsi
+on the step length, and a device's engagement in the dense output.
 """
 
 import importlib.util
@@ -21,6 +20,7 @@ import numpy as np
 
 from slide_sim.core import extremes as xt
 from slide_sim.core._jit import njit
+from slide_sim.core.dense import dense_eval
 from slide_sim.core.devices import N_DEV, P_ENG, device_starts
 from slide_sim.core.dynamics import (
     N_Y,
@@ -83,18 +83,23 @@ STATUS_TEXT = {
 
 
 # Rows of the work array after the stages: the states a call of advance() works with, then
-# the dense output's interpolant (N_DENSE rows).
+# the dense output's interpolant (N_DENSE rows), the previous step's interpolant and start,
+# and four rows of scratch for the read-outs.
 R_Y_NEW, R_DY, R_Y_ARR, R_YS, R_Y0 = range(N_STAGES_EXTENDED, N_STAGES_EXTENDED + 5)
 R_F = R_Y0 + 1
-N_WORK_ROWS = R_F + N_DENSE
+R_PF = R_F + N_DENSE
+R_PY0 = R_PF + N_DENSE
+R_S = R_PY0 + 1
+N_WORK_ROWS = R_S + 4
 
 
 def work_array(n: int = N_Y) -> np.ndarray:
     """Scratch space for an ``n``-state model, reused so that a tick allocates almost nothing.
 
     Rows 0..N_STAGES are the step's stages (row N_STAGES: f at the new state), the next three
-    the dense output's extra stages; then the rows ``R_Y_NEW`` .. ``R_Y0`` and the
-    interpolant from ``R_F`` (bench/ticks.py measures a tick).  What is left: the device
+    the dense output's extra stages; then the rows ``R_Y_NEW`` .. ``R_Y0``, the interpolant
+    from ``R_F``, the previous step's from ``R_PF`` with its start ``R_PY0``, and the
+    read-outs' scratch from ``R_S`` (bench/ticks.py measures a tick).  What is left: the device
     starts (N_DEV numbers) at each call, and the scratch of the arrival's location, once a
     ride.
     """
@@ -174,16 +179,7 @@ def _dense_prepare(t, y, y_new, h, P, U, K, F, tmp):
             F[3 + r, i] = h * acc
 
 
-@njit
-def _dense_eval(x, y, F, out):
-    """Evaluate the interpolant at x in [0, 1]: y + x(F0 + (1-x)(F1 + x(F2 + ...)))."""
-    n = y.shape[0]
-    for i in range(n):
-        acc = 0.0
-        for r in range(N_DENSE - 1, -1, -1):
-            acc += F[r, i]
-            acc *= x if r % 2 == 0 else 1.0 - x
-        out[i] = y[i] + acc
+_dense_eval = dense_eval
 
 
 @njit
@@ -301,38 +297,24 @@ def _fold_work(ext, t, y, h, y_new, frac, P, U, K, F, dense, tmp, out, first):
 
 
 @njit
-def _fold_samples(ext, t, y, h, t_new, tension_new, t_upto, P, U, K, dense, starts):
-    """Fold every sample time in (t, t_upto] of the step (t, y) -> (t_new, y_new) of length h.
+def _fold_step(ext, t, y, h, y_new, frac, t1, y1, P, U, K, F, dense, starts, first):
+    """Fold the accepted step from (t, y) of length h, up to ``frac`` of it, into the read-outs.
 
-    The step's new state, its derivative there, its interpolant and the scratch rows are
-    those of the work array ``K`` (:func:`work_array`). A sample at the step's end takes the
-    step's own state; one inside it the dense output (built once, ``dense`` says whether it
-    is built).
-    Every sample's derivative and tension come from the right-hand side at its state, the
-    last one evaluated before it is folded (a cable with weight leaves its solution there).
-    Returns whether the dense output is built.
+    ``(t1, y1)`` is its last point (the step's end, or the located arrival).  The dense output
+    is built if it is not yet; the devices' work, the path and the point fold from it
+    (:mod:`slide_sim.core.extremes`); then it is kept as the previous step's.
     """
-    y_new, f_new, ys, dys = K[R_Y_NEW], K[N_STAGES], K[R_YS], K[R_DY]
-    F = K[R_F:R_F + N_DENSE]
-    ts = xt.next_sample_time(ext, P)
-    while ts <= t_upto:
-        if ts == t_new and not (dense and P[P_MU] > 0.0):
-            xt.fold_sample(ext, ts, y_new, f_new, tension_new, P, starts)
-        else:
-            if ts == t_new:
-                # The dense stages moved the catenary's warm start (the anchors read it):
-                # evaluate the step's end again (a massless cable reads none).
-                ys[:] = y_new
-            else:
-                if not dense:
-                    _dense_prepare(t, y, y_new, h, P, U, K, F, dys)
-                    dense = True
-                _dense_eval((ts - t) / h, y, F, ys)
-            tension = rhs(ts, ys, P, U, dys)
-            xt.fold_sample(ext, ts, ys, dys, tension, P, starts)
-        ext[X.sample_k] += 1.0
-        ts = xt.next_sample_time(ext, P)
-    return dense
+    S = K[R_S:R_S + 4]
+    if not dense:
+        _dense_prepare(t, y, y_new, h, P, U, K, F, K[R_DY])
+    _fold_work(ext, t, y, h, y_new, frac, P, U, K, F, True, K[R_DY], K[R_YS], first)
+    xt.fold_path(ext, t, h, y, F, frac, y1, P, S[0])
+    pF = K[R_PF:R_PF + N_DENSE]
+    py0 = K[R_PY0]
+    xt.fold_point(ext, t, h, y, F, frac, t1, y1, P, U, pF, py0, starts, S)
+    pF[:, :] = F
+    py0[:] = y
+    xt.keep_step(ext, t, h, U)
 
 
 @njit
@@ -388,7 +370,7 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
     device_starts(P, starts)
     first = starts.min()
     span = P[P_SPAN]
-    tension = rhs(t, y, P, U, K[0])
+    rhs(t, y, P, U, K[0])
     for i in range(n):
         if not math.isfinite(y[i]) or not math.isfinite(K[0, i]):
             return NOT_FINITE, t, h
@@ -408,7 +390,7 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
                 if not math.isfinite(y_new[i]):
                     status = NOT_FINITE
             return status, t, h
-        tension = _stages(t, y, h_try, P, U, K, y_new, dy)
+        _stages(t, y, h_try, P, U, K, y_new, dy)
         err = _error_norm(K, h_try, y, y_new, rtol, atol)
         if not math.isfinite(err):
             err = 1e10
@@ -442,18 +424,13 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
             ext[X.t_arrival] = t + s
             xt.fold_arrival(ext, y_arr, P)
             if stop_at_arrival:
-                # The samples before the arrival, then the arrival itself as the last one.
-                dense = _fold_work(ext, t, y, h_try, y_new, s / h_try, P, U, K, F, dense, dy,
-                                   ys, first)
-                _fold_samples(ext, t, y, h_try, t_new, tension, t + s, P, U, K, dense,
-                              starts)
-                tension = rhs(t + s, y_arr, P, U, dy)
-                xt.fold_sample(ext, t + s, y_arr, dy, tension, P, starts)
+                # The ride up to the arrival, the arrival itself its last point.
+                _fold_step(ext, t, y, h_try, y_new, s / h_try, t + s, y_arr, P, U, K, F, dense,
+                           starts, first)
                 y[:] = y_arr
                 return ARRIVED, t + s, h
-            rhs(t_new, y_new, P, U, dy)  # the catenary's warm start back at the step's end
-        dense = _fold_work(ext, t, y, h_try, y_new, 1.0, P, U, K, F, dense, dy, ys, first)
-        _fold_samples(ext, t, y, h_try, t_new, tension, t_new, P, U, K, dense, starts)
+        _fold_step(ext, t, y, h_try, y_new, 1.0, t_new, y_new, P, U, K, F, dense, starts,
+                   first)
         if last:
             # Keep the unclipped proposal so that the next call starts from a good step.
             h = max(h, h_try * factor)

@@ -292,10 +292,6 @@ SPECS: tuple[Spec, ...] = (
          1e-14, 1e-2),
     Spec('integrator.atol', 1e-9, '1', 'absolute tolerance of the adaptive DOP853 integrator',
          1e-16, 1.0),
-    Spec('integrator.sample_rate', 100.0, 'Hz',
-         "rate at which the run's figures (peaks, totals, the at-rest test, the onset rate) "
-         "sample the trajectory: at t = k / sample_rate, from the integrator's dense output, "
-         'so they do not depend on how the run is stepped', 1.0, 1e5),
     Spec('integrator.max_steps', 100000, '',
          'most internal steps in one tick; a tick that needs more is an integration failure '
          '(the ceiling bounds the work of a tick to seconds)', 10, 10**6),

@@ -77,13 +77,20 @@ class Simulator:
         self._ext = xt.new_extremes()
         tension = dyn.rhs(0.0, self._y, self._P, self._U, self._dy)
         self._ctl[itg.C_TENSION] = tension
-        xt.start_samples(self._ext, 0.0, self._y, self._dy, tension, self._P)
+        self._start_ride(tension)
         self._e0 = float(dyn.energy(self._y, self._P))
         self._brake_fault = BrakeFault(params)
         self._readings = np.zeros((dev.N_DEV, dev.N_R))
         self._out = np.zeros(readout.N_OUT)
         self._warm = np.zeros(N_WARM)
         self._take_tick_values()
+
+    def _start_ride(self, tension: float) -> None:
+        """Fold the state now as the first point of the ride's read-outs."""
+        starts = np.empty(dev.N_DEV)
+        dev.device_starts(self._P, starts)
+        xt.start(self._ext, self._t, self._y, self._dy, tension, self._P, self._U, starts,
+                 self._K[itg.R_S:itg.R_S + 4])
 
     def _take_tick_values(self) -> None:
         # What every tick reads of the parameters in force, read once per change of them
@@ -104,7 +111,7 @@ class Simulator:
         self._ext = xt.new_extremes()
         tension = dyn.rhs(self._t, self._y, self._P, self._U, self._dy)
         self._ctl[itg.C_TENSION] = tension
-        xt.start_samples(self._ext, self._t, self._y, self._dy, tension, self._P)
+        self._start_ride(tension)
         self._e0 = float(dyn.energy(self._y, self._P)) + self.dissipated_work()
 
     def update(self, params: Params) -> None:
