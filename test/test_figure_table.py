@@ -96,8 +96,8 @@ def test_a_figure_declared_twice_is_refused():
 NEW_ROW = ("    Figure('trolley_lowest_z_m', 'trolley lowest point (z)', 'm', '.3f', 'trolley',\n"
            "           TLR, slot='trolley_z_min', fold='min', start=INF),\n")
 ANCHOR_ROW = "    Figure('max_sag_below_chord_m',"
-NEW_FOLD = '    ext[X.trolley_z_min] = min(ext[X.trolley_z_min], -y[Y_F])\n'
-ANCHOR_FOLD = '    ext[X.f_max] = max(ext[X.f_max], y[Y_F])\n'
+NEW_FOLD = '    vals[V.trolley_z_min] = -y[Y_F]\n'
+ANCHOR_FOLD = '    vals[V.f_max] = y[Y_F]\n'
 
 
 def _copy_with_new_figure(tmp_path) -> str:

@@ -197,10 +197,9 @@ def test_the_continuous_figures_bound_and_match_a_fine_grid():
     crossings = np.count_nonzero(np.diff(acc > 0.25))
     assert crossings >= 2
     assert abs(s['rider_time_above_level_s'] - above) <= crossings * 2e-4
-    # The onset rate: the largest difference quotient of the grid's accelerations bounds the
-    # continuous jerk from below and comes within its curvature over 0.2 ms.
+    # The onset rate: the change of the rider's acceleration over 10 ms, per second, over
+    # every window; the grid's windows (50 samples apart) are some of them, 0.2 ms apart.
     ax = np.array([dyn.body_acceleration(y, dy, sim.packed)
                    for y, dy in zip(ys, dys, strict=True)])
-    quotient = np.hypot(*np.diff(ax, axis=0).T) / 2e-4 / 9.80665
-    assert s['rider_max_onset_rate_gps'] >= quotient.max() * (1 - 1e-6)
-    assert s['rider_max_onset_rate_gps'] == pytest.approx(quotient.max(), rel=1e-2)
+    quotient = np.hypot(*(ax[50:] - ax[:-50]).T) / 0.01 / 9.80665
+    within_grid(s['rider_max_onset_rate_gps'], quotient)

@@ -25,8 +25,10 @@ from slide_sim.core.dynamics import (
     hanger,
 )
 
-# What a gauge measures (the function whose crossing root_on finds).
+# What a gauge measures (the function whose crossing root_on finds); G_STATE + i: the state's
+# component i.
 G_A, G_U, G_RIDER_X, G_RIDER_VX, G_RIDER_VZ, G_RIDER_VY = range(6)
+G_STATE = 100
 
 
 @njit
@@ -66,6 +68,8 @@ def rider_velocity(z, P):
 @njit
 def gauge(kind, z, target, P):
     """Return the gauge ``kind`` at the state z less ``target``."""
+    if kind >= G_STATE:
+        return z[kind - G_STATE] - target
     if kind == G_A:
         return z[Y_A] - target
     if kind == G_U:

@@ -35,8 +35,10 @@ to the integrator's accuracy.  By fold rule (the figure table's ``fold``):
   dense output;
 * ``at_peak``: taken at the located peak of the figure it belongs to.
 
-The onset rate is the rider's jerk, ``|d a_rider / dt|``, at each point by a central
-difference of the right-hand side along the trajectory (``JERK_DT``).
+The onset rate is the largest change of the rider's acceleration over ``ONSET_WINDOW``
+(10 ms), per second: ``max_t |a(t) - a(t - w)| / w`` over every window inside the ride, not
+only those on a grid.  The integrator keeps the dense output of its last ``N_RING`` steps for
+it (:func:`push_step`), so ``a(t - w)`` is read in the step that holds ``t - w``.
 """
 
 from collections import namedtuple
@@ -53,6 +55,7 @@ from slide_sim.core.dense import (
     G_RIDER_VY,
     G_RIDER_VZ,
     G_RIDER_X,
+    G_STATE,
     G_U,
     dense_eval,
     rider_position,
@@ -61,6 +64,7 @@ from slide_sim.core.dense import (
 )
 from slide_sim.core.dynamics import (
     N_Y,
+    N_Y3,
     P_G,
     P_H,
     P_LP,
@@ -70,6 +74,7 @@ from slide_sim.core.dynamics import (
     Y_A,
     Y_F,
     Y_OM,
+    Y_OPH,
     Y_PH,
     Y_TH,
     Y_U,
@@ -96,28 +101,38 @@ P_LZ_END = SLOT['landing.end']
 P_HOLD = SLOT['landing.hold_time']
 # Index of the mount choices as packed in P (params: lower_support, upper_support, foundation).
 MOUNT_LOWER, MOUNT_UPPER, MOUNT_FOUNDATION = range(3)
-# The time step of the onset rate's central difference, s: well below the shortest time scale
-# of the ride (an end stop's impact: tens of ms), well above the rounding of the rhs.
-JERK_DT = 1e-6
+# The window of the onset rate, s: the change of the rider's acceleration over it, per second
+# (a jerk filtered over 10 ms, as the 100 Hz samples it was read on before).
+ONSET_WINDOW = 0.01
+# The steps whose dense output the integrator keeps (the onset rate reads 10 ms back; a
+# step of the last N_RING is at least that far back unless they average < 0.16 ms).
+N_RING = 64
+RING_META = 6  # per kept step: its start, length and the brake input over it (4)
 # The located peaks: to this fraction of the bracket of two steps (the value's error is of
-# order its square).
-PEAK_XTOL = 1e-6
+# order its square times the bracket's drop: 1e-8 of it); a peak that others are taken at
+# (at_peak: the acceleration's components, an obstacle's x) to 1e-8, where the value's time
+# is all there is.
+PEAK_XTOL = 1e-4
+AT_PEAK_XTOL = 1e-8
 
-# The peaks of a point of the ride, in the order _values fills them (slots of X).  Each is
-# folded by its figure's rule (max or min); ke_max is the kernel's own (the energy's scale).
-PEAKS = ('trolley_speed_max', 'rider_speed_max', 'speed_max', 'tension_max', 'f_max',
-         'theta_min', 'theta_max', 'trolley_decel_max', 'rider_decel_max', 'swing_across_max',
-         'trolley_offset_max', 'rider_offset_max', 'ke_max', 'sag_max', 'accel_x_min',
-         'accel_x_max', 'accel_y_min', 'accel_y_max', 'accel_z_min', 'accel_z_max',
-         'accel_max', 'accel_lateral_max', 'onset_rate_max', 'anchor_a_x_max',
-         'anchor_a_z_max', 'anchor_b_x_max', 'anchor_b_z_max', 'anchor_a_y_max',
-         'anchor_b_y_max', 'anchor_a_max', 'anchor_b_max', 'structure_a_max',
-         'structure_b_max')
-# ... then per device (its stroke and force) and per obstacle (its clearance).
-DEVICE_PEAKS = ('stroke_max', 'force_max')
-OBSTACLE_PEAKS = ('clearance',)
-# The kernel's max and min figures that follow the path instead (fold_path).
+# The kernel's max and min figures that follow the path instead of a point (fold_path).
 PATH_PEAKS = ('a_max', 'a_min_after')
+
+
+def _peaks(per):
+    """Return the slots of the table's max and min figures of the kind ``per`` (table order).
+
+    Each is a value of a point of the ride (:func:`_values` gives it) folded by its figure's
+    rule; the planar (per None) ones end with ke_max, the kernel's own (the energy's scale).
+    """
+    names = tuple(f.slot for f in figures.FIGURES
+                  if f.fold in ('max', 'min') and f.per == per and f.slot not in PATH_PEAKS)
+    return names + ('ke_max',) if per is None else names
+
+
+PEAKS = _peaks(None)
+DEVICE_PEAKS = _peaks('device')
+OBSTACLE_PEAKS = _peaks('obstacle')
 
 # The layout of ``ext``: first one slot per kernel figure of the figure table, in table
 # order (:data:`slide_sim.core.figures.FIGURES`: its start value there), then the kernel's
@@ -133,10 +148,8 @@ SCRATCH = (
     ('landing_a0', math.nan),
     # The points folded so far (0, 1, 2: more), the times of the last two.
     ('pt_n', 0.0), ('pt_t1', math.nan), ('pt_t2', math.nan),
-    # The previous step (its interpolant is kept by the integrator): whether there is one,
-    # its start, length, and the brake input over it.
-    ('prev_ok', 0.0), ('prev_t0', 0.0), ('prev_h', 0.0), ('prev_u0', 0.0), ('prev_u1', 0.0),
-    ('prev_u2', 0.0), ('prev_u3', 0.0),
+    # The steps kept since the ride's first point (ring_n), and that point's time.
+    ('ring_n', 0.0), ('ride_t0', 0.0),
 )
 _SCALARS = figures.kernel_slots() + SCRATCH
 X = namedtuple('Slots', [name for name, _ in _SCALARS])(*range(len(_SCALARS)))
@@ -164,24 +177,22 @@ X_CLEAR = X_ENV + 4 * N_BINS
 # The peaks' vector: PEAKS, then the devices', then the obstacles'; where each folds in ext
 # and by which rule (+1: max, -1: min).
 V = namedtuple('Peaks', PEAKS)(*range(len(PEAKS)))
+VD = namedtuple('DevicePeaks', DEVICE_PEAKS)(*range(len(DEVICE_PEAKS)))
 V_DEV = len(PEAKS)
 V_OBST = V_DEV + len(DEVICE_PEAKS) * dev.N_DEV
 NV = V_OBST + len(OBSTACLE_PEAKS) * N_OBST
 # The values taken at a peak (at_peak): the rider's acceleration components where its
 # magnitude peaks, the rider's x where each obstacle's clearance is least.
-E_AX, E_AZ, E_OBST = 0, 1, 2
+E_AX, E_AZ, E_AY, E_OBST = 0, 1, 2, 3
 N_EXTRA = E_OBST + N_OBST
 X_PV1 = X_CLEAR + XO_N * N_OBST     # the peaks at the last point
 X_PV2 = X_PV1 + NV                  # ... and at the one before
-N_X = X_PV2 + NV
+X_RING = X_PV2 + NV                 # the kept steps' start, length and brake input
+N_X = X_RING + RING_META * N_RING
 
 
 def _rules():
-    """Return the peaks' slots in ext and their signs, checked against the figure table.
-
-    Every kernel figure folded by ``max`` or ``min`` must be a peak here or follow the path:
-    a figure added to the table with such a rule and no fold fails at import.
-    """
+    """Return the peaks' slots in ext and their signs (+1: max, -1: min), from the table."""
     rule = {f.slot: f.fold for f in figures.FIGURES if f.slot is not None}
     rule['ke_max'] = 'max'
     slots, signs = [], []
@@ -196,16 +207,20 @@ def _rules():
         for name in OBSTACLE_PEAKS:
             slots.append(X_CLEAR + XO_N * i + getattr(XO, name))
             signs.append(rule[name])
-    folded = set(PEAKS) | set(DEVICE_PEAKS) | set(OBSTACLE_PEAKS) | set(PATH_PEAKS)
-    loose = sorted(f.slot for f in figures.FIGURES
-                   if f.fold in ('max', 'min') and f.slot not in folded)
-    if loose or any(s not in ('max', 'min') for s in signs):
-        raise ValueError(f'figures folded by max or min without a fold in extremes: {loose}')
     return (np.array(slots, dtype=np.int64),
             np.array([1.0 if s == 'max' else -1.0 for s in signs]))
 
 
 PK_SLOT, PK_SIGN = _rules()
+# The peaks that are a state component (or its magnitude), whose extremes lie where the
+# component's rate crosses 0: the component of each peak (-1: none), and each component's rate.
+STATE_OF = np.full(NV, -1, dtype=np.int64)
+STATE_OF[V.theta_min] = STATE_OF[V.theta_max] = Y_TH
+STATE_OF[V.f_max] = Y_F
+STATE_OF[V.swing_across_max] = Y_PH
+STATE_OF[V.trolley_offset_max] = Y_Y
+STATE_RATE = np.zeros(N_Y3, dtype=np.int64)
+STATE_RATE[Y_TH], STATE_RATE[Y_F], STATE_RATE[Y_PH], STATE_RATE[Y_Y] = Y_OM, Y_V, Y_OPH, Y_UY
 # The at-rest windows' slots, in the order _window reads them.
 W_REST = (X.rest_start, X.rest_lo, X.rest_hi, X.rest_a0, X.rest_time, X.rest_position)
 W_LANDING = (X.landing_start, X.landing_lo, X.landing_hi, X.landing_a0, X.landing_rest_time,
@@ -321,8 +336,9 @@ def _values(y, dy, tension, P, starts, vals, extra):
     """Fill ``vals`` with the peaks of the state ``y`` (derivative ``dy``, tension) (:data:`V`).
 
     A figure without a value at this state (a deceleration at rest) reads -inf.  The onset
-    rate is left at -inf: :func:`_jerk` gives it.  ``extra`` takes the at-peak values.
+    rate is left at -inf: :func:`_onset` gives it.  ``extra`` takes the at-peak values.
     """
+    vals[:] = math.nan  # a peak that is not given a value here never folds
     g = G0
     lateral = y.shape[0] > N_Y
     speed, body_speed, cm_speed, ub, yb, vb = velocities(y, P)
@@ -375,6 +391,7 @@ def _values(y, dy, tension, P, starts, vals, extra):
     vals[V.accel_max] = acc
     extra[E_AX] = ax / g
     extra[E_AZ] = az / g
+    extra[E_AY] = ay / g
     vals[V.onset_rate_max] = -math.inf
     # Structure loads: the cable's force on each support plus the reactions of the devices
     # mounted there, taken to ADD to the cable's pull (an upper bound, docs/model.md): on the
@@ -388,15 +405,15 @@ def _values(y, dy, tension, P, starts, vals, extra):
         first = min(first, starts[d])
     for d in range(dev.N_DEV):
         base = V_DEV + len(DEVICE_PEAKS) * d
-        vals[base] = 0.0
-        vals[base + 1] = 0.0
+        vals[base + VD.stroke_max] = 0.0
+        vals[base + VD.force_max] = 0.0
     # Short of the first device every reading is zero: most of a ride costs nothing here.
     if a > first:
         for d in range(dev.N_DEV):
             row = dev.device_row(d, a, y[Y_U], y[Y_V], P)
             base = V_DEV + len(DEVICE_PEAKS) * d
-            vals[base] = row[dev.R_X]
-            vals[base + 1] = math.hypot(row[dev.R_FA], row[dev.R_FF])
+            vals[base + VD.stroke_max] = row[dev.R_X]
+            vals[base + VD.force_max] = math.hypot(row[dev.R_FA], row[dev.R_FF])
             mount = P[dev.DEV_MOUNT[d]]
             if mount == MOUNT_LOWER:  # world frame: force on the trolley (F_a, -F_f)
                 sbx += row[dev.R_FA]
@@ -421,12 +438,13 @@ def _values(y, dy, tension, P, starts, vals, extra):
         o = OB_SLOTS[i]
         extra[E_OBST + i] = x
         if P[o[0]] == 0.0:
-            vals[V_OBST + i] = math.inf
+            vals[V_OBST + len(OBSTACLE_PEAKS) * i] = math.inf
             continue
         dx = max(abs(x - P[o[1]]) - 0.5 * P[o[4]], 0.0)
         dyy = max(abs(yy - P[o[2]]) - 0.5 * P[o[5]], 0.0)
         dz = max(abs(z - P[o[3]]) - 0.5 * P[o[6]], 0.0)
-        vals[V_OBST + i] = math.sqrt(dx * dx + dyy * dyy + dz * dz) - P[P_RIDER_RADIUS]
+        vals[V_OBST + len(OBSTACLE_PEAKS) * i] = (math.sqrt(dx * dx + dyy * dyy + dz * dz)
+                                                  - P[P_RIDER_RADIUS])
 
 
 @njit
@@ -444,23 +462,66 @@ def _fold_values(ext, vals, extra):
 
 
 @njit
-def _jerk(t, y, dy, P, U, z, dz):
-    """Return the rider's jerk |d a_rider / dt| at the state y (derivative dy), g/s.
+def push_step(ext, ring, t0, h, y0, F, U):
+    """Keep the step from (t0, y0) of length h (interpolant F, brake input U) in the ring."""
+    j = int(ext[X.ring_n]) % N_RING
+    nr = ring.shape[0] // N_RING
+    m = F.shape[0]
+    ring[j * nr:j * nr + m, :] = F
+    ring[j * nr + m, :] = y0
+    base = X_RING + RING_META * j
+    ext[base] = t0
+    ext[base + 1] = h
+    for i in range(4):
+        ext[base + 2 + i] = U[i]
+    ext[X.ring_n] += 1.0
 
-    A central difference over ``JERK_DT`` along the trajectory through y (its tangent: the
-    second-order terms cancel); ``z`` and ``dz`` are scratch.
+
+@njit
+def _kept(ext, back):
+    """Return the ring slot of the step ``back`` steps before the newest one (0: it)."""
+    return (int(ext[X.ring_n]) - 1 - back) % N_RING
+
+
+@njit
+def _state_at(tau, ext, ring, out):
+    """Put the state at time ``tau`` (in a kept step) in ``out``; return its step's slot."""
+    n = min(int(ext[X.ring_n]), N_RING)
+    j = _kept(ext, 0)
+    for back in range(n):
+        j = _kept(ext, back)
+        if tau >= ext[X_RING + RING_META * j]:
+            break
+    nr = ring.shape[0] // N_RING
+    base = X_RING + RING_META * j
+    x = min(1.0, max(0.0, (tau - ext[base]) / ext[base + 1]))
+    dense_eval(x, ring[j * nr + nr - 1], ring[j * nr:j * nr + nr - 1], out)
+    return j
+
+
+@njit
+def _brake(ext, j):
+    """Return the brake input over the kept step ``j`` (a view of ext)."""
+    base = X_RING + RING_META * j + 2
+    return ext[base:base + 4]
+
+
+@njit
+def _onset(tau, extra, ext, ring, P, S):
+    """Return the onset rate of the window ending at ``tau`` (acceleration there in extra).
+
+    -inf for a window that would begin before the ride's first point.
     """
-    e = JERK_DT
-    n = y.shape[0]
-    for i in range(n):
-        z[i] = y[i] + e * dy[i]
-    rhs(t + e, z, P, U, dz)
-    px, py, pz = rider_acceleration(z, dz, P)
-    for i in range(n):
-        z[i] = y[i] - e * dy[i]
-    rhs(t - e, z, P, U, dz)
-    mx, my, mz = rider_acceleration(z, dz, P)
-    return math.sqrt((px - mx) ** 2 + (py - my) ** 2 + (pz - mz) ** 2) / (2.0 * e) / G0
+    w = ONSET_WINDOW
+    t = tau - w
+    if t < ext[X.ride_t0] - 1e-9 * w:
+        return -math.inf
+    j = _state_at(t, ext, ring, S[2])
+    rhs(t, S[2], P, _brake(ext, j), S[3])
+    ax, ay, az = rider_acceleration(S[2], S[3], P)
+    g = G0
+    return math.sqrt((extra[E_AX] * g - ax) ** 2 + (extra[E_AY] * g - ay) ** 2
+                     + (extra[E_AZ] * g - az) ** 2) / w / g
 
 
 @njit
@@ -532,6 +593,13 @@ def _window(ext, w, band, hold, zoned, zlo, zhi, t0, h, y0, F, P, xa, aa, xb, ab
             _held(ext, w, t0 + xk * h, hold)
             if xk <= x:  # no progress (a band of zero): restart at the piece's end
                 xk, edge = xe, ae
+            elif (xe - xk) * h < hold:
+                # The windows that start and break again before the piece ends last less
+                # than the hold: none is at rest; start at the last break directly.
+                n = math.ceil(abs(ae - edge) / band) - 1
+                if n >= 1:
+                    edge += n * band if up else -n * band
+                    xk = root_on(y0, F, G_A, edge, P, xk, xe, out)
             ext[start] = t0 + xk * h
             ext[lo] = ext[hi] = ext[a0] = edge
             x, a = xk, edge
@@ -648,41 +716,33 @@ def _edges(ext, y0, F, P, xa, pa, xb, pb, out):
 
 
 @njit
-def _point_at(tau, ext, t0, h, y0, F, U, pF, py0, P, starts, S, vals, extra, jerk):
-    """Evaluate and fold the point of the ride at time ``tau`` (in this step or the last)."""
-    pu = np.empty(4)
-    if tau < t0 and ext[X.prev_ok] != 0.0:
-        for i in range(4):
-            pu[i] = ext[X.prev_u0 + i]
-        dense_eval(min(1.0, max(0.0, (tau - ext[X.prev_t0]) / ext[X.prev_h])), py0, pF, S[0])
-        uu = pu
-    else:
-        dense_eval(min(1.0, max(0.0, (tau - t0) / h)), y0, F, S[0])
-        uu = U
-    tension = rhs(tau, S[0], P, uu, S[1])
+def _point_at(tau, ext, ring, P, starts, S, vals, extra, onset):
+    """Evaluate and fold the point of the ride at time ``tau`` (in a kept step)."""
+    j = _state_at(tau, ext, ring, S[0])
+    tension = rhs(tau, S[0], P, _brake(ext, j), S[1])
     _values(S[0], S[1], tension, P, starts, vals, extra)
-    if jerk:
-        vals[V.onset_rate_max] = _jerk(tau, S[0], S[1], P, uu, S[2], S[3])
+    if onset:
+        vals[V.onset_rate_max] = _onset(tau, extra, ext, ring, P, S)
     _fold_values(ext, vals, extra)
 
 
 @njit
-def _refine(i, a, b, ext, t0, h, y0, F, U, pF, py0, P, starts, S, vals, extra):
+def _refine(i, a, b, ext, ring, P, starts, S, vals, extra):
     """Locate the extreme of peak ``i`` over the times [a, b] (Brent's bounded search).
 
     Every point evaluated is a point of the ride: all peaks fold it.
     """
     s = PK_SIGN[i]
-    jerk = i == V.onset_rate_max
+    onset = i == V.onset_rate_max
     width = b - a
     gm = 0.5 * (3.0 - math.sqrt(5.0))
-    sqrt_eps = 1.5e-8
-    xtol = PEAK_XTOL
+    xtol = AT_PEAK_XTOL if i == V.accel_max or i >= V_OBST else PEAK_XTOL
+    sqrt_eps = 1.5e-8 if xtol > 1e-7 else 1e-10
     lo, hi = 0.0, 1.0
     fulc = lo + gm * (hi - lo)
     nfc = xf = fulc
     rat = e = 0.0
-    _point_at(a + xf * width, ext, t0, h, y0, F, U, pF, py0, P, starts, S, vals, extra, jerk)
+    _point_at(a + xf * width, ext, ring, P, starts, S, vals, extra, onset)
     fx = -s * vals[i]
     ffulc = fnfc = fx
     xm = 0.5 * (lo + hi)
@@ -715,8 +775,7 @@ def _refine(i, a, b, ext, t0, h, y0, F, U, pF, py0, P, starts, S, vals, extra):
             rat = gm * e
         step = max(abs(rat), tol1)
         x = xf + (step if rat >= 0.0 else -step)
-        _point_at(a + x * width, ext, t0, h, y0, F, U, pF, py0, P, starts, S, vals, extra,
-                  jerk)
+        _point_at(a + x * width, ext, ring, P, starts, S, vals, extra, onset)
         fu = -s * vals[i]
         if not math.isfinite(fu):
             fu = math.inf
@@ -780,20 +839,51 @@ def _accel_at(x, level, t0, h, y0, F, U, P, S):
 
 
 @njit
-def fold_point(ext, t0, h, y0, F, x_end, t1, y1, P, U, pF, py0, starts, S):
-    """Fold the point at the end (t1, y1) of the step from (t0, y0) (x_end of h, interpolant F).
+def _state_extreme(comp, ext, ring, x_end, y1, P, starts, S, vals, extra, two):
+    """Locate the extreme of a peak that is a state component where its rate crosses 0.
+
+    ``comp`` is the component whose rate is the component STATE_RATE[comp] (theta and
+    omega, f and v ...): its root in the dense output of this step or the last is the
+    extreme; the point there folds.  False if the rate does not change sign over them.
+    """
+    rate = STATE_RATE[comp]
+    nr = ring.shape[0] // N_RING
+    j, k = _kept(ext, 0), _kept(ext, 1)
+    y0, F = ring[j * nr + nr - 1], ring[j * nr:j * nr + nr - 1]
+    py0, pF = ring[k * nr + nr - 1], ring[k * nr:k * nr + nr - 1]
+    r0 = py0[rate] if two else y0[rate]
+    r1, r2 = y0[rate], y1[rate]
+    if (r1 < 0.0) != (r2 < 0.0) and r1 != 0.0:
+        x = root_on(y0, F, G_STATE + rate, 0.0, P, 0.0, x_end, S[0])
+        base = X_RING + RING_META * j
+    elif two and (r0 < 0.0) != (r1 < 0.0) and r0 != 0.0:
+        x = root_on(py0, pF, G_STATE + rate, 0.0, P, 0.0, 1.0, S[0])
+        base = X_RING + RING_META * k
+    else:
+        return False
+    _point_at(ext[base] + x * ext[base + 1], ext, ring, P, starts, S, vals, extra, False)
+    return True
+
+
+@njit
+def fold_point(ext, ring, x_end, t1, y1, P, U, starts, S):
+    """Fold the point (t1, y1) at the fraction x_end of the newest kept step (the ring's).
 
     The time above the acceleration level since the last point (its crossings located),
     then the local extremes of the last point (between the points before and after it) that
-    could beat the peaks so far, located by :func:`_refine` in this step and the last one
-    (``pF``, ``py0``: its interpolant and start), then the point itself.  ``S``: four rows
-    of scratch.  The integrator calls it after :func:`fold_path`.
+    could beat the peaks so far, located by :func:`_refine` in this step and the last one,
+    then the point itself.  ``U`` is the brake input over the step, ``S`` four rows of
+    scratch.  The integrator calls it after :func:`push_step` and :func:`fold_path`.
     """
+    nr = ring.shape[0] // N_RING
+    j = _kept(ext, 0)
+    y0, F = ring[j * nr + nr - 1], ring[j * nr:j * nr + nr - 1]
+    t0, h = ext[X_RING + RING_META * j], ext[X_RING + RING_META * j + 1]
     vals = np.empty(NV)
     extra = np.empty(N_EXTRA)
     tension = rhs(t1, y1, P, U, S[1])
     _values(y1, S[1], tension, P, starts, vals, extra)
-    vals[V.onset_rate_max] = _jerk(t1, y1, S[1], P, U, S[2], S[3])
+    vals[V.onset_rate_max] = _onset(t1, extra, ext, ring, P, S)
     pv1 = ext[X_PV1:X_PV1 + NV]
     pv2 = ext[X_PV2:X_PV2 + NV]
     # The time above the level, between the crossings of the level in the step.
@@ -808,20 +898,30 @@ def fold_point(ext, t0, h, y0, F, x_end, t1, y1, P, U, pF, py0, starts, S):
     cur = vals.copy()
     cur_extra = extra.copy()
     t_last = ext[X.pt_t1]
-    a = ext[X.pt_t2] if ext[X.pt_n] >= 2.0 and ext[X.prev_ok] != 0.0 else t_last
+    two = ext[X.pt_n] >= 2.0 and ext[X.ring_n] >= 2.0
+    a = ext[X.pt_t2] if two else t_last
     for i in range(NV):
         s = PK_SIGN[i]
         g1 = s * pv1[i]
         if not math.isfinite(g1):
             continue
-        g0 = s * pv2[i] if ext[X.pt_n] >= 2.0 else -math.inf
         g2 = s * cur[i]
-        if g1 < g0 or g1 < g2:
+        if two:
+            g0 = s * pv2[i]
+            if g1 < g0 or g1 < g2 or (g1 == g0 and g1 == g2):
+                continue
+            # A smooth maximum between the neighbours exceeds g1 by less than the larger
+            # drop to a neighbour (a parabola's by a quarter of it at most).
+            if not g1 + max(g1 - g0, g1 - g2) > s * ext[PK_SLOT[i]]:
+                continue
+        else:  # the ride's first point: a peak at the start, or in the first step
+            if g1 < g2 or not g1 + (g1 - g2) > s * ext[PK_SLOT[i]]:
+                continue
+        comp = STATE_OF[i]
+        if comp >= 0 and _state_extreme(comp, ext, ring, x_end, y1, P, starts, S, vals, extra,
+                                        two):
             continue
-        margin = max(g1 - g0, g1 - g2)
-        if not g1 + margin > s * ext[PK_SLOT[i]]:
-            continue
-        _refine(i, a, t1, ext, t0, h, y0, F, U, pF, py0, P, starts, S, vals, extra)
+        _refine(i, a, t1, ext, ring, P, starts, S, vals, extra)
     _fold_values(ext, cur, cur_extra)
     pv2[:] = pv1
     pv1[:] = cur
@@ -831,29 +931,17 @@ def fold_point(ext, t0, h, y0, F, x_end, t1, y1, P, U, pF, py0, starts, S):
 
 
 @njit
-def start(ext, t, y, dy, tension, P, U, starts, S):
+def start(ext, t, y, dy, tension, P, starts):
     """Fold the first point of a ride at ``t`` (a reset, or a new entry speed)."""
     vals = np.empty(NV)
     extra = np.empty(N_EXTRA)
     _values(y, dy, tension, P, starts, vals, extra)
-    vals[V.onset_rate_max] = _jerk(t, y, dy, P, U, S[2], S[3])
     _fold_values(ext, vals, extra)
     ext[X_PV1:X_PV1 + NV] = vals
     ext[X.pt_t1] = t
     ext[X.pt_n] = 1.0
-    ext[X.prev_ok] = 0.0
+    ext[X.ring_n] = 0.0
+    ext[X.ride_t0] = t
     ext[X.a_max] = y[Y_A]
     ext[X.a_min_after] = y[Y_A]
     _fold_bin_at(ext, y, P)
-
-
-@njit
-def keep_step(ext, t0, h, U):
-    """Remember the step just folded (its interpolant the integrator keeps) for the next one."""
-    ext[X.prev_ok] = 1.0
-    ext[X.prev_t0] = t0
-    ext[X.prev_h] = h
-    for i in range(4):
-        ext[X.prev_u0 + i] = U[i]
-
-

@@ -5,10 +5,13 @@ A row is a figure: its key in the summary (nested parts joined by dots, as
 measures, where it is shown, and where its value comes from:
 
 * a **kernel** figure folds into a slot of the run's read-out array (``slot``, with the
-  value the slot starts from and the rule it folds by: ``max``, ``min``, ``sum``, ``first``
-  (the first instant it happens), ``at_peak`` (taken where another slot peaks)); the
-  integrator folds it (:mod:`slide_sim.core.extremes`, which lays its slots out from this
-  table) and :mod:`slide_sim.core.loads` reads it back through ``value`` (default: the slot,
+  value the slot starts from and the rule it folds by along the continuous ride: ``max`` and
+  ``min`` (the ride's extreme, located between the integrator's steps), ``sum`` (integrated
+  along the steps), ``first`` (the first instant it happens, located), ``at_peak`` (taken at
+  the located peak of another slot)); the integrator folds it
+  (:mod:`slide_sim.core.extremes`, which lays its slots out from this table and makes every
+  ``max`` and ``min`` row a peak of each point of the ride) and
+  :mod:`slide_sim.core.loads` reads it back through ``value`` (default: the slot,
   in the row's unit, None where the slot never got a finite value);
 * a **derived** figure has no slot: ``value(reading)`` computes it from other slots, the
   parameters or the figures before it (:class:`Reading`);
@@ -22,8 +25,9 @@ summary dictionary and its JSON, ``slide_sim simulate``'s table and the node's s
 (:mod:`slide_sim.summary_text`), ``slide_sim report``'s table, the campaign's results columns
 (one per flat summary key) and the check that a criterion names a figure that exists.
 
-Adding a figure is one row here plus its fold in :mod:`slide_sim.core.extremes` (a kernel
-figure), or one row with its ``value`` (a derived one).
+Adding a figure is one row here plus its fold in :mod:`slide_sim.core.extremes` (a ``max`` or
+``min`` kernel figure: its value at a point of the ride, one line in ``_values``), or one row
+with its ``value`` (a derived one).
 
 Bodies (docs/model.md, "Designer read-outs"): ``trolley`` the attachment point on the cable,
 ``rider`` the body's centre of mass, ``combined`` the centre of mass of both (only external

@@ -6,8 +6,9 @@ ODEs I*, section II.10: the 5th- and 3rd-order error estimates are blended, and 
 scaled by ``0.9 * err**(-1/8)`` within [0.2, 10].  The Butcher tableau is the published one,
 read from scipy.  Every accepted step builds the method's dense output (Hairer's 7th-order
 interpolant, ``contd8``: three more stages per step) and hands it to the read-outs
-(:mod:`slide_sim.core.extremes`), which fold the continuous ride from it; the interpolant of
-the step before is kept beside it (a peak between two steps is located in both).  It locates
+(:mod:`slide_sim.core.extremes`), which fold the continuous ride from it and keep the last
+steps' interpolants (a peak between two steps is located in both, the onset rate reads 10 ms
+back).  The step grows by at most 6 (Hairer's ``fac2`` of DOP853).  It locates
 the arrival at the lower support (``a = span``) to the integrator's accuracy by regula falsi
 on the step length, and a device's engagement in the dense output.
 """
@@ -83,14 +84,14 @@ STATUS_TEXT = {
 
 
 # Rows of the work array after the stages: the states a call of advance() works with, then
-# the dense output's interpolant (N_DENSE rows), the previous step's interpolant and start,
-# and four rows of scratch for the read-outs.
+# the dense output's interpolant (N_DENSE rows), four rows of scratch for the read-outs, and
+# the ring of the last steps' interpolants and starts that the read-outs keep
+# (extremes.push_step: N_RING steps of N_DENSE + 1 rows).
 R_Y_NEW, R_DY, R_Y_ARR, R_YS, R_Y0 = range(N_STAGES_EXTENDED, N_STAGES_EXTENDED + 5)
 R_F = R_Y0 + 1
-R_PF = R_F + N_DENSE
-R_PY0 = R_PF + N_DENSE
-R_S = R_PY0 + 1
-N_WORK_ROWS = R_S + 4
+R_S = R_F + N_DENSE
+R_RING = R_S + 4
+N_WORK_ROWS = R_RING + xt.N_RING * (N_DENSE + 1)
 
 
 def work_array(n: int = N_Y) -> np.ndarray:
@@ -302,19 +303,15 @@ def _fold_step(ext, t, y, h, y_new, frac, t1, y1, P, U, K, F, dense, starts, fir
 
     ``(t1, y1)`` is its last point (the step's end, or the located arrival).  The dense output
     is built if it is not yet; the devices' work, the path and the point fold from it
-    (:mod:`slide_sim.core.extremes`); then it is kept as the previous step's.
+    (:mod:`slide_sim.core.extremes`), which keeps it among the last steps'.
     """
     S = K[R_S:R_S + 4]
     if not dense:
         _dense_prepare(t, y, y_new, h, P, U, K, F, K[R_DY])
+    xt.push_step(ext, K[R_RING:], t, h, y, F, U)
     _fold_work(ext, t, y, h, y_new, frac, P, U, K, F, True, K[R_DY], K[R_YS], first)
     xt.fold_path(ext, t, h, y, F, frac, y1, P, S[0])
-    pF = K[R_PF:R_PF + N_DENSE]
-    py0 = K[R_PY0]
-    xt.fold_point(ext, t, h, y, F, frac, t1, y1, P, U, pF, py0, starts, S)
-    pF[:, :] = F
-    py0[:] = y
-    xt.keep_step(ext, t, h, U)
+    xt.fold_point(ext, K[R_RING:], frac, t1, y1, P, U, starts, S)
 
 
 @njit
@@ -403,7 +400,7 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
         if cut < 1.0:
             h = h_try * cut  # again, to just past the switch (_switch_cut)
             continue
-        factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / 8.0))
+        factor = 6.0 if err == 0.0 else min(6.0, 0.9 * err ** (-1.0 / 8.0))
         if rejected:
             factor = min(1.0, factor)
         rejected = False

@@ -30,10 +30,11 @@ An open-loop run to its end (:meth:`Run.run_to_end` with nobody watching the ste
 controller, no events, no command faults, no position stop) needs no ticks: nothing can change
 the command between the instants at which the brake's fault or its command timeout strike, so
 it is integrated in one call per stretch between them (at most 60 s of simulated time each)
-and its step count set to the ticks it stands for.  The run's figures are sampled on a fixed
-grid from the integrator's dense output (:mod:`slide_sim.core.extremes`), so they agree with
-the same run stepped tick by tick to the integrator's accuracy.  A campaign ride and ``slide_sim
-simulate`` without ``--out`` take this path; the node and a recording step ticks.
+and its step count set to the ticks it stands for.  The run's figures are folded along the
+continuous ride from the integrator's dense output (:mod:`slide_sim.core.extremes`), so they
+agree with the same run stepped in ticks of any rate to the integrator's accuracy.  A
+campaign ride and ``slide_sim simulate`` without ``--out`` take this path; the node and a
+recording step ticks.
 """
 
 from dataclasses import dataclass

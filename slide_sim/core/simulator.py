@@ -89,8 +89,7 @@ class Simulator:
         """Fold the state now as the first point of the ride's read-outs."""
         starts = np.empty(dev.N_DEV)
         dev.device_starts(self._P, starts)
-        xt.start(self._ext, self._t, self._y, self._dy, tension, self._P, self._U, starts,
-                 self._K[itg.R_S:itg.R_S + 4])
+        xt.start(self._ext, self._t, self._y, self._dy, tension, self._P, starts)
 
     def _take_tick_values(self) -> None:
         # What every tick reads of the parameters in force, read once per change of them
