@@ -71,6 +71,7 @@ from slide_sim.core.dynamics import (
     P_M,
     P_MT,
     P_SPAN,
+    P_WARM,
     Y_A,
     Y_F,
     Y_OM,
@@ -148,6 +149,8 @@ SCRATCH = (
     ('landing_a0', math.nan),
     # The points folded so far (0, 1, 2: more), the times of the last two.
     ('pt_n', 0.0), ('pt_t1', math.nan), ('pt_t2', math.nan),
+    # The rider's acceleration at the last point, g (an onset window that begins there).
+    ('pt_ax', 0.0), ('pt_ay', 0.0), ('pt_az', 0.0),
     # The steps kept since the ride's first point (ring_n), and that point's time.
     ('ring_n', 0.0), ('ride_t0', 0.0),
 )
@@ -516,10 +519,14 @@ def _onset(tau, extra, ext, ring, P, S):
     t = tau - w
     if t < ext[X.ride_t0] - 1e-9 * w:
         return -math.inf
-    j = _state_at(t, ext, ring, S[2])
-    rhs(t, S[2], P, _brake(ext, j), S[3])
-    ax, ay, az = rider_acceleration(S[2], S[3], P)
     g = G0
+    if abs(t - ext[X.pt_t1]) <= 1e-12 * max(1.0, abs(t)):
+        # The window begins at the last point (ticks of 10 ms): its acceleration is kept.
+        ax, ay, az = ext[X.pt_ax] * g, ext[X.pt_ay] * g, ext[X.pt_az] * g
+    else:
+        j = _state_at(t, ext, ring, S[2])
+        rhs(t, S[2], P, _brake(ext, j), S[3])
+        ax, ay, az = rider_acceleration(S[2], S[3], P)
     return math.sqrt((extra[E_AX] * g - ax) ** 2 + (extra[E_AY] * g - ay) ** 2
                      + (extra[E_AZ] * g - az) ** 2) / w / g
 
@@ -866,14 +873,17 @@ def _state_extreme(comp, ext, ring, x_end, y1, P, starts, S, vals, extra, two):
 
 
 @njit
-def fold_point(ext, ring, x_end, t1, y1, P, U, starts, S):
+def fold_point(ext, ring, x_end, t1, y1, dy1, tension1, warm, P, U, starts, S):
     """Fold the point (t1, y1) at the fraction x_end of the newest kept step (the ring's).
 
     The time above the acceleration level since the last point (its crossings located),
     then the local extremes of the last point (between the points before and after it) that
     could beat the peaks so far, located by :func:`_refine` in this step and the last one,
     then the point itself.  ``U`` is the brake input over the step, ``S`` four rows of
-    scratch.  The integrator calls it after :func:`push_step` and :func:`fold_path`.
+    scratch.  ``dy1`` and ``tension1`` are the right-hand side there and ``warm`` the cable's
+    warm start after it (the anchors read it), from the integrator's step; a ``dy1`` of NaN
+    asks for them again.  The integrator calls it after :func:`push_step` and
+    :func:`fold_path`.
     """
     nr = ring.shape[0] // N_RING
     j = _kept(ext, 0)
@@ -881,7 +891,12 @@ def fold_point(ext, ring, x_end, t1, y1, P, U, starts, S):
     t0, h = ext[X_RING + RING_META * j], ext[X_RING + RING_META * j + 1]
     vals = np.empty(NV)
     extra = np.empty(N_EXTRA)
-    tension = rhs(t1, y1, P, U, S[1])
+    if math.isnan(dy1[0]):
+        tension = rhs(t1, y1, P, U, S[1])
+    else:
+        tension = tension1
+        S[1, :] = dy1
+        P[P_WARM:P_WARM + warm.shape[0]] = warm
     _values(y1, S[1], tension, P, starts, vals, extra)
     vals[V.onset_rate_max] = _onset(t1, extra, ext, ring, P, S)
     pv1 = ext[X_PV1:X_PV1 + NV]
@@ -927,6 +942,7 @@ def fold_point(ext, ring, x_end, t1, y1, P, U, starts, S):
     pv1[:] = cur
     ext[X.pt_t2] = t_last
     ext[X.pt_t1] = t1
+    ext[X.pt_ax], ext[X.pt_az], ext[X.pt_ay] = cur_extra[E_AX], cur_extra[E_AZ], cur_extra[E_AY]
     ext[X.pt_n] = min(ext[X.pt_n] + 1.0, 2.0)
 
 
@@ -939,6 +955,7 @@ def start(ext, t, y, dy, tension, P, starts):
     _fold_values(ext, vals, extra)
     ext[X_PV1:X_PV1 + NV] = vals
     ext[X.pt_t1] = t
+    ext[X.pt_ax], ext[X.pt_az], ext[X.pt_ay] = extra[E_AX], extra[E_AZ], extra[E_AY]
     ext[X.pt_n] = 1.0
     ext[X.ring_n] = 0.0
     ext[X.ride_t0] = t

@@ -21,6 +21,7 @@ import numpy as np
 
 from slide_sim.core import extremes as xt
 from slide_sim.core._jit import njit
+from slide_sim.core.catenary import N_WARM
 from slide_sim.core.dense import dense_eval
 from slide_sim.core.devices import N_DEV, P_ENG, device_starts
 from slide_sim.core.dynamics import (
@@ -29,6 +30,7 @@ from slide_sim.core.dynamics import (
     P_LEN,
     P_MU,
     P_SPAN,
+    P_WARM,
     U_CMD,
     U_F0,
     U_T0,
@@ -298,10 +300,13 @@ def _fold_work(ext, t, y, h, y_new, frac, P, U, K, F, dense, tmp, out, first):
 
 
 @njit
-def _fold_step(ext, t, y, h, y_new, frac, t1, y1, P, U, K, F, dense, starts, first):
+def _fold_step(ext, t, y, h, y_new, frac, t1, y1, dy1, tension1, warm, P, U, K, F, dense,
+               starts, first):
     """Fold the accepted step from (t, y) of length h, up to ``frac`` of it, into the read-outs.
 
-    ``(t1, y1)`` is its last point (the step's end, or the located arrival).  The dense output
+    ``(t1, y1)`` is its last point (the step's end, or the located arrival), ``dy1`` and
+    ``tension1`` the right-hand side there and ``warm`` the cable's warm start after it (NaN:
+    not known, the located arrival).  The dense output
     is built if it is not yet; the devices' work, the path and the point fold from it
     (:mod:`slide_sim.core.extremes`), which keeps it among the last steps'.
     """
@@ -311,7 +316,7 @@ def _fold_step(ext, t, y, h, y_new, frac, t1, y1, P, U, K, F, dense, starts, fir
     xt.push_step(ext, K[R_RING:], t, h, y, F, U)
     _fold_work(ext, t, y, h, y_new, frac, P, U, K, F, True, K[R_DY], K[R_YS], first)
     xt.fold_path(ext, t, h, y, F, frac, y1, P, S[0])
-    xt.fold_point(ext, K[R_RING:], frac, t1, y1, P, U, starts, S)
+    xt.fold_point(ext, K[R_RING:], frac, t1, y1, dy1, tension1, warm, P, U, starts, S)
 
 
 @njit
@@ -366,6 +371,8 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
     starts = np.empty(N_DEV)
     device_starts(P, starts)
     first = starts.min()
+    warm = np.empty(N_WARM)
+    no_rate = np.full(n, math.nan)
     span = P[P_SPAN]
     rhs(t, y, P, U, K[0])
     for i in range(n):
@@ -387,7 +394,8 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
                 if not math.isfinite(y_new[i]):
                     status = NOT_FINITE
             return status, t, h
-        _stages(t, y, h_try, P, U, K, y_new, dy)
+        tension = _stages(t, y, h_try, P, U, K, y_new, dy)
+        warm[:] = P[P_WARM:P_WARM + N_WARM]  # the cable's solution at y_new, for the anchors
         err = _error_norm(K, h_try, y, y_new, rtol, atol)
         if not math.isfinite(err):
             err = 1e10
@@ -422,12 +430,12 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
             xt.fold_arrival(ext, y_arr, P)
             if stop_at_arrival:
                 # The ride up to the arrival, the arrival itself its last point.
-                _fold_step(ext, t, y, h_try, y_new, s / h_try, t + s, y_arr, P, U, K, F, dense,
-                           starts, first)
+                _fold_step(ext, t, y, h_try, y_new, s / h_try, t + s, y_arr, no_rate, 0.0, warm,
+                           P, U, K, F, dense, starts, first)
                 y[:] = y_arr
                 return ARRIVED, t + s, h
-        _fold_step(ext, t, y, h_try, y_new, 1.0, t_new, y_new, P, U, K, F, dense, starts,
-                   first)
+        _fold_step(ext, t, y, h_try, y_new, 1.0, t_new, y_new, K[N_STAGES], tension, warm, P,
+                   U, K, F, dense, starts, first)
         if last:
             # Keep the unclipped proposal so that the next call starts from a good step.
             h = max(h, h_try * factor)

@@ -29,7 +29,7 @@ A run holds
 An open-loop run to its end (:meth:`Run.run_to_end` with nobody watching the steps: no
 controller, no events, no command faults, no position stop) needs no ticks: nothing can change
 the command between the instants at which the brake's fault or its command timeout strike, so
-it is integrated in one call per stretch between them (at most 60 s of simulated time each)
+it is integrated in one call per stretch between them (at most an hour of simulated time each)
 and its step count set to the ticks it stands for.  The run's figures are folded along the
 continuous ride from the integrator's dense output (:mod:`slide_sim.core.extremes`), so they
 agree with the same run stepped in ticks of any rate to the integrator's accuracy.  A
@@ -277,8 +277,9 @@ class Run:
                 on_step(self)
         return self
 
-    # Most ticks one open-loop call stands for, in simulated seconds.
-    STRETCH_S = 60.0
+    # Most ticks one open-loop call stands for, in simulated seconds: a campaign's ride is one
+    # call (a call cannot be interrupted: an hour of a ride is about a second of CPU).
+    STRETCH_S = 3600.0
 
     def _open_loop(self) -> bool:
         """Tell whether nothing but the clock changes the command: no ticks are needed."""
