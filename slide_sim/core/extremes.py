@@ -191,7 +191,11 @@ N_EXTRA = E_OBST + N_OBST
 X_PV1 = X_CLEAR + XO_N * N_OBST     # the peaks at the last point
 X_PV2 = X_PV1 + NV                  # ... and at the one before
 X_RING = X_PV2 + NV                 # the kept steps' start, length and brake input
-N_X = X_RING + RING_META * N_RING
+# Scratch of a point's peaks and at-peak values, twice (the step's end, and the points that
+# locating a peak evaluates): views of ext, so that a step allocates nothing.
+X_BUF = X_RING + RING_META * N_RING
+N_BUF = NV + N_EXTRA
+N_X = X_BUF + 2 * N_BUF
 
 
 def _rules():
@@ -889,29 +893,29 @@ def fold_point(ext, ring, x_end, t1, y1, dy1, tension1, warm, P, U, starts, S):
     j = _kept(ext, 0)
     y0, F = ring[j * nr + nr - 1], ring[j * nr:j * nr + nr - 1]
     t0, h = ext[X_RING + RING_META * j], ext[X_RING + RING_META * j + 1]
-    vals = np.empty(NV)
-    extra = np.empty(N_EXTRA)
+    cur = ext[X_BUF:X_BUF + NV]
+    cur_extra = ext[X_BUF + NV:X_BUF + N_BUF]
+    vals = ext[X_BUF + N_BUF:X_BUF + N_BUF + NV]
+    extra = ext[X_BUF + N_BUF + NV:X_BUF + 2 * N_BUF]
     if math.isnan(dy1[0]):
         tension = rhs(t1, y1, P, U, S[1])
     else:
         tension = tension1
         S[1, :] = dy1
         P[P_WARM:P_WARM + warm.shape[0]] = warm
-    _values(y1, S[1], tension, P, starts, vals, extra)
-    vals[V.onset_rate_max] = _onset(t1, extra, ext, ring, P, S)
+    _values(y1, S[1], tension, P, starts, cur, cur_extra)
+    cur[V.onset_rate_max] = _onset(t1, cur_extra, ext, ring, P, S)
     pv1 = ext[X_PV1:X_PV1 + NV]
     pv2 = ext[X_PV2:X_PV2 + NV]
     # The time above the level, between the crossings of the level in the step.
     level = P[P_LEVEL]
-    acc0, acc1 = pv1[V.accel_max], vals[V.accel_max]
+    acc0, acc1 = pv1[V.accel_max], cur[V.accel_max]
     if (acc0 > level) != (acc1 > level):
         xc = _level_crossing(0.0, x_end, level, t0, h, y0, F, U, P, S)
         ext[X.time_above_level] += (x_end - xc) * h if acc1 > level else xc * h
     elif acc1 > level:
         ext[X.time_above_level] += t1 - t0
     # The local extremes at the last point.
-    cur = vals.copy()
-    cur_extra = extra.copy()
     t_last = ext[X.pt_t1]
     two = ext[X.pt_n] >= 2.0 and ext[X.ring_n] >= 2.0
     a = ext[X.pt_t2] if two else t_last
@@ -949,8 +953,8 @@ def fold_point(ext, ring, x_end, t1, y1, dy1, tension1, warm, P, U, starts, S):
 @njit
 def start(ext, t, y, dy, tension, P, starts):
     """Fold the first point of a ride at ``t`` (a reset, or a new entry speed)."""
-    vals = np.empty(NV)
-    extra = np.empty(N_EXTRA)
+    vals = ext[X_BUF:X_BUF + NV]
+    extra = ext[X_BUF + NV:X_BUF + N_BUF]
     _values(y, dy, tension, P, starts, vals, extra)
     _fold_values(ext, vals, extra)
     ext[X_PV1:X_PV1 + NV] = vals

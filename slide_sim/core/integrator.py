@@ -92,7 +92,8 @@ STATUS_TEXT = {
 R_Y_NEW, R_DY, R_Y_ARR, R_YS, R_Y0 = range(N_STAGES_EXTENDED, N_STAGES_EXTENDED + 5)
 R_F = R_Y0 + 1
 R_S = R_F + N_DENSE
-R_RING = R_S + 4
+R_WARM = R_S + 4  # the cable's warm start after the step's end (its first N_WARM entries)
+R_RING = R_WARM + 1
 N_WORK_ROWS = R_RING + xt.N_RING * (N_DENSE + 1)
 
 
@@ -371,8 +372,7 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
     starts = np.empty(N_DEV)
     device_starts(P, starts)
     first = starts.min()
-    warm = np.empty(N_WARM)
-    no_rate = np.full(n, math.nan)
+    warm = K[R_WARM, :N_WARM]
     span = P[P_SPAN]
     rhs(t, y, P, U, K[0])
     for i in range(n):
@@ -430,8 +430,8 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
             xt.fold_arrival(ext, y_arr, P)
             if stop_at_arrival:
                 # The ride up to the arrival, the arrival itself its last point.
-                _fold_step(ext, t, y, h_try, y_new, s / h_try, t + s, y_arr, no_rate, 0.0, warm,
-                           P, U, K, F, dense, starts, first)
+                _fold_step(ext, t, y, h_try, y_new, s / h_try, t + s, y_arr,
+                           np.full(n, math.nan), 0.0, warm, P, U, K, F, dense, starts, first)
                 y[:] = y_arr
                 return ARRIVED, t + s, h
         _fold_step(ext, t, y, h_try, y_new, 1.0, t_new, y_new, K[N_STAGES], tension, warm, P,
