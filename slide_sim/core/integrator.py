@@ -8,7 +8,7 @@ read from scipy.  Every accepted step builds the method's dense output (Hairer's
 interpolant, ``contd8``: three more stages per step) and hands it to the read-outs
 (:mod:`slide_sim.core.extremes`), which fold the continuous ride from it and keep the last
 steps' interpolants (a peak between two steps is located in both, the onset rate reads 10 ms
-back).  The step grows by at most 6 (Hairer's ``fac2`` of DOP853).  It locates
+back).  It locates
 the arrival at the lower support (``a = span``) to the integrator's accuracy by regula falsi
 on the step length, and a device's engagement in the dense output.
 """
@@ -408,7 +408,7 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
         if cut < 1.0:
             h = h_try * cut  # again, to just past the switch (_switch_cut)
             continue
-        factor = 6.0 if err == 0.0 else min(6.0, 0.9 * err ** (-1.0 / 8.0))
+        factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / 8.0))
         if rejected:
             factor = min(1.0, factor)
         rejected = False
@@ -436,6 +436,9 @@ def advance(y, t, t_end, h, P, U, rtol, atol, max_steps, K, ext, stop_at_arrival
                 return ARRIVED, t + s, h
         _fold_step(ext, t, y, h_try, y_new, 1.0, t_new, y_new, K[N_STAGES], tension, warm, P,
                    U, K, F, dense, starts, first)
+        # The cable's warm start back at the step's end: what the read-outs evaluated leaves
+        # the integration as it would be without them.
+        P[P_WARM:P_WARM + N_WARM] = warm
         if last:
             # Keep the unclipped proposal so that the next call starts from a good step.
             h = max(h, h_try * factor)
