@@ -231,6 +231,22 @@ def test_a_heavy_rider_behind_a_light_one_in_a_headwind_catches_it_with_energy_b
     assert s['energy_drift_rel'] < 1e-7
 
 
+@pytest.mark.timeout(600)
+def test_a_rider_stranded_short_of_the_landing_is_reached_by_the_next():
+    """40 kg into a 4 m/s headwind stops short of the landing zone; 90 kg a minute later."""
+    params = scenario('zipline', dispatch__count=2, dispatch__interval_s=60.0,
+                      dispatch__masses=[40.0, 90.0], wind__speed=4.0, wind__direction=180.0,
+                      sim__duration=150.0)
+    s = _ride(params)
+    stranded = s['stranded']
+    assert stranded['rider'] == 0 and stranded['next_rider'] == 1
+    assert stranded['position_m'] < params['landing.start']
+    assert stranded['time_s'] < s['collisions'][0]['time_s']
+    assert stranded['next_reaches'] is True
+    assert s['riders'][0]['unloaded_time_s'] is None        # a stranded rider stays
+    assert all(c['time_s'] > 60.0 for c in s['collisions'])
+
+
 # --- the per-rider API --------------------------------------------------------------------------
 
 def test_each_trolley_takes_its_own_brake_command_and_reads_out_its_own_state():

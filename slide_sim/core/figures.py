@@ -585,3 +585,7 @@ LINE_FIGURES = (
     Figure('energy_drift_rel', 'energy drift (relative)', '', '.2e', 'run', ('table',)),
     Figure('booked_energy_j', 'energy of riders clipped on and off', 'J', '.1f', 'run'),
 )
+# Their rows by key beside the single ride's (a line criterion names one: figure_of); a key
+# both have (max_tension_n) keeps the single ride's row.
+for _f in LINE_FIGURES:
+    BY_KEY.setdefault(_f.key, _f)

@@ -110,7 +110,13 @@ N_L = L_WARM1 + cat.N_WARM
  X_ANCHOR_AZ, X_ANCHOR_BX, X_ANCHOR_BZ, X_TENSION, X_N_CONTACTS, X_ACCEPTED,
  X_REJECTED, X_SAMPLE_K) = range(16)
 X_ZONE = 16                     # when each rider first reached landing.start (NaN: not yet)
-X_CONTACTS = X_ZONE + N_MAX
+# Per rider until it first touches another: how far it got, and when and from where it
+# turned back short of the landing zone (rolled back more than the at-rest band): stranded.
+X_FREE_AMAX = X_ZONE + N_MAX
+X_BACK_T = X_FREE_AMAX + N_MAX
+X_BACK_A = X_BACK_T + N_MAX
+X_TOUCHED = X_BACK_A + N_MAX
+X_CONTACTS = X_TOUCHED + N_MAX
 CONTACT_N = 5                   # time, position, rider behind, rider ahead, relative speed
 LX_CONTACTS = 64
 N_LX = X_CONTACTS + CONTACT_N * LX_CONTACTS
@@ -136,6 +142,9 @@ def new_line_figures() -> np.ndarray:
     for i in (X_GAP_T, X_GAP_A, X_GAP_I, X_GAP_J):
         lx[i] = math.nan
     lx[X_ZONE:X_ZONE + N_MAX] = math.nan
+    lx[X_FREE_AMAX:X_FREE_AMAX + N_MAX] = -math.inf
+    lx[X_BACK_T:X_BACK_T + N_MAX] = math.nan
+    lx[X_BACK_A:X_BACK_A + N_MAX] = math.nan
     for i in (X_ANCHOR_A, X_ANCHOR_B, X_ANCHOR_AX, X_ANCHOR_AZ, X_ANCHOR_BX, X_ANCHOR_BZ,
               X_TENSION):
         lx[i] = -math.inf
@@ -642,9 +651,17 @@ def _fold_samples(EXT, lx, t, y, h, t_new, t_upto, PP, UU, LN, K, dense, STARTS,
         for r in range(n):
             if LN[L_ST + r] != ON:
                 continue
-            if (P0[xt.P_LZ_END] > zone and ys[r * N_Y + Y_A] >= zone
+            a_r = ys[r * N_Y + Y_A]
+            if (P0[xt.P_LZ_END] > zone and a_r >= zone
                     and not math.isfinite(lx[X_ZONE + r])):
                 lx[X_ZONE + r] = ts
+            if lx[X_TOUCHED + r] == 0.0 and not math.isfinite(lx[X_BACK_T + r]):
+                lx[X_FREE_AMAX + r] = max(lx[X_FREE_AMAX + r], a_r)
+                reach = zone if P0[xt.P_LZ_END] > zone else P0[P_SPAN]
+                band = P0[xt.P_REST] * P0[xt.P_HOLD]
+                if lx[X_FREE_AMAX + r] < reach and lx[X_FREE_AMAX + r] - a_r > band:
+                    lx[X_BACK_T + r] = ts
+                    lx[X_BACK_A + r] = lx[X_FREE_AMAX + r]
             ext = EXT[r]
             while xt.next_sample_time(ext, PP[r]) <= ts:
                 o = r * N_Y
@@ -743,6 +760,8 @@ def advance(y, t, t_end, h, PP, UU, LN, rtol, atol, max_steps, K, EXT, lx, START
                     lx[b + 3] = j
                     lx[b + 4] = ys[i * N_Y + Y_U] - ys[j * N_Y + Y_U]
                 lx[X_N_CONTACTS] += 1.0
+                lx[X_TOUCHED + i] = 1.0
+                lx[X_TOUCHED + j] = 1.0
         # The devices' dissipated work, per rider, at the Gauss-Legendre nodes.
         for r in range(nr):
             if LN[L_ST + r] != ON:

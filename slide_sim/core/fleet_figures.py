@@ -42,17 +42,26 @@ def _collisions(lx) -> list[dict]:
     return out
 
 
-def _stranded(riders, collisions, dist) -> dict:
-    """Return the first rider stranded short of the landing zone; does the next reach it."""
-    for i, r in enumerate(riders):
-        where = r.get('stranded', {}).get('position_m')
-        if where is None:
+def _stranded(lx, riders, collisions) -> dict:
+    """Return the first rider stranded short of the landing zone; does the next reach it.
+
+    Stranded: before it first touched another rider, it turned back short of the landing
+    zone (of the lower support on a line without one), rolling back more than the at-rest
+    band (``devices.rest_speed`` times ``landing.hold_time``), as a single rider's
+    ``stranded`` says; ``position_m`` is where it turned back, ``time_s`` when the roll-back
+    passed the band. The next rider may reach it and push it on, so this is read before any
+    contact, not at the end. The next reaches it: the two touch after that.
+    """
+    for i in range(len(riders)):
+        when = lx[fl.X_BACK_T + i]
+        if not math.isfinite(when):
             continue
         nxt = i + 1 if i + 1 < len(riders) else None
         reaches = None
         if nxt is not None:
-            reaches = any(sorted(c['riders']) == [i, nxt] for c in collisions)
-        return {'rider': i, 'position_m': where, 'time_s': r['stranded'].get('time_s'),
+            reaches = any(sorted(c['riders']) == [i, nxt] and c['time_s'] >= when
+                          for c in collisions)
+        return {'rider': i, 'position_m': float(lx[fl.X_BACK_A + i]), 'time_s': float(when),
                 'next_rider': nxt, 'next_reaches': reaches}
     return {'rider': None, 'position_m': None, 'time_s': None, 'next_rider': None,
             'next_reaches': None}
@@ -94,7 +103,7 @@ def summary(sim) -> dict:
         'max_tension_n': tension,
         'cable_safety_factor': (p['cable.breaking_load'] / tension if tension else None),
         **line,
-        'stranded': _stranded(riders, collisions, p['dispatch.bumper_distance']),
+        'stranded': _stranded(lx, riders, collisions),
         'release_times_s': [float(t) for t in sim._release],
         'energy_drift_rel': drift,
         'energy_scale_j': scale,

@@ -37,7 +37,14 @@ from slide_sim.core.brake_input import ALLOWED as ALLOWED_COMMAND
 from slide_sim.core.brake_input import valid_command
 from slide_sim.core.device_table import DEVICES
 from slide_sim.core.initial_conditions import solve_initial
-from slide_sim.core.params import Params, release_times, rider_params, total_weight
+from slide_sim.core.integration_error import IntegrationError
+from slide_sim.core.params import (
+    LIVE_PHYSICS,
+    Params,
+    release_times,
+    rider_params,
+    total_weight,
+)
 from slide_sim.core.state import State
 
 # Line-mounted devices (one trolley at a time) by kind; a magnetic stretch brakes each.
@@ -71,7 +78,10 @@ class _RiderView:
 class FleetSimulator:
     """N riders on one line, stepped under one brake command per trolley; see the module."""
 
-    def __init__(self, params: Params):
+    def __init__(self, params: Params, rest_point=None):
+        # rest_point(params): where a rider settles on the loaded line (simulator.rest_point),
+        # for a stranded rider's low point; given by Simulator, which builds this class.
+        self._rest_point = rest_point
         self._next = params
         self.reset()
 
@@ -274,7 +284,6 @@ class FleetSimulator:
     # --- stepping ---------------------------------------------------------------------
     def update(self, params: Params) -> None:
         """Apply the live parameters of ``params`` to every rider now."""
-        from slide_sim.core.simulator import LIVE_PHYSICS
         self._next = params
         live = {n: params[n] for n in LIVE_PHYSICS}
         self._params = self._params.replace(live)
@@ -318,7 +327,6 @@ class FleetSimulator:
         Riders are released and unloaded at their instants inside the interval.  Never
         stops at an arrival (several riders arrive at several instants): returns False.
         """
-        from slide_sim.core.simulator import IntegrationError
         if not (t_end > self._t and math.isfinite(t_end)):
             raise ValueError(f't_end = {t_end!r} s: a step must end after t = {self._t!r} s')
         commands = self._commands(brake_command)
@@ -427,11 +435,11 @@ class FleetSimulator:
 
     def rider_summary(self, i: int) -> dict:
         """Rider i's summary: the keys of a one-rider summary, its own figures."""
-        from slide_sim.core.simulator import rest_point
         drift, scale = self.energy_drift()
         p = self._riders[i]
+        rest = self._rest_point
         s = loads.summary(self._EXT[i], p, self._PP[i], self._rider_y(i), self._t, drift,
-                          scale, lambda: rest_point(p))
+                          scale, None if rest is None else (lambda: rest(p)))
         s['initial_tension_n'] = self.initial_tension
         s['cable_length_m'] = float(self._PP[i, dyn.P_LEN])
         s['dissipated_work_j'] = float(self._rider_y(i)[dyn.Y_WORK])

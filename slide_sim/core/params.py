@@ -513,6 +513,8 @@ SPECS: tuple[Spec, ...] = (
 
 SPEC_BY_NAME: dict[str, Spec] = {s.name: s for s in SPECS}
 LIVE_NAMES: frozenset[str] = frozenset(s.name for s in SPECS if s.live)
+# The live parameters of the physics: what Simulator.update applies at once.
+LIVE_PHYSICS: tuple[str, ...] = tuple(s.name for s in SPECS if s.live and s.group == 'physics')
 
 
 def in_force(active: 'Params', pending: 'Params') -> 'Params':

@@ -19,16 +19,11 @@ from slide_sim.core.brake_input import ALLOWED as ALLOWED_COMMAND
 from slide_sim.core.brake_input import BrakeFault, valid_command
 from slide_sim.core.catenary import N_WARM
 from slide_sim.core.initial_conditions import solve_initial
+from slide_sim.core.integration_error import IntegrationError
 from slide_sim.core.loads import DeviceReading
-from slide_sim.core.params import SPECS, Params, lateral_model, total_weight
+from slide_sim.core.params import LIVE_PHYSICS, Params, lateral_model, total_weight
 from slide_sim.core.state import State
 from slide_sim.core.wind import wind_at
-
-LIVE_PHYSICS = tuple(s.name for s in SPECS if s.live and s.group == 'physics')
-
-
-class IntegrationError(RuntimeError):
-    """A step could not be completed; the simulator keeps the last good state."""
 
 
 class Simulator:
@@ -48,7 +43,7 @@ class Simulator:
         # same API and per-rider read-outs (core/fleet_sim.py); one rider: this class.
         if cls is Simulator and params is not None and params['dispatch.count'] > 1:
             from slide_sim.core.fleet_sim import FleetSimulator
-            return FleetSimulator(params)
+            return FleetSimulator(params, rest_point)
         return super().__new__(cls)
 
     def __init__(self, params: Params):
