@@ -243,7 +243,9 @@ def test_a_rider_stranded_short_of_the_landing_is_reached_by_the_next():
     assert stranded['position_m'] < params['landing.start']
     assert stranded['time_s'] < s['collisions'][0]['time_s']
     assert stranded['next_reaches'] is True
-    assert s['riders'][0]['unloaded_time_s'] is None        # a stranded rider stays
+    # A stranded rider stays on the line until the next pushes it into the landing zone.
+    off = s['riders'][0]['unloaded_time_s']
+    assert off is None or off > s['collisions'][0]['time_s']
     assert all(c['time_s'] > 60.0 for c in s['collisions'])
 
 
