@@ -78,6 +78,9 @@ def values(summary: dict) -> dict[str, str]:
     return {f.key.replace('.', '_'): str(value) for f, value in rows(summary, 'line')}
 
 
+MAX_CONTACT_LINES = 5  # the first contacts in the table; --json has them all (up to 64)
+
+
 def fleet_table(summary: dict) -> str:
     """Return a summary of several riders on one line as ``slide_sim simulate`` prints it.
 
@@ -88,10 +91,14 @@ def fleet_table(summary: dict) -> str:
     lines = [f'  {f.label:<34} {value_text(flat.get(f.key), f.fmt or "", f.missing):>14}'
              + (f' {f.unit}' if f.unit and flat.get(f.key) is not None else '')
              for f in figures.LINE_FIGURES if 'table' in f.shown and f.key in flat]
-    for c in summary.get('collisions', []):
+    contacts = summary.get('collisions', [])
+    for c in contacts[:MAX_CONTACT_LINES]:
         lines.append(f"  collision at t = {c['time_s']:.2f} s, {c['position_m']:.2f} m: riders "
                      f"{c['riders'][0]} and {c['riders'][1]} at "
                      f"{c['relative_speed_kmh']:.2f} km/h relative")
+    if len(contacts) > MAX_CONTACT_LINES:
+        lines.append(f'  ... {summary["collision_count"] - MAX_CONTACT_LINES} more contacts '
+                     '(--json lists them)')
     criteria = summary.get('criteria') or {}
     failed = [n for n, c in criteria.items() if not c['pass']]
     lines.append(f'  line criteria: {len(criteria) - len(failed)} of {len(criteria)} pass'
