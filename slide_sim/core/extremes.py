@@ -469,6 +469,22 @@ def _fold_values(ext, vals, extra):
 
 
 @njit
+def fold_sample_point(ext, y, dy, tension, P, starts):
+    """Fold the state ``y`` (derivative ``dy``, tension) into the peaks as one point, alone.
+
+    The point's peaks (:func:`_values`) fold as they are, without locating the extremes
+    between points (which evaluates :func:`rhs`, one rider's): several riders on one line
+    fold their point figures on a grid of their coupled ride.  Returns the rider's
+    acceleration there, g: its magnitude and its (x, y, z) components.
+    """
+    vals = ext[X_BUF:X_BUF + NV]
+    extra = ext[X_BUF + NV:X_BUF + N_BUF]
+    _values(y, dy, tension, P, starts, vals, extra)
+    _fold_values(ext, vals, extra)
+    return vals[V.accel_max], extra[E_AX], extra[E_AY], extra[E_AZ]
+
+
+@njit
 def push_step(ext, ring, t0, h, y0, F, U):
     """Keep the step from (t0, y0) of length h (interpolant F, brake input U) in the ring."""
     j = int(ext[X.ring_n]) % N_RING

@@ -24,8 +24,14 @@ pull), ``d`` the overlap of their ``dispatch.bumper_distance``; its spring's ene
 The integrator is ``integrator.advance``'s DOP853 over this right-hand side (the same
 tables, error norm, step control and dense output), cutting its steps where a force switches
 (a device engaging on any rider, two trolleys touching or parting, a massless rope going
-slack), folding each rider's figures with ``extremes`` at the common sample times and the
-line's own figures (``LX``: gaps, contacts, the supports with every load) beside them.
+slack).  Each rider's figures fold with ``extremes``: what follows the path (the furthest
+position and the rollback, passing a support, the at-rest windows, the clearance envelope)
+along each step's dense output, as for one rider; the point figures (the peaks, the time
+above the acceleration level, the onset rate) at the common sample times ``k * SAMPLE_DT``,
+each sample's state and right-hand side the fleet's (locating a peak between points would
+evaluate one rider's right-hand side, which is not that of a rider among several).  The
+line's own figures (``LX``: gaps, contacts, the supports with every load) fold at the same
+samples.
 """
 
 import math
@@ -86,6 +92,9 @@ from slide_sim.core.integrator import (
 )
 
 N_MAX = 20
+# The grid of the riders' point figures and the line's figures, s: one sample per onset
+# window (100 Hz), so that each sample's onset window begins at the sample before.
+SAMPLE_DT = xt.ONSET_WINDOW
 WAITING, ON, OFF = 0.0, 1.0, 2.0
 
 # The line's array LN.
@@ -633,7 +642,7 @@ def _fold_samples(EXT, lx, t, y, h, t_new, t_upto, PP, UU, LN, K, dense, STARTS,
     """Fold every sample time in (t, t_upto] of the step into each rider's and the line's."""
     n = int(LN[L_N])
     P0 = PP[0]
-    ts = lx[X_SAMPLE_K] * (1.0 / P0[xt.P_SAMPLE_RATE])
+    ts = lx[X_SAMPLE_K] * SAMPLE_DT
     y_new = K[itg.R_Y_NEW]
     while ts <= t_upto:
         if ts == t_new:
@@ -662,17 +671,34 @@ def _fold_samples(EXT, lx, t, y, h, t_new, t_upto, PP, UU, LN, K, dense, STARTS,
                 if lx[X_FREE_AMAX + r] < reach and lx[X_FREE_AMAX + r] - a_r > band:
                     lx[X_BACK_T + r] = ts
                     lx[X_BACK_A + r] = lx[X_FREE_AMAX + r]
-            ext = EXT[r]
-            while xt.next_sample_time(ext, PP[r]) <= ts:
-                o = r * N_Y
-                # The cable's largest tension: a rider's max_tension_n and safety factor are
-                # the line's while it rides (its trolley's own is readout's O_TENSION).
-                xt.fold_sample(ext, ts, ys[o:o + N_Y], dys[o:o + N_Y], LN[L_TMAX], PP[r],
+            o = r * N_Y
+            # The cable's largest tension: a rider's max_tension_n and safety factor are
+            # the line's while it rides (its trolley's own is readout's O_TENSION).
+            _fold_rider_sample(EXT[r], ts, ys[o:o + N_Y], dys[o:o + N_Y], LN[L_TMAX], PP[r],
                                STARTS[r])
-                ext[xt.X.sample_k] += 1.0
         lx[X_SAMPLE_K] += 1.0
-        ts = lx[X_SAMPLE_K] * (1.0 / P0[xt.P_SAMPLE_RATE])
+        ts = lx[X_SAMPLE_K] * SAMPLE_DT
     return dense
+
+
+@njit
+def _fold_rider_sample(ext, t, y, dy, tension, P, starts):
+    """Fold a rider's sample at ``t``: its peaks, the time above the level, the onset rate.
+
+    The sample holds over the interval since the rider's last point (the right end's rule);
+    the onset rate is the change of the rider's acceleration since the sample before, one
+    onset window back (a window that would begin before the rider's first point has none).
+    """
+    acc, ax, ay, az = xt.fold_sample_point(ext, y, dy, tension, P, starts)
+    dt = t - ext[xt.X.pt_t1]
+    if acc > P[xt.P_LEVEL]:
+        ext[xt.X.time_above_level] += dt
+    if abs(dt - SAMPLE_DT) <= 1e-9 * SAMPLE_DT:
+        onset = math.sqrt((ax - ext[xt.X.pt_ax]) ** 2 + (ay - ext[xt.X.pt_ay]) ** 2
+                          + (az - ext[xt.X.pt_az]) ** 2) / dt
+        ext[xt.X.onset_rate_max] = max(ext[xt.X.onset_rate_max], onset)
+    ext[xt.X.pt_t1] = t
+    ext[xt.X.pt_ax], ext[xt.X.pt_ay], ext[xt.X.pt_az] = ax, ay, az
 
 
 @njit
@@ -684,6 +710,9 @@ def advance(y, t, t_end, h, PP, UU, LN, rtol, atol, max_steps, K, EXT, lx, START
     dy = K[itg.R_DY]
     ys = K[itg.R_YS]
     F = K[itg.R_F:itg.R_F + N_DENSE]
+    # One rider's interpolant and a state of it (the path's read-outs take its block).
+    F_r = np.empty((N_DENSE, N_Y))
+    y_r = np.empty(N_Y)
     rhs(t, y, PP, UU, LN, K[0])
     for i in range(n):
         if not math.isfinite(y[i]) or not math.isfinite(K[0, i]):
@@ -779,6 +808,16 @@ def advance(y, t, t_end, h, PP, UU, LN, rtol, atol, max_steps, K, EXT, lx, START
                 itg._dense_eval(_GL_X[g], y, F, ys)
                 xt.fold_work(EXT[r], h_try, _GL_W[g], ys[o + Y_A], ys[o + Y_U], ys[o + Y_V],
                              PP[r])
+        # What follows each rider's path, along the step's dense output (its block of it).
+        for r in range(nr):
+            if LN[L_ST + r] != ON:
+                continue
+            if not dense:
+                _dense_prepare(t, y, y_new, h_try, PP, UU, LN, K, F, dy)
+                dense = True
+            o = r * N_Y
+            F_r[:, :] = F[:, o:o + N_Y]
+            xt.fold_path(EXT[r], t, h_try, y[o:o + N_Y], F_r, 1.0, y_new[o:o + N_Y], PP[r], y_r)
         dense = _fold_samples(EXT, lx, t, y, h_try, t_new, t_new, PP, UU, LN, K, dense, STARTS,
                               F, ys, dy)
         if last:

@@ -144,11 +144,11 @@ class FleetSimulator:
         self._release_due()
 
     def _first_sample_after(self, t):
-        rate = self._params['integrator.sample_rate']
-        k = math.floor(t * rate)
-        while k * (1.0 / rate) > t:
+        dt = fl.SAMPLE_DT
+        k = math.floor(t / dt)
+        while k * dt > t:
             k -= 1
-        while k * (1.0 / rate) <= t:
+        while k * dt <= t:
             k += 1
         return float(k)
 
@@ -156,8 +156,8 @@ class FleetSimulator:
         tension = fl.rhs(self._t, self._Y, self._PP, self._UU, self._LN, self._dY)
         self._ctl[itg.C_TENSION] = tension
         o = i * dyn.N_Y
-        xt.start_samples(self._EXT[i], self._t, self._Y[o:o + dyn.N_Y],
-                         self._dY[o:o + dyn.N_Y], tension, self._PP[i])
+        xt.start(self._EXT[i], self._t, self._Y[o:o + dyn.N_Y], self._dY[o:o + dyn.N_Y],
+                 tension, self._PP[i], self._STARTS[i])
 
     def _hand_over(self):
         """Give the line's devices to the foremost trolley on the line; the others' are off."""
