@@ -9,7 +9,10 @@ from scipy.optimize import fsolve
 
 from slide_sim.core import catenary as cat
 from slide_sim.core import catenary_n as catn
+from slide_sim.core import devices as dev
 from slide_sim.core import dynamics as dyn
+from slide_sim.core import extremes as xt
+from slide_sim.core import fleet as fl
 from slide_sim.core.criteria import flatten
 from slide_sim.core.fleet_sim import FleetSimulator
 from slide_sim.core.params import ParameterError, Params, with_elements
@@ -27,6 +30,33 @@ CUT = ('integrator_steps', 'rejected_steps', 'accepted_steps', 'energy_drift_rel
 
 def _ride(params):
     return Run(params).run_to_end().summary()
+
+
+def _on_the_fleets_grid(params):
+    """Return one rider's ride with its point figures folded as a rider's among several.
+
+    The ride in ticks of the fleet's sample interval, each tick's end folded by the fleet's
+    own sample fold (``fleet._fold_rider_sample``) into a second read-out array, whose point
+    figures (the peaks and what is taken at them, the time above the level, the onset rate)
+    then replace the continuous ones; what follows the path stays continuous, as in the fleet.
+    """
+    run = Run(params.replace({'sim.rate': 1.0 / fl.SAMPLE_DT}))
+    sim = run.sim
+    grid = xt.new_extremes()
+    starts = np.empty(dev.N_DEV)
+    dev.device_starts(sim._P, starts)
+    xt.start(grid, sim.t, sim._y, sim._dy, sim.tension, sim._P, starts)
+
+    def sample(run):
+        if run.sim.t > 0.0:
+            fl._fold_rider_sample(grid, run.sim.t, sim._y, sim._dy, sim.tension, sim._P, starts)
+
+    run.run_to_end(on_step=sample)
+    points = list(xt.PK_SLOT) + [xt.X.accel_x_at_peak, xt.X.accel_z_at_peak,
+                                 xt.X.time_above_level, xt.X.onset_rate_max]
+    points += [xt.X_CLEAR + xt.XO_N * i + xt.XO.clearance_x for i in range(xt.N_OBST)]
+    sim._ext[points] = grid[points]
+    return run.summary()
 
 
 def _numbers(summary):
@@ -56,16 +86,21 @@ def test_the_first_of_two_riders_far_apart_rides_as_alone_until_the_second_leave
     overrides = MASSLESS if cable == 'massless' else {}
     alone = scenario('zipline', sim__duration=60.0, **overrides)
     two = alone.replace({'dispatch.count': 2, 'dispatch.interval_s': 60.0})
-    single = _numbers(_ride(alone))
-    fleet = _ride(two)
-    first = _numbers(fleet['riders'][0])
-    assert fleet['riders'][1]['released'] is True   # clipped on at 60 s, at the end
-    assert set(single) <= set(first) | {'wall_time_s'}
-    for key, x in single.items():
-        if key == 'wall_time_s':
-            continue
-        y = first[key]
-        assert y == pytest.approx(x, rel=1e-6, abs=1e-9), key
+    # Among several riders the point figures are folded on the fleet's grid, for one rider on
+    # the continuous ride (docs/model.md, "Several riders"): compare the grid's with the grid's.
+    # The fleet in one call (its samples inside its steps) to the integrator's accuracy, and
+    # in the grid's ticks (the same integrator calls as the lone rider's) nearly to the bit.
+    single = _numbers(_on_the_fleets_grid(alone))
+    in_ticks = Run(two.replace({'sim.rate': 1.0 / fl.SAMPLE_DT})).run_to_end(ticks=True)
+    for fleet in (_ride(two), in_ticks.summary()):
+        first = _numbers(fleet['riders'][0])
+        assert fleet['riders'][1]['released'] is True   # clipped on at 60 s, at the end
+        assert set(single) <= set(first) | {'wall_time_s'}
+        for key, x in single.items():
+            if key == 'wall_time_s':
+                continue
+            y = first[key]
+            assert y == pytest.approx(x, rel=1e-6, abs=1e-9), key
     assert first['max_speed_kmh'] == pytest.approx(single['max_speed_kmh'], rel=1e-9)
 
 

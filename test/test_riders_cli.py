@@ -30,8 +30,14 @@ def test_two_riders_a_minute_apart_give_two_summaries_the_first_as_alone():
                           'dispatch.interval_s=60', '--json'))
     assert len(two['riders']) == 2
     first, second = two['riders']
-    # The default ride peaks long before the second rider leaves at 60 s.
-    assert first['max_speed_kmh'] == pytest.approx(alone['max_speed_kmh'], abs=1e-6)
+    # The default ride peaks long before the second rider leaves at 60 s.  The first rider's
+    # peaks are folded on the fleet's 100 Hz grid, the lone rider's on the continuous ride
+    # (docs/model.md, "Several riders"; test_riders compares the grid's with the grid's): a
+    # sample cannot beat the located peak, and the figures both locate on the continuous ride
+    # (the first device's entry, the furthest position) agree.
+    assert first['max_speed_kmh'] <= alone['max_speed_kmh'] + 1e-9
+    for key in ('first_device_entry_speed_kmh', 'max_position_m'):
+        assert first[key] == pytest.approx(alone[key], abs=1e-6), key
     assert set(alone) - {'wall_time_s', 'steps', 'stop_reason', 'controller',
                          'line_controller', 'uncontrolled', 'config'} <= set(first)
     assert second['release_time_s'] == 60.0 and second['released'] is True
