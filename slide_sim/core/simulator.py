@@ -19,16 +19,11 @@ from slide_sim.core.brake_input import ALLOWED as ALLOWED_COMMAND
 from slide_sim.core.brake_input import BrakeFault, valid_command
 from slide_sim.core.catenary import N_WARM
 from slide_sim.core.initial_conditions import solve_initial
+from slide_sim.core.integration_error import IntegrationError
 from slide_sim.core.loads import DeviceReading
-from slide_sim.core.params import SPECS, Params, lateral_model, total_weight
+from slide_sim.core.params import LIVE_PHYSICS, Params, lateral_model, total_weight
 from slide_sim.core.state import State
 from slide_sim.core.wind import wind_at
-
-LIVE_PHYSICS = tuple(s.name for s in SPECS if s.live and s.group == 'physics')
-
-
-class IntegrationError(RuntimeError):
-    """A step could not be completed; the simulator keeps the last good state."""
 
 
 class Simulator:
@@ -48,7 +43,7 @@ class Simulator:
         # same API and per-rider read-outs (core/fleet_sim.py); one rider: this class.
         if cls is Simulator and params is not None and params['dispatch.count'] > 1:
             from slide_sim.core.fleet_sim import FleetSimulator
-            return FleetSimulator(params)
+            return FleetSimulator(params, rest_point)
         return super().__new__(cls)
 
     def __init__(self, params: Params):
@@ -103,13 +98,19 @@ class Simulator:
         self._ext = xt.new_extremes()
         tension = dyn.rhs(0.0, self._y, self._P, self._U, self._dy)
         self._ctl[itg.C_TENSION] = tension
-        xt.start_samples(self._ext, 0.0, self._y, self._dy, tension, self._P)
+        self._start_ride(tension)
         self._e0 = float(dyn.energy(self._y, self._P))
         self._brake_fault = BrakeFault(params)
         self._readings = np.zeros((dev.N_DEV, dev.N_R))
         self._out = np.zeros(readout.N_OUT)
         self._warm = np.zeros(N_WARM)
         self._take_tick_values()
+
+    def _start_ride(self, tension: float) -> None:
+        """Fold the state now as the first point of the ride's read-outs."""
+        starts = np.empty(dev.N_DEV)
+        dev.device_starts(self._P, starts)
+        xt.start(self._ext, self._t, self._y, self._dy, tension, self._P, starts)
 
     def _take_tick_values(self) -> None:
         # What every tick reads of the parameters in force, read once per change of them
@@ -130,7 +131,7 @@ class Simulator:
         self._ext = xt.new_extremes()
         tension = dyn.rhs(self._t, self._y, self._P, self._U, self._dy)
         self._ctl[itg.C_TENSION] = tension
-        xt.start_samples(self._ext, self._t, self._y, self._dy, tension, self._P)
+        self._start_ride(tension)
         self._e0 = float(dyn.energy(self._y, self._P)) + self.dissipated_work()
 
     def update(self, params: Params) -> None:
