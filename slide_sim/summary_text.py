@@ -103,7 +103,12 @@ def fleet_table(summary: dict) -> str:
     failed = [n for n, c in criteria.items() if not c['pass']]
     lines.append(f'  line criteria: {len(criteria) - len(failed)} of {len(criteria)} pass'
                  + (f'; FAILED: {", ".join(failed)}' if failed else ''))
+    end = summary.get('sim_time_s')
     for i, rider in enumerate(summary.get('riders', [])):
-        lines.append(f"  rider {i} (leaves at {rider['release_time_s']:.1f} s)")
+        riding = (rider.get('released') and rider.get('unloaded_time_s') is None
+                  and rider.get('rest_time_s') is None and end is not None)
+        note = ('; not released before the end' if not rider.get('released') else
+                f'; still riding at the end, {end:.1f} s: its ride so far' if riding else '')
+        lines.append(f"  rider {i} (leaves at {rider['release_time_s']:.1f} s{note})")
         lines.append('\n'.join('  ' + row for row in table(rider).split('\n')))
     return '\n'.join(lines)

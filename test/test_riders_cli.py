@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from slide_sim import campaign
+from slide_sim import campaign, summary_text
 from slide_sim.campaign import dispatch_limit
 
 
@@ -42,6 +42,12 @@ def test_two_riders_a_minute_apart_give_two_summaries_the_first_as_alone():
                          'line_controller', 'uncontrolled', 'config'} <= set(first)
     assert second['release_time_s'] == 60.0 and second['released'] is True
     assert two['collision_count'] == 0 and two['criteria']['no_collision']['pass']
+    # The run's 90 s end the second rider's ride 30 s in: its figures are of the ride so far,
+    # and the table says so (the first rider's ride was whole).
+    assert second['max_position_m'] < 505.0 and second['rest_time_s'] is None
+    rows = [line for line in summary_text.fleet_table(two).split('\n') if 'leaves at' in line]
+    assert rows == ['  rider 0 (leaves at 0.0 s)', '  rider 1 (leaves at 60.0 s; still riding '
+                    'at the end, 90.0 s: its ride so far)']
 
 
 @pytest.mark.timeout(600)
