@@ -132,7 +132,9 @@ def test_pause_step_ten_reset_against_the_core(node):
     assert client.step(10).result == Result.RESULT_OK
     _, after = client.entity_state('trolley')
     assert ns_of(after) - ns_of(before) == 10 * STEP_NS
-    assert after.pose.position.x > before.pose.position.x  # rolling down the line
+    # The trolley moved. Not necessarily forward: in the first second the pendulum's swing
+    # pulls it back for 13 ticks near x = 1.63 m, where a pause of the realtime run can land.
+    assert after.pose.position.x != before.pose.position.x
     _, rider = client.entity_state('rider')
     assert ns_of(rider) == ns_of(after)
     assert rider.pose.position.z < after.pose.position.z  # hanging below the trolley
